@@ -185,9 +185,19 @@ pub struct SimiRun {
     pub n_particles: usize,
     pub steps: usize,
     pub wall_s: f64,
-    /// errors at t = 5 s
+    /// errors of the last field (t = 5 s, 4.98 s on the 3 m mesh) against
+    /// the solution at the same time
     pub h: RelErrors,
     pub momentum: RelErrors,
+    /// time of the last field [s]
+    pub t_s: f64,
+    /// the same field against the solution at the time AvaFrame 2.1's
+    /// `simiSolTest` takes it ([`com1dfa_timing`]): its figures in
+    /// docs/verification.md are of this comparison
+    pub h_com1dfa_timing: RelErrors,
+    pub momentum_com1dfa_timing: RelErrors,
+    /// that time [s]
+    pub t_ref_com1dfa_timing: f64,
     /// (t, h L2, h Lmax, momentum L2, momentum Lmax)
     pub errors_over_time: Vec<[f64; 5]>,
     #[serde(skip)]
@@ -236,6 +246,8 @@ pub fn run_similarity_with(cfg: SimiConfig, tweak: impl Fn(&mut Params)) -> Resu
         n_ppk0: cfg.n_ppk0,
         a_ppk: cfg.a_ppk,
         sph_kr0: 5.0,
+        // simiSol_com1DFACfg.ini (no particle is that heavy here: no effect on the figures)
+        threshold_mass_split: 5.0,
         mesh_cell_size: csz,
         sph_kernel_radius: csz,
         ..coulomb(sp.bed_friction_deg.to_radians().tan())
@@ -252,8 +264,8 @@ pub fn run_similarity_with(cfg: SimiConfig, tweak: impl Fn(&mut Params)) -> Resu
     let mut sim = Simulation::new(Scenario::null(Mesh::new(&dem), rel, p))?;
     let n_particles = sim.particles.len();
     let n = g.len();
-    let eval = |sim: &Simulation| -> (RelErrors, RelErrors, Vec<f64>, [Vec<f64>; 3]) {
-        let t = sim.t;
+    // errors of the current fields against the solution at `t` (normally `sim.t`)
+    let eval = |sim: &Simulation, t: f64| -> (RelErrors, RelErrors, Vec<f64>, [Vec<f64>; 3]) {
         let st = sol.state(t);
         let mut h_ref = vec![0.0; n];
         let mut m_ref = [vec![0.0; n], vec![0.0; n], vec![0.0; n]];
@@ -286,11 +298,13 @@ pub fn run_similarity_with(cfg: SimiConfig, tweak: impl Fn(&mut Params)) -> Resu
         if !advance_to(&mut sim, t, dt) {
             return Err(CaseError::Analysis(format!("similarity run ended before t = {t} s")));
         }
-        let (eh, em, ..) = eval(&sim);
+        let (eh, em, ..) = eval(&sim, sim.t);
         over_time.push([sim.t, eh.l2, eh.lmax, em.l2, em.lmax]);
     }
     let wall_s = start.elapsed().as_secs_f64();
-    let (eh, em, h_ref, m_ref) = eval(&sim);
+    let (eh, em, h_ref, m_ref) = eval(&sim, sim.t);
+    let t_ref_c = com1dfa_timing(&sol, sim.t, dt);
+    let (eh_c, em_c, ..) = eval(&sim, t_ref_c);
     // profiles along (row nearest y = 0) and across (column nearest the centre)
     let f = &sim.fields;
     let j0 = ((0.0 - g.yll) / csz).round() as usize;
@@ -324,16 +338,54 @@ pub fn run_similarity_with(cfg: SimiConfig, tweak: impl Fn(&mut Params)) -> Resu
         wall_s,
         h: eh,
         momentum: em,
+        t_s: sim.t,
+        h_com1dfa_timing: eh_c,
+        momentum_com1dfa_timing: em_c,
+        t_ref_com1dfa_timing: t_ref_c,
         errors_over_time: over_time,
         profiles: Some(SimiProfiles { along, across, particles }),
     })
 }
 
-/// com1DFA 2.1 on the 5 m member (docs/verification.md)
+/// The time [s] at which AvaFrame 2.1 takes the similarity solution for the
+/// last field of a run that ended at `t_last` with step `dt`. com1DFA writes
+/// that field labelled `t_last + dt` (its loop has already advanced `t` when
+/// it exports the final fields: com1DFA.py:2315 and 2416; the intermediate
+/// saves `tSteps = 0:1` stop at 4 s, fileHandlerUtils.py:380), `simiSolTest`
+/// picks the first field labelled `>= tSave = 5 s` (simiSolTest.py:673-677),
+/// i.e. that one, and compares it with the solution at the first stored time
+/// `>=` its label ([`SimiSolution::com1dfa_sample_time`]). On the 5 m member
+/// the field at 5.00 s meets the solution at 5.1056 s, on the 3 m member the
+/// field at 4.98 s the solution at 5.0456 s.
+pub fn com1dfa_timing(sol: &SimiSolution, t_last: f64, dt: f64) -> f64 {
+    sol.com1dfa_sample_time(t_last + dt)
+}
+
+/// com1DFA 2.1 on the 5 m member as `simiSolTest` reports it, i.e. with the
+/// solution taken 0.1056 s after the field ([`com1dfa_timing`];
+/// docs/verification.md): [`SIMI_COM1DFA_OWN_TIMING`]`[0]`
 pub const SIMI_COM1DFA_H_L2: f64 = 0.070;
 pub const SIMI_COM1DFA_H_LMAX: f64 = 0.143;
 pub const SIMI_COM1DFA_M_L2: f64 = 0.083;
 pub const SIMI_COM1DFA_M_LMAX: f64 = 0.174;
+
+/// com1DFA 2.1 per member (mesh = kernel [m], nPPK0 10, aPPK -0.5, seed 12345),
+/// measured on the development machine (docs/verification.md): relative
+/// (h L2, h Lmax, hu L2, hu Lmax) of its last field against the solution at the
+/// same time (t = 5.00 s on 5 m, 4.98 s on 3 m)
+pub const SIMI_COM1DFA_SAME_TIME: [(f64, [f64; 4]); 2] = [(5.0, [0.0799, 0.1458, 0.0987, 0.1957]), (3.0, [0.0656, 0.1045, 0.0868, 0.1529])];
+/// the same com1DFA fields as `simiSolTest` reports them ([`com1dfa_timing`])
+pub const SIMI_COM1DFA_OWN_TIMING: [(f64, [f64; 4]); 2] = [
+    (
+        5.0,
+        [SIMI_COM1DFA_H_L2, SIMI_COM1DFA_H_LMAX, SIMI_COM1DFA_M_L2, SIMI_COM1DFA_M_LMAX],
+    ),
+    (3.0, [0.0576, 0.1022, 0.0739, 0.1395]),
+];
+
+fn com1dfa_member(table: &[(f64, [f64; 4])], csz: f64) -> Option<[f64; 4]> {
+    table.iter().find(|(c, _)| (c - csz).abs() < 1e-9).map(|(_, v)| *v)
+}
 
 fn simi_plot(run: &SimiRun, title: &str) -> Figure {
     let pr = run.profiles.as_ref().expect("profiles kept for plotting");
@@ -353,8 +405,11 @@ fn simi_plot(run: &SimiRun, title: &str) -> Figure {
     Figure::new(title, vec![p1, p2, p3, p4], 2)
 }
 
-/// Similarity solution: the 5 m member com1DFA was measured on (both
-/// levels; it takes a second) and, at `Full`, a 3 m member as well.
+/// Similarity solution: the 5 m member (both levels; it takes a second)
+/// and, at `Full`, the 3 m member; com1DFA 2.1 was measured on both. Each
+/// figure twice: against the solution at the field's own time, and at the
+/// time com1DFA's `simiSolTest` takes it ([`com1dfa_timing`]: 0.1056 s later
+/// on 5 m), the comparison its reported figures are of.
 pub fn similarity(level: Level) -> Result<CaseOutput, CaseError> {
     let mut members = vec![SimiConfig {
         csz: 5.0,
@@ -371,39 +426,37 @@ pub fn similarity(level: Level) -> Result<CaseOutput, CaseError> {
     let mut records = Vec::new();
     let mut figures = Vec::new();
     let mut runs = Vec::new();
-    for (k, m) in members.iter().enumerate() {
+    for m in &members {
         let run = run_similarity(*m)?;
         let tag = format!("{}m", m.csz);
-        // the same thresholds at every resolution: com1DFA's figures on its 5 m member
-        let c = |v: f64| if k == 0 { Some(v) } else { None };
-        records.push(Record::new(
-            "similarity",
-            &format!("h_l2_rel_{tag}"),
-            run.h.l2,
-            Some(SIMI_COM1DFA_H_L2),
-            c(SIMI_COM1DFA_H_L2),
-        ));
-        records.push(Record::new(
-            "similarity",
-            &format!("h_lmax_rel_{tag}"),
-            run.h.lmax,
-            Some(SIMI_COM1DFA_H_LMAX),
-            c(SIMI_COM1DFA_H_LMAX),
-        ));
-        records.push(Record::new(
-            "similarity",
-            &format!("hu_l2_rel_{tag}"),
-            run.momentum.l2,
-            Some(SIMI_COM1DFA_M_L2),
-            c(SIMI_COM1DFA_M_L2),
-        ));
-        records.push(Record::new(
-            "similarity",
-            &format!("hu_lmax_rel_{tag}"),
-            run.momentum.lmax,
-            Some(SIMI_COM1DFA_M_LMAX),
-            c(SIMI_COM1DFA_M_LMAX),
-        ));
+        // like with like, each threshold is com1DFA's own figure on the same member:
+        // lawine's field against the solution at its own time, with com1DFA's figure
+        // of the same comparison, and against the solution at the time com1DFA's
+        // simiSolTest takes it, with the figure simiSolTest reports
+        let same = com1dfa_member(&SIMI_COM1DFA_SAME_TIME, m.csz);
+        let own = com1dfa_member(&SIMI_COM1DFA_OWN_TIMING, m.csz);
+        let names = ["h_l2_rel", "h_lmax_rel", "hu_l2_rel", "hu_lmax_rel"];
+        let values = [run.h.l2, run.h.lmax, run.momentum.l2, run.momentum.lmax];
+        let values_c = [
+            run.h_com1dfa_timing.l2,
+            run.h_com1dfa_timing.lmax,
+            run.momentum_com1dfa_timing.l2,
+            run.momentum_com1dfa_timing.lmax,
+        ];
+        for i in 0..4 {
+            let c = same.map(|v| v[i]);
+            records.push(Record::new("similarity", &format!("{}_{tag}", names[i]), values[i], c, c));
+        }
+        for i in 0..4 {
+            let c = own.map(|v| v[i]);
+            records.push(Record::new(
+                "similarity",
+                &format!("{}_{tag}_com1dfa_timing", names[i]),
+                values_c[i],
+                c,
+                c,
+            ));
+        }
         figures.push((
             format!("similarity_{tag}"),
             simi_plot(
@@ -656,10 +709,21 @@ pub const DAM_COM1DFA_HU_L2: f64 = 1.13;
 
 // ----------------------------------------------------------- energy line
 
-/// com1DFA 2.1 (docs/verification.md)
-pub const EL_COM1DFA_S_ERR: f64 = -0.006;
-pub const EL_COM1DFA_Z_ERR: f64 = 0.001;
-pub const EL_COM1DFA_RMSE: f64 = 0.001;
+/// com1DFA 2.1 on this very set-up (the 5 m parabola DEM and the 200 m x 300 m
+/// release below run through AvaFrame's `runEnergyLineTest` settings on the
+/// development machine; docs/verification.md): 18 085 particles, 723 steps of
+/// 0.1 s, 38 path points, like lawine. The figures once quoted here (543
+/// steps, 19 675 particles, RMSE 0.001 m) were of another set-up (evidently
+/// AvaFrame's own avaParabola DEM and release).
+pub const EL_COM1DFA_ANGLE: f64 = 21.8014;
+pub const EL_COM1DFA_ANGLE_ERR: f64 = 3.6e-5;
+pub const EL_COM1DFA_S_ERR: f64 = -0.0084;
+pub const EL_COM1DFA_Z_ERR: f64 = 0.0;
+pub const EL_COM1DFA_RMSE: f64 = 0.0026;
+/// Both runs stop on the flat runout, where the extrapolated profile is level,
+/// so the z error is 0 up to rounding in com1DFA and lawine alike: 1 mm allowed
+/// (com1DFA's figure on avaParabola)
+pub const EL_Z_THRESHOLD: f64 = 0.001;
 /// "runout angle to 0.01 deg"
 pub const EL_ANGLE_THRESHOLD: f64 = 0.01;
 
@@ -690,8 +754,9 @@ fn mass_path(sim: &mut Simulation, every_s: f64, t_max: f64) -> Vec<PathPoint> {
     path
 }
 
-/// Energy line test on a parabolic track (avaParabola: drop 2 200 m, mean
-/// slope 34 deg), Coulomb mu = 0.4, run to rest.
+/// Energy line test on a parabolic track (avaParabola-like: drop 2 200 m, mean
+/// slope 34 deg; lawine's own DEM and release, on which com1DFA 2.1 was run
+/// for the reference figures), Coulomb mu = 0.4, run to rest.
 pub fn energy_line(level: Level) -> Result<CaseOutput, CaseError> {
     energy_line_with(level, |_| {})
 }
@@ -726,13 +791,13 @@ pub fn energy_line_with(level: Level, tweak: impl Fn(&mut Params)) -> Result<Cas
     let e = energyline::analyse(&path, mu, p.grav_acc, 4.0 * csz)
         .ok_or_else(|| CaseError::Analysis("the mass-averaged path never meets the alpha line".into()))?;
     let records = vec![
-        Record::new("energyline", "runout_angle_deg", e.runout_angle_deg, None, Some(21.80)),
+        Record::new("energyline", "runout_angle_deg", e.runout_angle_deg, None, Some(EL_COM1DFA_ANGLE)),
         Record::new(
             "energyline",
             "runout_angle_error_deg",
             e.runout_angle_error,
             Some(EL_ANGLE_THRESHOLD),
-            Some(0.0),
+            Some(EL_COM1DFA_ANGLE_ERR),
         ),
         Record::new(
             "energyline",
@@ -745,7 +810,7 @@ pub fn energy_line_with(level: Level, tweak: impl Fn(&mut Params)) -> Result<Cas
             "energyline",
             "runout_z_error_m",
             e.runout_z_error,
-            Some(EL_COM1DFA_Z_ERR),
+            Some(EL_Z_THRESHOLD),
             Some(EL_COM1DFA_Z_ERR),
         ),
         Record::new(
@@ -870,7 +935,7 @@ pub fn flat_plane(level: Level) -> Result<CaseOutput, CaseError> {
     let (ox, oy) = (g.xll, g.yll);
     let x_start: Vec<f64> = sim.particles.x.clone();
     let y_start: Vec<f64> = sim.particles.y.clone();
-    let ids_start: Vec<u64> = sim.particles.id.clone();
+    let ids_start: Vec<u32> = sim.particles.id.clone();
     let com = |s: &Simulation| {
         let pp = &s.particles;
         let m: f64 = pp.m.iter().sum();

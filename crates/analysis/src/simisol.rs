@@ -160,6 +160,25 @@ impl SimiSolution {
         self.a - self.c
     }
 
+    /// The time [s] at which AvaFrame 2.1's `simiSolTest` takes this solution
+    /// when it compares a field labelled `t_s`: it stores the solution every
+    /// 0.01 s (early-time expansion from 0 to `t1 T`, then the ODE from `t1 T`
+    /// on: `mainSimilaritySol`, simiSolTest.py:91-94, 107-108, 395-396) and
+    /// takes the first stored time `>= t_s` (`np.searchsorted`,
+    /// simiSolTest.py:795), i.e. up to 0.01 s after `t_s`.
+    pub fn com1dfa_sample_time(&self, t_s: f64) -> f64 {
+        const STEP: f64 = 0.01;
+        const TOL: f64 = 1e-9;
+        let t1 = T1 * self.t_scale;
+        if t_s <= 0.0 {
+            0.0
+        } else if t_s <= t1 {
+            ((t_s / STEP - TOL).ceil() * STEP).min(t1)
+        } else {
+            t1 + ((t_s - t1) / STEP - TOL).ceil() * STEP
+        }
+    }
+
     /// Position of the centre along the slope [m] at `t_s`.
     pub fn x_centre(&self, t_s: f64) -> f64 {
         let t = t_s / self.t_scale;
@@ -211,6 +230,21 @@ mod tests {
         let (u, v) = s.velocity(&st, 5.0, xc, 0.0);
         assert!((u - s.a_minus_c() * 5.0 / s.t_scale * (9.81f64 * 80.0).sqrt()).abs() < 1e-9);
         assert_eq!(v, 0.0);
+    }
+
+    #[test]
+    fn com1dfa_samples_its_solution_on_a_0_01_s_grid() {
+        let s = SimiSolution::new(SimiParams::default(), 6.0);
+        let t1 = T1 * s.t_scale;
+        // AvaFrame 2.1 compares the 5 m run's last field (labelled 5.10 s) with 5.1056 s
+        assert!((s.com1dfa_sample_time(5.1) - (t1 + 482.0 * 0.01)).abs() < 1e-12);
+        assert!((s.com1dfa_sample_time(5.1) - 5.105_569).abs() < 1e-5);
+        assert!((s.com1dfa_sample_time(5.04) - 5.045_569).abs() < 1e-5);
+        // on a stored time it is that time; early times are 0.01 s steps up to t1 T
+        assert!((s.com1dfa_sample_time(t1 + 0.03) - (t1 + 0.03)).abs() < 1e-12);
+        assert!((s.com1dfa_sample_time(0.105) - 0.11).abs() < 1e-12);
+        assert!((s.com1dfa_sample_time(t1 - 1e-4) - t1).abs() < 1e-12);
+        assert_eq!(s.com1dfa_sample_time(0.0), 0.0);
     }
 
     #[test]

@@ -24,11 +24,16 @@ fn get(c: &cases::CaseOutput, m: &str) -> f64 {
 fn similarity_solution_5m_member() {
     let c = cases::similarity(Level::Fast).unwrap();
     show(&c);
-    // com1DFA: 0.070 / 0.143 / 0.083 / 0.174; lawine measured 0.075 / 0.144 / 0.094 / 0.175
+    // at the field's own time com1DFA 2.1 reaches 0.0799 / 0.1458 / 0.0987 / 0.1957 here
+    // (0.070 / 0.143 / 0.083 / 0.174 as simiSolTest reports them, the solution 0.1056 s later:
+    // the `*_com1dfa_timing` figures); lawine measured 0.075 / 0.144 / 0.094 / 0.175
+    // (0.065 / 0.131 / 0.078 / 0.156); the bounds are lawine's level plus a margin
     assert!(get(&c, "h_l2_rel_5m") < 0.080);
     assert!(get(&c, "h_lmax_rel_5m") < 0.16);
     assert!(get(&c, "hu_l2_rel_5m") < 0.10);
     assert!(get(&c, "hu_lmax_rel_5m") < 0.185);
+    assert!(get(&c, "h_l2_rel_5m_com1dfa_timing") < 0.072);
+    assert!(get(&c, "hu_l2_rel_5m_com1dfa_timing") < 0.085);
     // every figure carries com1DFA's threshold and value
     assert!(c.records.iter().all(|r| r.threshold.is_some() && r.com1dfa_value.is_some()));
 }
@@ -73,7 +78,7 @@ fn energy_line_10m() {
     assert!(get(&c, "runout_angle_error_deg").abs() <= cases::EL_ANGLE_THRESHOLD);
     assert!((get(&c, "runout_angle_deg") - 0.4f64.atan().to_degrees()).abs() < 0.01);
     assert!(get(&c, "runout_s_error_m").abs() < 0.05);
-    assert!(get(&c, "runout_z_error_m").abs() <= cases::EL_COM1DFA_Z_ERR);
+    assert!(get(&c, "runout_z_error_m").abs() <= cases::EL_Z_THRESHOLD);
     assert!(get(&c, "rmse_velocity_altitude_m") < 0.01);
     assert_eq!(get(&c, "max_speed_at_end_m_s"), 0.0, "the run must end at rest");
 }

@@ -17,18 +17,40 @@ pub struct BenchRow {
     pub steps: usize,
     pub wall_s: f64,
     pub us_per_particle_step: f64,
+    /// largest particle count of the run
+    pub max_particles: usize,
+    /// peak heap while building the scenario and the simulation (rasters,
+    /// particle placement) [bytes]
+    pub init_peak_heap_bytes: usize,
+    /// peak heap during the time loop [bytes]
+    pub peak_heap_bytes: usize,
+    /// heap of the simulation's per-cell arrays (mesh, fields, grids) [bytes]
+    pub raster_bytes: usize,
+    /// (peak heap - rasters) / largest particle count [bytes]
+    pub bytes_per_particle: f64,
     pub stages: StageTimes,
 }
 
-fn time_sim(case: &str, sc: Scenario, steps: Option<usize>, threads: usize) -> Result<BenchRow> {
+/// Time one run; the scenario is built by `make` inside the heap measurement.
+/// Memory per particle is the peak heap of the time loop less the per-cell
+/// arrays (mesh, fields, grids, release raster), over the largest particle
+/// count: everything else the loop holds counts as particle memory.
+fn time_sim(case: &str, make: impl FnOnce() -> Scenario + Send, steps: Option<usize>, threads: usize) -> Result<BenchRow> {
     let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build()?;
     pool.install(|| {
+        let heap0 = crate::alloc::current();
+        crate::alloc::reset_peak();
+        let sc = make();
         let mut sim = Simulation::new(sc)?;
+        let init_peak = crate::alloc::peak().saturating_sub(heap0);
+        crate::alloc::reset_peak();
         let t0 = Instant::now();
         let mut particle_steps = 0usize;
         let mut n = 0;
+        let mut max_particles = 0;
         loop {
             particle_steps += sim.particles.len();
+            max_particles = max_particles.max(sim.particles.len());
             n += 1;
             let stop = sim.advance();
             if stop.is_some() || steps.map(|s| n >= s).unwrap_or(false) {
@@ -36,6 +58,8 @@ fn time_sim(case: &str, sc: Scenario, steps: Option<usize>, threads: usize) -> R
             }
         }
         let wall = t0.elapsed().as_secs_f64();
+        let peak = crate::alloc::peak().saturating_sub(heap0);
+        let raster = sim.raster_bytes();
         Ok(BenchRow {
             case: case.to_string(),
             threads,
@@ -43,6 +67,11 @@ fn time_sim(case: &str, sc: Scenario, steps: Option<usize>, threads: usize) -> R
             steps: n,
             wall_s: wall,
             us_per_particle_step: wall * 1e6 / particle_steps.max(1) as f64,
+            max_particles,
+            init_peak_heap_bytes: init_peak,
+            peak_heap_bytes: peak,
+            raster_bytes: raster,
+            bytes_per_particle: peak.saturating_sub(raster) as f64 / max_particles.max(1) as f64,
             stages: sim.times,
         })
     })
@@ -79,13 +108,16 @@ fn print_row(r: &BenchRow) {
     let s = &r.stages;
     let tot = (s.forces + s.mass_exchange + s.pressure + s.position + s.apply + s.fields).max(1e-12);
     println!(
-        "{:<22} threads {} particles {:>8} steps {:>5} wall {:>8.3} s  {:>6.3} us/particle-step  [forces {:.0}% pressure {:.0}% position {:.0}% apply {:.0}% fields {:.0}% mass {:.0}%]",
+        "{:<22} threads {} particles {:>8} steps {:>5} wall {:>8.3} s  {:>6.3} us/particle-step  {:>4.0} B/particle (+{:.1} MB rasters, init peak {:.1} MB)  [forces {:.0}% pressure {:.0}% position {:.0}% apply {:.0}% fields {:.0}% mass {:.0}%]",
         r.case,
         r.threads,
         r.particles,
         r.steps,
         r.wall_s,
         r.us_per_particle_step,
+        r.bytes_per_particle,
+        r.raster_bytes as f64 / 1e6,
+        r.init_peak_heap_bytes as f64 / 1e6,
         100.0 * s.forces / tot,
         100.0 * s.pressure / tot,
         100.0 * s.position / tot,
@@ -118,7 +150,7 @@ pub fn bench(
             let (sc, _) = lawine_io::avadir::build_scenario(&ava.dem, &terrain, &rel, &cfg.params)?;
             for &t in threads {
                 let name = rel.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
-                let r = time_sim(&name, sc.clone(), None, t).with_context(|| format!("{}", rel.display()))?;
+                let r = time_sim(&name, || sc.clone(), None, t).with_context(|| format!("{}", rel.display()))?;
                 print_row(&r);
                 rows.push(r);
             }
@@ -126,7 +158,7 @@ pub fn bench(
     } else {
         for &n in particles {
             for &t in threads {
-                let r = time_sim(&format!("plane ~{n}"), generated(n), Some(steps), t)?;
+                let r = time_sim(&format!("plane ~{n}"), || generated(n), Some(steps), t)?;
                 print_row(&r);
                 rows.push(r);
             }

@@ -1,6 +1,7 @@
 //! The `lawine` command-line front end as a library, so that integration
 //! tests drive exactly what the binary does.
 
+pub mod alloc;
 pub mod bench;
 pub mod check;
 pub mod compare;

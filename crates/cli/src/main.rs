@@ -3,6 +3,10 @@
 use lawine::{check, demo, init, run, topo_cmd, RunOpts};
 
 use anyhow::Result;
+
+/// Counts heap bytes so that `lawine bench` can report memory per particle.
+#[global_allocator]
+static ALLOC: lawine::alloc::Counting = lawine::alloc::Counting;
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
 

@@ -104,7 +104,7 @@ impl Image {
             let mut enc = png::Encoder::new(&mut out, self.w as u32, self.h as u32);
             enc.set_color(png::ColorType::Rgb);
             enc.set_depth(png::BitDepth::Eight);
-            enc.set_compression(png::Compression::Balanced);
+            enc.set_compression(png::Compression::Fast);
             let data: Vec<u8> = self.px.iter().flat_map(|p| p.iter().copied()).collect();
             // writing into a Vec cannot fail for a well-formed header
             if let Ok(mut w) = enc.write_header() {

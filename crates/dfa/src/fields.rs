@@ -18,6 +18,10 @@ use rayon::prelude::*;
 /// touches 4 mesh rows, so bands two apart are disjoint).
 const BAND_ROWS: usize = 2;
 
+/// Fewest particles for the parallel scatter (below, one thread scatters
+/// them faster than two can be started).
+const SCATTER_PAR_MIN: usize = 8192;
+
 /// Fewest touched cells per task when clearing and finishing.
 const FINISH_MIN_LEN: usize = 2048;
 
@@ -140,6 +144,28 @@ impl Fields {
         }
     }
 
+    /// Heap bytes held by the per-cell arrays (the list of touched cells included).
+    pub fn heap_bytes(&self) -> usize {
+        let f = std::mem::size_of::<f64>();
+        let vecs = [
+            &self.fm,
+            &self.ft,
+            &self.v[0],
+            &self.v[1],
+            &self.v[2],
+            &self.pft,
+            &self.pfv,
+            &self.ppr,
+            &self.pta,
+            &self.dm_det,
+            &self.ta,
+        ];
+        vecs.iter().map(|v| v.capacity() * f).sum::<usize>()
+            + self.acc.capacity() * 4 * f
+            + self.reached.capacity()
+            + self.touched.capacity() * std::mem::size_of::<usize>()
+    }
+
     /// Zero the cells of the last accumulation (distinct cells, in parallel).
     fn clear_touched(&mut self) {
         let fm = SharedSlice::new(&mut self.fm);
@@ -200,6 +226,13 @@ impl Fields {
                     .map(|((parts, (off, _)), (acc, ta))| BandJob { parts, off, acc, ta })
                     .collect();
                 let pr = &*p;
+                if p.len() < SCATTER_PAR_MIN {
+                    // the same bands in the same order, on this thread: the same sums
+                    for j in jobs {
+                        scatter(mesh, pr, j.parts, j.off, j.acc, j.ta, travel_angle, &mut self.touched);
+                    }
+                    continue;
+                }
                 let touched: Vec<Vec<usize>> = jobs
                     .into_par_iter()
                     .map(|j| {
@@ -226,8 +259,8 @@ impl Fields {
         let nb = nj.div_ceil(BAND_ROWS);
         let y = &p.y;
         let nc = mesh.ncols;
+        // serial: a min/max per band, cheaper than waking another thread
         (0..nb)
-            .into_par_iter()
             .filter_map(|b| {
                 let a = grid.start[b * BAND_ROWS * ni] as usize;
                 let e = grid.start[((b + 1) * BAND_ROWS).min(nj) * ni] as usize;

@@ -40,7 +40,7 @@ pub fn place_particles(
     thickness: &[f64],
     polygons: Option<&[MultiPolygon<f64>]>,
     p: &Params,
-    first_id: u64,
+    first_id: u32,
     seed_offset: u64,
 ) -> Initialised {
     let csz = mesh.csz;

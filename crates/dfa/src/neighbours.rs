@@ -68,7 +68,6 @@ pub struct NeighbourGrid {
     /// `start[c]..start[c+1]` are the particles of window cell `c`
     pub start: Vec<u32>,
     keys: Vec<u32>,
-    ij: Vec<(i64, i64)>,
 }
 
 impl NeighbourGrid {
@@ -105,20 +104,17 @@ impl NeighbourGrid {
             rayon::current_num_threads().clamp(1, n / SORT_MIN_CHUNK)
         };
         let ch = n.div_ceil(nch);
-        self.ij.clear();
-        self.ij.resize(n, (0, 0));
         let rk = self.rk;
         let lim = |(a, b, c, d): (i64, i64, i64, i64), (e, f, g, h): (i64, i64, i64, i64)| (a.min(e), b.max(f), c.min(g), d.max(h));
         let none = (i64::MAX, i64::MIN, i64::MAX, i64::MIN);
-        let (imin, imax, jmin, jmax) = self
-            .ij
-            .par_chunks_mut(ch)
-            .zip(x.par_chunks(ch).zip(y.par_chunks(ch)))
-            .map(|(ij, (x, y))| {
+        // the window (cell indices are recomputed for the keys: cheaper than storing them)
+        let (imin, imax, jmin, jmax) = x
+            .par_chunks(ch)
+            .zip(y.par_chunks(ch))
+            .map(|(x, y)| {
                 let mut w = none;
-                for (o, (&xk, &yk)) in ij.iter_mut().zip(x.iter().zip(y)) {
+                for (&xk, &yk) in x.iter().zip(y) {
                     let (i, j) = (cell_of(rk, xk), cell_of(rk, yk));
-                    *o = (i, j);
                     w = lim(w, (i, i, j, j));
                 }
                 w
@@ -135,10 +131,11 @@ impl NeighbourGrid {
         let mut hist: Vec<Vec<u32>> = self
             .keys
             .par_chunks_mut(ch)
-            .zip(self.ij.par_chunks(ch))
-            .map(|(keys, ij)| {
+            .zip(x.par_chunks(ch).zip(y.par_chunks(ch)))
+            .map(|(keys, (x, y))| {
                 let mut h = vec![0u32; nc];
-                for (key, &(i, j)) in keys.iter_mut().zip(ij) {
+                for (key, (&xk, &yk)) in keys.iter_mut().zip(x.iter().zip(y)) {
+                    let (i, j) = (cell_of(rk, xk), cell_of(rk, yk));
                     let c = ((j - jmin) as usize) * ni + (i - imin) as usize;
                     *key = c as u32;
                     h[c] += 1;

@@ -16,18 +16,14 @@ pub struct Particles {
     pub m: Vec<f64>,
     /// flow thickness at the particle [m]
     pub h: Vec<f64>,
-    pub id: Vec<u64>,
-    pub parent: Vec<u64>,
+    pub id: Vec<u32>,
+    pub parent: Vec<u32>,
     /// elevation at release (for the travel angle) [m]
     pub z0: Vec<f64>,
     /// travelled horizontal distance [m]
     pub s_xy: Vec<f64>,
     /// travelled 3-D distance [m]
     pub l_xyz: Vec<f64>,
-    /// accumulated entrained mass [kg]
-    pub m_ent: Vec<f64>,
-    /// accumulated detrained mass [kg]
-    pub m_det: Vec<f64>,
 }
 
 macro_rules! each_f64 {
@@ -43,8 +39,6 @@ macro_rules! each_f64 {
         $f(&mut $s.z0);
         $f(&mut $s.s_xy);
         $f(&mut $s.l_xyz);
-        $f(&mut $s.m_ent);
-        $f(&mut $s.m_det);
     };
 }
 
@@ -58,8 +52,16 @@ impl Particles {
     pub fn total_mass(&self) -> f64 {
         crate::sum_fixed(&self.m)
     }
+    /// Give back the spare capacity of every array (after placement by `push`).
+    pub fn shrink_to_fit(&mut self) {
+        let apply = |v: &mut Vec<f64>| v.shrink_to_fit();
+        each_f64!(self, apply);
+        self.id.shrink_to_fit();
+        self.parent.shrink_to_fit();
+    }
+
     /// Append one particle at rest.
-    pub fn push(&mut self, x: f64, y: f64, z: f64, m: f64, h: f64, id: u64) {
+    pub fn push(&mut self, x: f64, y: f64, z: f64, m: f64, h: f64, id: u32) {
         self.x.push(x);
         self.y.push(y);
         self.z.push(z);
@@ -73,25 +75,35 @@ impl Particles {
         self.z0.push(z);
         self.s_xy.push(0.0);
         self.l_xyz.push(0.0);
-        self.m_ent.push(0.0);
-        self.m_det.push(0.0);
     }
 
-    /// Reorder: new[k] = old[perm[k]]. `buf` is scratch reused between calls.
-    /// Each array is gathered in parallel (a plain copy: thread-count independent).
-    pub fn permute(&mut self, perm: &[u32], buf: &mut Vec<f64>) {
-        let mut apply = |v: &mut Vec<f64>| {
-            perm.par_iter().with_min_len(4096).map(|&p| v[p as usize]).collect_into_vec(buf);
-            std::mem::swap(v, buf);
-        };
-        each_f64!(self, apply);
-        let mut ubuf: Vec<u64> = Vec::with_capacity(perm.len());
-        for v in [&mut self.id, &mut self.parent] {
-            perm.par_iter()
-                .with_min_len(4096)
-                .map(|&p| v[p as usize])
-                .collect_into_vec(&mut ubuf);
-            std::mem::swap(v, &mut ubuf);
+    /// Reorder: new[k] = old[perm[k]], for every array and, when given, the
+    /// per-particle array `nrm` (the solver's normal cache). The arrays are
+    /// gathered in parallel passes over fixed chunks of `perm`, three arrays
+    /// per pass into the three buffers of `scratch` (32 bytes per particle
+    /// with the id buffers, not a second copy of the store); a plain copy,
+    /// so the result does not depend on the thread count. Serial when there
+    /// are too few particles to be worth waking another thread.
+    pub fn permute(&mut self, perm: &[u32], scratch: &mut PermuteScratch, nrm: Option<&mut Vec<[f64; 3]>>) {
+        let n = perm.len();
+        debug_assert_eq!(n, self.len());
+        let PermuteScratch { f, u } = scratch;
+        let [a, b, c] = f;
+        let [ua, ub] = u;
+        gather_region(perm, [&mut self.x, &mut self.y, &mut self.z], [a, b, c], [], [], None);
+        gather_region(perm, [&mut self.ux, &mut self.uy, &mut self.uz], [a, b, c], [], [], None);
+        gather_region(perm, [&mut self.m, &mut self.h, &mut self.z0], [a, b, c], [], [], None);
+        gather_region(
+            perm,
+            [&mut self.s_xy, &mut self.l_xyz],
+            [a, b],
+            [&mut self.id, &mut self.parent],
+            [ua, ub],
+            None,
+        );
+        // the normals go through a, b, c and are copied back
+        if let Some(v) = nrm {
+            gather_region(perm, [], [], [], [], Some((v, [a, b, c])));
         }
     }
 
@@ -114,4 +126,140 @@ fn retain_by<T: Copy>(v: &mut Vec<T>, keep: &[bool]) {
         }
     }
     v.truncate(j);
+}
+
+/// Scratch buffers of [`Particles::permute`], reused between steps.
+#[derive(Clone, Debug, Default)]
+pub struct PermuteScratch {
+    f: [Vec<f64>; 3],
+    u: [Vec<u32>; 2],
+}
+
+/// A `[f64; 3]` array permuted through three scalar buffers (copied back).
+type Vec3Through<'a> = (&'a mut Vec<[f64; 3]>, [&'a mut Vec<f64>; 3]);
+
+/// Gather `cols` and `ucols` through `perm` into their buffers in one
+/// parallel pass and swap each array with its buffer; `v3` is gathered into
+/// its three buffers in the same pass and copied back after it.
+fn gather_region<const F: usize, const U: usize>(
+    perm: &[u32],
+    cols: [&mut Vec<f64>; F],
+    bufs: [&mut Vec<f64>; F],
+    ucols: [&mut Vec<u32>; U],
+    ubufs: [&mut Vec<u32>; U],
+    v3: Option<Vec3Through>,
+) {
+    const CH: usize = 4096;
+    let n = perm.len();
+    let nch = n.div_ceil(CH);
+    let par = n >= 2 * CH;
+    let mut bufs = bufs;
+    let mut ubufs = ubufs;
+    let mut v3 = v3;
+    {
+        for v in bufs.iter_mut() {
+            v.resize(n, 0.0);
+        }
+        for v in ubufs.iter_mut() {
+            v.resize(n, 0);
+        }
+        let d: [RawOut<f64>; F] = std::array::from_fn(|i| RawOut::new(&mut bufs[i][..]));
+        let du: [RawOut<u32>; U] = std::array::from_fn(|i| RawOut::new(&mut ubufs[i][..]));
+        let srcs: [&[f64]; F] = std::array::from_fn(|i| &cols[i][..]);
+        let usrcs: [&[u32]; U] = std::array::from_fn(|i| &ucols[i][..]);
+        let (esrc, de) = match v3.as_mut() {
+            Some((src, [b0, b1, b2])) => {
+                let outs = [RawOut::new_vec(b0, n), RawOut::new_vec(b1, n), RawOut::new_vec(b2, n)];
+                (Some(&src[..]), Some(outs))
+            }
+            None => (None, None),
+        };
+        let gather = |c: usize| {
+            let r = c * CH..((c + 1) * CH).min(n);
+            let idx = &perm[r.clone()];
+            // SAFETY: the chunks `r` are disjoint and inside every destination (all of length n)
+            unsafe {
+                for (s, o) in srcs.iter().zip(&d) {
+                    for (v, &q) in o.slice(r.clone()).iter_mut().zip(idx) {
+                        *v = s[q as usize];
+                    }
+                }
+                for (s, o) in usrcs.iter().zip(&du) {
+                    for (v, &q) in o.slice(r.clone()).iter_mut().zip(idx) {
+                        *v = s[q as usize];
+                    }
+                }
+                if let (Some(s), Some(o)) = (esrc, &de) {
+                    for (comp, oc) in o.iter().enumerate() {
+                        for (v, &q) in oc.slice(r.clone()).iter_mut().zip(idx) {
+                            *v = s[q as usize][comp];
+                        }
+                    }
+                }
+            }
+        };
+        if par {
+            (0..nch).into_par_iter().for_each(gather);
+        } else {
+            (0..nch).for_each(gather);
+        }
+    }
+    for (c, b) in cols.into_iter().zip(bufs) {
+        std::mem::swap(c, b);
+    }
+    for (c, b) in ucols.into_iter().zip(ubufs) {
+        std::mem::swap(c, b);
+    }
+    if let Some((dst, [b0, b1, b2])) = v3 {
+        dst.resize(n, [0.0; 3]);
+        type Parts<'a> = (&'a mut [[f64; 3]], ((&'a [f64], &'a [f64]), &'a [f64]));
+        let copy = |(out, ((x, y), z)): Parts| {
+            for (o, ((&a, &b), &c)) in out.iter_mut().zip(x.iter().zip(y).zip(z)) {
+                *o = [a, b, c];
+            }
+        };
+        if par {
+            dst.par_chunks_mut(CH)
+                .zip(b0.par_chunks(CH).zip(b1.par_chunks(CH)).zip(b2.par_chunks(CH)))
+                .for_each(copy);
+        } else {
+            dst.chunks_mut(CH)
+                .zip(b0.chunks(CH).zip(b1.chunks(CH)).zip(b2.chunks(CH)))
+                .for_each(copy);
+        }
+    }
+}
+
+/// A destination slice written in disjoint chunks from several threads.
+struct RawOut<T> {
+    ptr: *mut T,
+    len: usize,
+}
+
+// SAFETY: `slice` hands out disjoint ranges only (its caller's promise)
+unsafe impl<T: Send> Send for RawOut<T> {}
+unsafe impl<T: Send> Sync for RawOut<T> {}
+
+impl<T> RawOut<T> {
+    fn new(v: &mut [T]) -> Self {
+        RawOut {
+            ptr: v.as_mut_ptr(),
+            len: v.len(),
+        }
+    }
+    /// `v` resized to `n` (new elements default).
+    fn new_vec(v: &mut Vec<T>, n: usize) -> Self
+    where
+        T: Default + Clone,
+    {
+        v.resize(n, T::default());
+        Self::new(&mut v[..])
+    }
+    /// # Safety
+    /// No two live slices overlap, and the data outlives them.
+    #[allow(clippy::mut_from_ref)]
+    unsafe fn slice(&self, r: std::ops::Range<usize>) -> &mut [T] {
+        assert!(r.start <= r.end && r.end <= self.len);
+        unsafe { std::slice::from_raw_parts_mut(self.ptr.add(r.start), r.end - r.start) }
+    }
 }

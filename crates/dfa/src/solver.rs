@@ -166,17 +166,26 @@ pub struct SimResult {
     pub particles: Particles,
 }
 
+/// Forces on one particle (steps 1-7); its velocity after the artificial
+/// viscosity goes back into the particle store.
 #[derive(Clone, Copy, Default)]
 struct ForceOut {
-    u: [f64; 3],
+    /// gravity, tangential part, plus the lateral pressure force once step 7 ran [N]
     f: [f64; 3],
+    /// friction (and resistance) factor
     ff: f64,
-    g3: f64,
+}
+
+/// Mass exchange demand of one particle (only with entrainment or resistance).
+#[derive(Clone, Copy, Default)]
+struct MassOut {
     /// entrainment demand [kg] and the cell it is taken from
     dm_ent: f64,
     cell: usize,
     /// detrained mass (<= 0) [kg]
     dm_det: f64,
+    /// normal acceleration for the SPH pressure (sph_option 2), which runs after the exchange
+    g3: f64,
 }
 
 /// A running simulation.
@@ -207,7 +216,7 @@ pub struct Simulation {
     nppk0: f64,
     secondary: Vec<SecondaryRelease>,
     dams: Vec<crate::dam::Dam>,
-    next_id: u64,
+    next_id: u32,
     grid: NeighbourGrid,
     rk: f64,
     dt: f64,
@@ -217,13 +226,14 @@ pub struct Simulation {
     mass_log: Vec<MassRecord>,
     ke_log: Vec<f64>,
     perm: Vec<u32>,
-    buf: Vec<f64>,
+    /// scratch particle store for the permutation
+    scratch: crate::particles::PermuteScratch,
     fout: Vec<ForceOut>,
-    fsph: Vec<[f64; 3]>,
+    /// mass exchange demands (empty without entrainment and resistance)
+    mout: Vec<MassOut>,
     /// unit surface normal per particle (see `ensure_normals`)
     nrm: Vec<[f64; 3]>,
     nrm_valid: bool,
-    nrm_buf: Vec<[f64; 3]>,
     /// particle still on the DEM after the position update
     keep: Vec<bool>,
     /// travel angle per particle [deg] (only with travel_angle)
@@ -242,7 +252,7 @@ impl Simulation {
             });
         }
         let p = sc.params;
-        let init = place_particles(&sc.mesh, &sc.release_thickness, sc.release_polygons.as_deref(), &p, 0, 0);
+        let mut init = place_particles(&sc.mesh, &sc.release_thickness, sc.release_polygons.as_deref(), &p, 0, 0);
         if init.particles.is_empty() {
             return Err(SimError::NoParticles);
         }
@@ -281,7 +291,7 @@ impl Simulation {
             .filter(|s| !s.cells.is_empty())
             .collect();
         let dams: Vec<crate::dam::Dam> = sc.dams.iter().filter_map(|d| crate::dam::Dam::new(&sc.mesh, d)).collect();
-        let next_id = init.particles.len() as u64;
+        let next_id = init.particles.len() as u32;
         let rk = p.kernel_radius();
         let dt = if p.cfl_time_stepping { p.c_max * sc.mesh.csz.min(rk) } else { p.dt };
         let mut sim = Simulation {
@@ -289,7 +299,7 @@ impl Simulation {
             mesh: sc.mesh,
             friction,
             friction_model,
-            particles: init.particles.clone(),
+            particles: std::mem::take(&mut init.particles),
             t: 0.0,
             step: 0,
             stop: StopCriterion::new(p.stop_crit_type, p.stop_crit),
@@ -314,19 +324,18 @@ impl Simulation {
             mass_log: Vec::new(),
             ke_log: Vec::new(),
             perm: Vec::new(),
-            buf: Vec::new(),
+            scratch: Default::default(),
             fout: Vec::new(),
-            fsph: Vec::new(),
+            mout: Vec::new(),
             nrm: Vec::new(),
             nrm_valid: false,
-            nrm_buf: Vec::new(),
             keep: Vec::new(),
             ta: Vec::new(),
             umax: 0.0,
             init,
             params: p,
         };
-        sim.init.particles = Particles::default();
+        sim.particles.shrink_to_fit();
         sim.mass_initial = sim.particles.total_mass();
         sim.n_particles_start = sim.particles.len();
         let a_tot: f64 = (0..sim.particles.len())
@@ -352,6 +361,25 @@ impl Simulation {
         self.init.release_volume
     }
     /// Mass removed at the DEM border or nodata so far [kg].
+    /// Heap bytes of the per-cell arrays (mesh, fields, neighbour-grid cells,
+    /// friction, entrainment and resistance rasters): what does not grow with
+    /// the number of particles. `lawine bench` subtracts it from the peak heap.
+    pub fn raster_bytes(&self) -> usize {
+        let f = std::mem::size_of::<f64>();
+        self.mesh.heap_bytes()
+            + self.fields.heap_bytes()
+            + self.grid.start.capacity() * std::mem::size_of::<u32>()
+            + self.mu_xi.as_ref().map_or(0, |(a, b)| (a.capacity() + b.capacity()) * f)
+            + self.ent_mass.as_ref().map_or(0, |v| v.capacity() * f)
+            + self.res_cells.as_ref().map_or(0, |v| v.capacity())
+            + self
+                .secondary
+                .iter()
+                .map(|s| s.cells.capacity() * std::mem::size_of::<usize>())
+                .sum::<usize>()
+            + self.dams.iter().map(|d| d.near.capacity()).sum::<usize>()
+    }
+
     pub fn mass_lost(&self) -> f64 {
         self.mass_lost
     }
@@ -361,18 +389,10 @@ impl Simulation {
 
     fn sort_and_update_fields(&mut self) {
         self.grid.sort(&self.particles.x, &self.particles.y, &mut self.perm);
-        self.particles.permute(&self.perm, &mut self.buf);
-        if self.nrm_valid && self.nrm.len() == self.perm.len() {
-            let (perm, old) = (&self.perm, &self.nrm);
-            let mut nrm = std::mem::take(&mut self.nrm_buf);
-            nrm.resize(perm.len(), [0.0; 3]);
-            nrm.par_chunks_mut(4096).zip(perm.par_chunks(4096)).for_each(|(out, idx)| {
-                for (o, &q) in out.iter_mut().zip(idx) {
-                    *o = old[q as usize];
-                }
-            });
-            self.nrm_buf = std::mem::replace(&mut self.nrm, nrm);
-        } else {
+        let keep_nrm = self.nrm_valid && self.nrm.len() == self.perm.len();
+        let nrm = keep_nrm.then_some(&mut self.nrm);
+        self.particles.permute(&self.perm, &mut self.scratch, nrm);
+        if !keep_nrm {
             self.nrm_valid = false;
         }
         // travel angle (for pta) only when asked for: it costs an atan per particle
@@ -415,14 +435,18 @@ impl Simulation {
             clock = now;
         };
         let mut times = self.times;
-        // 1-4: viscosity, curvature, gravity, friction coefficient
-        self.stage_forces(dt);
+        // 1-4: viscosity, curvature, gravity, friction coefficient; and 7, the
+        // lateral pressure, in the same pass when no mass changes in between
+        let fused = self.ent_mass.is_none() && self.res_cells.is_none();
+        self.stage_forces(dt, fused);
         lap(&mut times.forces);
         // 5-6: entrainment (limited by the cell's snow) and detrainment
         let (step_ent, step_det) = self.apply_mass_exchange();
         lap(&mut times.mass_exchange);
         // 7: lateral pressure
-        self.stage_pressure();
+        if !fused {
+            self.stage_pressure();
+        }
         lap(&mut times.pressure);
         // 8: velocity and position update, in place
         let sums = self.stage_position(dt);
@@ -520,8 +544,14 @@ impl Simulation {
         self.nrm_valid = true;
     }
 
-    /// Steps 1-6 per particle (§4.1-4.6) into `fout`.
-    fn stage_forces(&mut self, dt: f64) {
+    /// Steps 1-6 per particle (§4.1-4.6) into `fout` (and `mout` with mass
+    /// exchange); the velocity after the artificial viscosity replaces the
+    /// particle's (no other particle reads it before the position update).
+    /// With `with_pressure` also step 7, the lateral pressure force, in the
+    /// same pass: exact only when no mass changes between the two (no
+    /// entrainment, no detrainment), as the pressure force reads the masses
+    /// of the neighbours.
+    fn stage_forces(&mut self, dt: f64, with_pressure: bool) {
         self.ensure_normals();
         let ctx = StepCtx {
             p: &self.params,
@@ -533,60 +563,73 @@ impl Simulation {
             res_cells: self.res_cells.as_deref(),
             dt,
         };
-        let (parts, nrm) = (&self.particles, &self.nrm);
-        (0..parts.len())
+        let n = self.particles.len();
+        let exchange = self.ent_mass.is_some() || self.res_cells.is_some();
+        self.fout.resize(n, ForceOut::default());
+        self.mout.clear();
+        if exchange {
+            self.mout.resize(n, MassOut::default());
+        }
+        let Particles {
+            x, y, z, ux, uy, uz, m, h, ..
+        } = &mut self.particles;
+        let (x, y, z, m, h) = (&x[..], &y[..], &z[..], &m[..], &h[..]);
+        let nrm = &self.nrm[..];
+        let pc = with_pressure.then(|| PressureCtx::new(&self.params, x, y, z, m, &self.mesh, &self.fields, &self.grid, nrm, self.rk));
+        let mout = crate::neighbours::SharedSlice::new(&mut self.mout);
+        (
+            ux.par_chunks_mut(POS_CHUNK),
+            uy.par_chunks_mut(POS_CHUNK),
+            uz.par_chunks_mut(POS_CHUNK),
+            self.fout.par_chunks_mut(POS_CHUNK),
+        )
             .into_par_iter()
-            .with_min_len(MIN_LEN)
-            .map(|k| force_on(&ctx, parts, k, nrm[k]))
-            .collect_into_vec(&mut self.fout);
+            .enumerate()
+            .for_each(|(ci, (ux, uy, uz, fo))| {
+                for j in 0..ux.len() {
+                    let k = ci * POS_CHUNK + j;
+                    let mut u = [ux[j], uy[j], uz[j]];
+                    let (o, mo, g3) = force_on(&ctx, x[k], y[k], z[k], m[k], h[k], &mut u, nrm[k]);
+                    fo[j] = o;
+                    if let Some(pc) = &pc {
+                        let fs = pc.at(k, u, g3);
+                        for c in 0..3 {
+                            fo[j].f[c] += fs[c];
+                        }
+                    }
+                    (ux[j], uy[j], uz[j]) = (u[0], u[1], u[2]);
+                    if exchange {
+                        // SAFETY: index k belongs to this chunk only
+                        unsafe { mout.write(k, mo) };
+                    }
+                }
+            });
     }
 
-    /// Step 7: lateral pressure force per particle into `fsph`.
+    /// Step 7: the lateral pressure force per particle, added to `fout.f`.
     fn stage_pressure(&mut self) {
-        let p = &self.params;
-        let (parts, mesh, fields, fo, nrm) = (&self.particles, &self.mesh, &self.fields, &self.fout, &self.nrm);
-        let n = parts.len();
-        let g = p.grav_acc;
-        let method = if p.sph_option == 0 {
-            PressureMethod::None
-        } else {
-            p.pressure_method
-        };
-        match method {
-            PressureMethod::Sph => {
-                let pts = pressure::sph::SphPoints {
-                    x: &parts.x,
-                    y: &parts.y,
-                    z: &parts.z,
-                    m: &parts.m,
-                };
-                let kn = pressure::sph::Kernel::new(self.rk, p.min_r_kern);
-                let grid = &self.grid;
-                let (rho, vmm, opt) = (p.rho, p.vel_mag_min, p.sph_option);
-                (0..n)
-                    .into_par_iter()
-                    .with_min_len(MIN_LEN)
-                    .map(|k| {
-                        let g3 = if opt == 1 { g } else { fo[k].g3 };
-                        pressure::sph::force_at(k, &pts, grid, &kn, opt, g3, nrm[k], fo[k].u, rho, vmm)
-                    })
-                    .collect_into_vec(&mut self.fsph);
+        let pp = &self.particles;
+        let pc = PressureCtx::new(
+            &self.params,
+            &pp.x,
+            &pp.y,
+            &pp.z,
+            &pp.m,
+            &self.mesh,
+            &self.fields,
+            &self.grid,
+            &self.nrm,
+            self.rk,
+        );
+        let (ux, uy, uz) = (&pp.ux, &pp.uy, &pp.uz);
+        // the pressure stage runs on its own only with mass exchange, so `mout` holds g3
+        let mout = &self.mout;
+        self.fout.par_iter_mut().enumerate().with_min_len(MIN_LEN).for_each(|(k, fo)| {
+            let fs = pc.at(k, [ux[k], uy[k], uz[k]], mout[k].g3);
+            for c in 0..3 {
+                fo.f[c] += fs[c];
             }
-            PressureMethod::Grid => {
-                (0..n)
-                    .into_par_iter()
-                    .with_min_len(MIN_LEN)
-                    .map(|k| match mesh.stencil(parts.x[k], parts.y[k]) {
-                        Some(s) => pressure::grid::force(parts.m[k], g, &s, mesh.ncols, mesh.csz, &fields.ft),
-                        None => [0.0; 3],
-                    })
-                    .collect_into_vec(&mut self.fsph);
-            }
-            PressureMethod::None => {
-                self.fsph.clear();
-                self.fsph.resize(n, [0.0; 3]);
-            }
-        }
+        });
     }
 
     /// Step 8 (§4.8) in place, in fixed chunks of particles: new velocity and
@@ -605,7 +648,7 @@ impl Simulation {
             dt,
         };
         let dams = &self.dams;
-        let (fo, fs) = (&self.fout, &self.fsph);
+        let fo = &self.fout;
         let n = self.particles.len();
         self.keep.clear();
         self.keep.resize(n, true);
@@ -640,7 +683,7 @@ impl Simulation {
                 let mut s = StepSums::default();
                 for j in 0..x.len() {
                     let k = ci * POS_CHUNK + j;
-                    let Some(mv) = move_particle(&ctx, dams, &fo[k], fs[k], m[k], x[j], y[j], z[j]) else {
+                    let Some(mv) = move_particle(&ctx, dams, &fo[k], [ux[j], uy[j], uz[j]], m[k], x[j], y[j], z[j]) else {
                         keep[j] = false;
                         s.removed = true;
                         s.lost += m[k];
@@ -684,7 +727,7 @@ impl Simulation {
             let area = &self.mesh.area;
             // demand per cell, summed in particle order (deterministic)
             let mut demand: std::collections::BTreeMap<usize, f64> = std::collections::BTreeMap::new();
-            for o in self.fout.iter().filter(|o| o.dm_ent > 0.0) {
+            for o in self.mout.iter().filter(|o| o.dm_ent > 0.0) {
                 *demand.entry(o.cell).or_insert(0.0) += o.dm_ent;
             }
             let mut scale: std::collections::BTreeMap<usize, f64> = std::collections::BTreeMap::new();
@@ -699,13 +742,14 @@ impl Simulation {
                 }
             }
             let pp = &mut self.particles;
-            for (k, o) in self.fout.iter_mut().enumerate() {
-                if o.dm_ent > 0.0 {
-                    let dm = o.dm_ent * scale.get(&o.cell).copied().unwrap_or(1.0);
-                    o.dm_ent = dm;
+            for (k, (o, mo)) in self.fout.iter_mut().zip(self.mout.iter_mut()).enumerate() {
+                if mo.dm_ent > 0.0 {
+                    let dm = mo.dm_ent * scale.get(&mo.cell).copied().unwrap_or(1.0);
+                    mo.dm_ent = dm;
                     let m = pp.m[k];
+                    let mut u = [pp.ux[k], pp.uy[k], pp.uz[k]];
                     for c in 0..3 {
-                        o.u[c] *= m / (m + dm);
+                        u[c] *= m / (m + dm);
                         // gravity acts on the grown mass
                         o.f[c] *= (m + dm) / m;
                     }
@@ -713,24 +757,24 @@ impl Simulation {
                     if ent_shear > 0.0 || ent_def > 0.0 {
                         let area_p = m / (rho * pp.h[k].max(dep_min));
                         let de = area_p * ent_shear + dm * ent_def;
-                        let u2 = o.u[0] * o.u[0] + o.u[1] * o.u[1] + o.u[2] * o.u[2];
+                        let u2 = u[0] * u[0] + u[1] * u[1] + u[2] * u[2];
                         let dis = (1.0 - de / (0.5 * (m + dm) * (u2 + vel_min))).max(0.0);
                         for c in 0..3 {
-                            o.u[c] *= dis;
+                            u[c] *= dis;
                         }
                     }
+                    (pp.ux[k], pp.uy[k], pp.uz[k]) = (u[0], u[1], u[2]);
                     pp.m[k] = m + dm;
-                    pp.m_ent[k] += dm;
                     ent += dm;
                 }
             }
         }
         if self.res_cells.is_some() {
             let pp = &mut self.particles;
-            for (k, o) in self.fout.iter_mut().enumerate() {
-                if o.dm_det < 0.0 {
+            for (k, (o, mo)) in self.fout.iter_mut().zip(&self.mout).enumerate() {
+                if mo.dm_det < 0.0 {
                     let m = pp.m[k];
-                    let dm = o.dm_det.max(-m);
+                    let dm = mo.dm_det.max(-m);
                     let mn = m + dm;
                     // the rest keeps its velocity; forces scale with its mass
                     if mn > 0.0 {
@@ -740,10 +784,9 @@ impl Simulation {
                         o.ff *= mn / m;
                     }
                     pp.m[k] = mn;
-                    pp.m_det[k] -= dm;
                     det += dm;
                     // detrained mass left in the cell (dmDet field, kg; negative = lost by the flow)
-                    self.fields.dm_det[o.cell] += dm;
+                    self.fields.dm_det[mo.cell] += dm;
                 }
             }
         }
@@ -807,8 +850,6 @@ impl Simulation {
                 v[k] = (mk * v[k] + ml * v[l]) / mn;
             }
             pp.m[k] = mn;
-            pp.m_ent[k] += pp.m_ent[l];
-            pp.m_det[k] += pp.m_det[l];
             keep[l] = false;
             changed = true;
         }
@@ -887,7 +928,7 @@ impl Simulation {
             let seed_offset = 1 + self.secondary_events.len() as u64;
             let init = place_particles(&self.mesh, &th, polys.as_deref(), &self.params, self.next_id, seed_offset);
             let np = init.particles.len();
-            self.next_id += np as u64;
+            self.next_id += np as u32;
             let mass = init.particles.total_mass();
             let src = init.particles;
             let pp = &mut self.particles;
@@ -1031,6 +1072,70 @@ struct StepCtx<'a> {
     dt: f64,
 }
 
+/// What the lateral pressure force of one particle reads (step 7).
+struct PressureCtx<'a> {
+    method: PressureMethod,
+    pts: pressure::sph::SphPoints<'a>,
+    kn: pressure::sph::Kernel,
+    grid: &'a NeighbourGrid,
+    mesh: &'a Mesh,
+    fields: &'a Fields,
+    nrm: &'a [[f64; 3]],
+    g: f64,
+    rho: f64,
+    vmm: f64,
+    opt: u8,
+}
+
+impl<'a> PressureCtx<'a> {
+    fn new(
+        p: &Params,
+        x: &'a [f64],
+        y: &'a [f64],
+        z: &'a [f64],
+        m: &'a [f64],
+        mesh: &'a Mesh,
+        fields: &'a Fields,
+        grid: &'a NeighbourGrid,
+        nrm: &'a [[f64; 3]],
+        rk: f64,
+    ) -> Self {
+        PressureCtx {
+            method: if p.sph_option == 0 {
+                PressureMethod::None
+            } else {
+                p.pressure_method
+            },
+            pts: pressure::sph::SphPoints { x, y, z, m },
+            kn: pressure::sph::Kernel::new(rk, p.min_r_kern),
+            grid,
+            mesh,
+            fields,
+            nrm,
+            g: p.grav_acc,
+            rho: p.rho,
+            vmm: p.vel_mag_min,
+            opt: p.sph_option,
+        }
+    }
+
+    /// The lateral pressure force on particle `k` with velocity `u` (after the viscosity) and normal acceleration `g3`.
+    #[inline]
+    fn at(&self, k: usize, u: [f64; 3], g3: f64) -> [f64; 3] {
+        match self.method {
+            PressureMethod::Sph => {
+                let g3 = if self.opt == 1 { self.g } else { g3 };
+                pressure::sph::force_at(k, &self.pts, self.grid, &self.kn, self.opt, g3, self.nrm[k], u, self.rho, self.vmm)
+            }
+            PressureMethod::Grid => match self.mesh.stencil(self.pts.x[k], self.pts.y[k]) {
+                Some(s) => pressure::grid::force(self.pts.m[k], self.g, &s, self.mesh.ncols, self.mesh.csz, &self.fields.ft),
+                None => [0.0; 3],
+            },
+            PressureMethod::None => [0.0; 3],
+        }
+    }
+}
+
 /// Sums of the position update over (a chunk of) the particles.
 #[derive(Clone, Copy, Default)]
 struct StepSums {
@@ -1060,18 +1165,20 @@ struct Moved {
     umag: f64,
 }
 
-/// Steps 1-6 (§4.1-4.6) for particle `k`; `nv` is the unit normal at its position.
+/// Steps 1-6 (§4.1-4.6) for a particle of mass `m` and thickness `h` at
+/// (x, y, z) with velocity `u` (replaced by its value after the artificial
+/// viscosity); `nv` is the unit normal at its position. Returns the forces,
+/// the mass exchange demand and the normal acceleration g3 of the SPH pressure.
 #[inline]
-fn force_on(ctx: &StepCtx, parts: &Particles, k: usize, nv: [f64; 3]) -> ForceOut {
+fn force_on(ctx: &StepCtx, x: f64, y: f64, z: f64, m: f64, h: f64, u: &mut [f64; 3], nv: [f64; 3]) -> (ForceOut, MassOut, f64) {
     let (p, mesh, fields, dt) = (ctx.p, ctx.mesh, ctx.fields, ctx.dt);
     let (g, rho) = (p.grav_acc, p.rho);
-    let Some(s) = mesh.stencil(parts.x[k], parts.y[k]) else {
-        return ForceOut::default();
+    let Some(s) = mesh.stencil(x, y) else {
+        *u = [0.0; 3];
+        return (ForceOut::default(), MassOut::default(), 0.0);
     };
     debug_assert!(nv == mesh.normal(&s), "stale normal cache");
-    let m = parts.m[k];
-    let h = parts.h[k].max(p.dep_min);
-    let mut u = [parts.ux[k], parts.uy[k], parts.uz[k]];
+    let h = h.max(p.dep_min);
     if p.visc_option == 1 {
         // artificial viscosity (§4.1)
         let mut vb = fields.velocity(&s);
@@ -1087,7 +1194,7 @@ fn force_on(ctx: &StepCtx, parts: &Particles, k: usize, nv: [f64; 3]) -> ForceOu
         }
     }
     // curvature (§4.2): normal at the estimated end point
-    let (xe, ye, ze) = (parts.x[k] + dt * u[0], parts.y[k] + dt * u[1], parts.z[k] + dt * u[2]);
+    let (xe, ye, ze) = (x + dt * u[0], y + dt * u[1], z + dt * u[2]);
     let ne = match mesh.project_samos(xe, ye, ze, p.reprojection_iterations) {
         Some((_, _, se)) if mesh.valid_stencil_at(&se) => mesh.normal(&se),
         _ => nv,
@@ -1101,7 +1208,7 @@ fn force_on(ctx: &StepCtx, parts: &Particles, k: usize, nv: [f64; 3]) -> ForceOu
     let gt = g_norm + p.curv_acc_in_tangent as f64 * acc_curv;
     let f = [-gt * na[0] * m, -gt * na[1] * m, (-g - gt * na[2]) * m];
     // friction (§4.4)
-    let um = norm(u);
+    let um = norm(*u);
     let tau = if -a_eff < 0.0 {
         0.0
     } else {
@@ -1122,8 +1229,8 @@ fn force_on(ctx: &StepCtx, parts: &Particles, k: usize, nv: [f64; 3]) -> ForceOu
         area * tau / um.max(p.vel_mag_min)
     };
     // the particle's cell (nearest centre) for entrainment and resistance
-    let ci = nearest_index(parts.x[k] / mesh.csz + 0.5).min(mesh.ncols - 1);
-    let cj = nearest_index(parts.y[k] / mesh.csz + 0.5).min(mesh.nrows - 1);
+    let ci = nearest_index(x / mesh.csz + 0.5).min(mesh.ncols - 1);
+    let cj = nearest_index(y / mesh.csz + 0.5).min(mesh.nrows - 1);
     let cell = cj * mesh.ncols + ci;
     // entrainment demand (§4.5), limited later by what the cell holds
     let mut dm_ent = 0.0;
@@ -1157,30 +1264,21 @@ fn force_on(ctx: &StepCtx, parts: &Particles, k: usize, nv: [f64; 3]) -> ForceOu
             }
         }
     }
-    ForceOut {
-        u,
-        f,
-        ff,
-        g3,
-        dm_ent,
-        cell,
-        dm_det,
-    }
+    (ForceOut { f, ff }, MassOut { dm_ent, cell, dm_det, g3 }, g3)
 }
 
 /// Step 8 (§4.8) for one particle of mass `m` at (x, y, z) with forces `o`
 /// and lateral pressure force `fs`; `None` when it leaves the DEM.
 #[inline]
-fn move_particle(ctx: &StepCtx, dams: &[crate::dam::Dam], o: &ForceOut, fs: [f64; 3], m: f64, x: f64, y: f64, z: f64) -> Option<Moved> {
+fn move_particle(ctx: &StepCtx, dams: &[crate::dam::Dam], o: &ForceOut, u: [f64; 3], m: f64, x: f64, y: f64, z: f64) -> Option<Moved> {
     let (p, mesh, fields, dt) = (ctx.p, ctx.mesh, ctx.fields, ctx.dt);
     if m <= 0.0 {
         return None;
     }
-    let u = o.u;
     let umag0 = norm(u);
     let mut un = [0.0; 3];
     for c in 0..3 {
-        un[c] = u[c] + (o.f[c] + fs[c]) * dt / m;
+        un[c] = u[c] + o.f[c] * dt / m;
     }
     let mut dt_stop = dt;
     if p.explicit_friction == 1 {

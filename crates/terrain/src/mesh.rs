@@ -153,6 +153,14 @@ impl Mesh {
         m
     }
 
+    /// Heap bytes held by the mesh's per-cell arrays.
+    pub fn heap_bytes(&self) -> usize {
+        let f = std::mem::size_of::<f64>();
+        (self.z.capacity() + self.nx.capacity() + self.ny.capacity() + self.nz.capacity() + self.area.capacity()) * f
+            + self.out.capacity()
+            + self.sq_n.capacity() * 3 * f
+    }
+
     pub fn geom(&self) -> GridGeom {
         GridGeom::new(self.ncols, self.nrows, self.xll, self.yll, self.csz)
     }
