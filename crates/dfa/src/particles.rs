@@ -151,6 +151,16 @@ fn gather_region<const F: usize, const U: usize>(
 ) {
     const CH: usize = 4096;
     let n = perm.len();
+    // every source has n elements: with all indices below n the gathers need no bounds checks
+    assert!(
+        perm.iter().fold(0u32, |a, &q| a.max(q)) < n as u32 || n == 0,
+        "permutation index out of range"
+    );
+    assert!(
+        cols.iter().all(|c| c.len() == n) && ucols.iter().all(|c| c.len() == n),
+        "arrays of unequal length"
+    );
+    assert!(v3.as_ref().is_none_or(|(src, _)| src.len() == n), "normal cache of another length");
     let nch = n.div_ceil(CH);
     let par = n >= 2 * CH;
     let mut bufs = bufs;
@@ -177,22 +187,23 @@ fn gather_region<const F: usize, const U: usize>(
         let gather = |c: usize| {
             let r = c * CH..((c + 1) * CH).min(n);
             let idx = &perm[r.clone()];
-            // SAFETY: the chunks `r` are disjoint and inside every destination (all of length n)
+            // SAFETY: the chunks `r` are disjoint and inside every destination (all of length n);
+            // every index q < n, the length of every source (asserted above)
             unsafe {
                 for (s, o) in srcs.iter().zip(&d) {
                     for (v, &q) in o.slice(r.clone()).iter_mut().zip(idx) {
-                        *v = s[q as usize];
+                        *v = *s.get_unchecked(q as usize);
                     }
                 }
                 for (s, o) in usrcs.iter().zip(&du) {
                     for (v, &q) in o.slice(r.clone()).iter_mut().zip(idx) {
-                        *v = s[q as usize];
+                        *v = *s.get_unchecked(q as usize);
                     }
                 }
                 if let (Some(s), Some(o)) = (esrc, &de) {
                     for (comp, oc) in o.iter().enumerate() {
                         for (v, &q) in oc.slice(r.clone()).iter_mut().zip(idx) {
-                            *v = s[q as usize][comp];
+                            *v = s.get_unchecked(q as usize)[comp];
                         }
                     }
                 }

@@ -468,42 +468,46 @@ impl Simulation {
         let (ke, flowing) = (sums.ke, sums.flowing);
 
         lap(&mut times.apply);
-        // 9: splitting (only particles that grew by entrainment exceed the threshold)
-        if self.params.split_option == 0 && self.ent_mass.is_some() && self.split_particles() {
-            self.nrm_valid = false;
-        }
+        // the serial part of the step (sorting, the field update of small runs) with
+        // the other pool threads kept awake, so that the next parallel stage starts at once
+        with_pool_awake(|| {
+            // 9: splitting (only particles that grew by entrainment exceed the threshold)
+            if self.params.split_option == 0 && self.ent_mass.is_some() && self.split_particles() {
+                self.nrm_valid = false;
+            }
 
-        // secondary release: an area is released when the flow reaches it
-        if !self.secondary.is_empty() && self.release_secondary() {
-            self.nrm_valid = false;
-        }
+            // secondary release: an area is released when the flow reaches it
+            if !self.secondary.is_empty() && self.release_secondary() {
+                self.nrm_valid = false;
+            }
 
-        // 10: neighbours and fields
-        self.sort_and_update_fields();
-        if self.params.split_option == 1 && self.split_merge() {
-            self.nrm_valid = false;
+            // 10: neighbours and fields
             self.sort_and_update_fields();
-        }
-        // a forest hit by flow faster than forest_v_max or thicker than forest_th_max is
-        // destroyed for the rest of the run (com1DFA removes it from the resistance raster)
-        if let Some(rc) = self.res_cells.as_mut() {
-            let (vmax, thmax) = (self.params.forest_v_max, self.params.forest_th_max);
-            let f = &self.fields;
-            for &c in &f.touched {
-                if rc[c] && (norm([f.v[0][c], f.v[1][c], f.v[2][c]]) > vmax || f.ft[c] > thmax) {
-                    rc[c] = false;
+            if self.params.split_option == 1 && self.split_merge() {
+                self.nrm_valid = false;
+                self.sort_and_update_fields();
+            }
+            // a forest hit by flow faster than forest_v_max or thicker than forest_th_max is
+            // destroyed for the rest of the run (com1DFA removes it from the resistance raster)
+            if let Some(rc) = self.res_cells.as_mut() {
+                let (vmax, thmax) = (self.params.forest_v_max, self.params.forest_th_max);
+                let f = &self.fields;
+                for &c in &f.touched {
+                    if rc[c] && (norm([f.v[0][c], f.v[1][c], f.v[2][c]]) > vmax || f.ft[c] > thmax) {
+                        rc[c] = false;
+                    }
                 }
             }
-        }
 
-        let mass = self.particles.total_mass();
-        self.mass_log.push(MassRecord {
-            t: self.t,
-            current: mass,
-            entrained: step_ent,
-            detrained: step_det,
+            let mass = self.particles.total_mass();
+            self.mass_log.push(MassRecord {
+                t: self.t,
+                current: mass,
+                entrained: step_ent,
+                detrained: step_det,
+            });
+            self.ke_log.push(ke);
         });
-        self.ke_log.push(ke);
 
         lap(&mut times.fields);
         self.times = times;
@@ -1351,6 +1355,34 @@ fn move_particle(ctx: &StepCtx, dams: &[crate::dam::Dam], o: &ForceOut, u: [f64;
         dl,
         umag,
     })
+}
+
+/// Run `f` on this thread while one other thread of the pool waits for it
+/// busily (running any job `f` hands to the pool, so nested parallel loops
+/// still get help): without that, a worker that finds no work for a while
+/// goes to sleep, and waking it costs the next parallel stage tens of
+/// microseconds. Pure scheduling: the results do not change.
+fn with_pool_awake<R: Send>(f: impl FnOnce() -> R + Send) -> R {
+    use std::sync::atomic::{AtomicBool, Ordering};
+    if rayon::current_num_threads() < 2 || rayon::current_thread_index().is_none() {
+        return f();
+    }
+    let done = AtomicBool::new(false);
+    let (r, ()) = rayon::join(
+        || {
+            let r = f();
+            done.store(true, Ordering::Release);
+            r
+        },
+        || {
+            while !done.load(Ordering::Acquire) {
+                if !matches!(rayon::yield_now(), Some(rayon::Yield::Executed)) {
+                    std::hint::spin_loop();
+                }
+            }
+        },
+    );
+    r
 }
 
 /// `v as usize` for a `v` that the caller's stencil bounds to `[0, ncols)`:

@@ -149,6 +149,26 @@ mod avx2 {
 
     #[inline(always)]
     fn group<const THREE_D: bool>(x: __m256d, y: __m256d, z: __m256d, m: __m256d, pk: [__m256d; 3], kn: [__m256d; 4], acc: &mut VAcc) {
+        // SAFETY: AVX2 is enabled for this build; all lanes are used
+        let all = unsafe { _mm256_castsi256_pd(_mm256_set1_epi64x(-1)) };
+        group_masked::<THREE_D>(x, y, z, m, all, pk, kn, acc)
+    }
+
+    /// [`group`] with only the lanes of `lanes` (all bits set) taking part:
+    /// the others add an exact zero, as the far, massless padding of the
+    /// portable version does.
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn group_masked<const THREE_D: bool>(
+        x: __m256d,
+        y: __m256d,
+        z: __m256d,
+        m: __m256d,
+        lanes: __m256d,
+        pk: [__m256d; 3],
+        kn: [__m256d; 4],
+        acc: &mut VAcc,
+    ) {
         let [rk, rk2, rmin, dfac] = kn;
         // SAFETY: AVX2 is enabled for this build (cfg above); pure register arithmetic
         unsafe {
@@ -160,7 +180,7 @@ mod avx2 {
             let d = _mm256_max_pd(_mm256_sqrt_pd(d2), rmin);
             let hr = _mm256_sub_pd(rk, d);
             let c = _mm256_div_pd(_mm256_mul_pd(_mm256_mul_pd(_mm256_mul_pd(m, dfac), hr), hr), d);
-            let inside = _mm256_cmp_pd::<_CMP_LT_OQ>(d2, rk2);
+            let inside = _mm256_and_pd(_mm256_cmp_pd::<_CMP_LT_OQ>(d2, rk2), lanes);
             let c = _mm256_and_pd(c, inside);
             acc[0] = _mm256_add_pd(acc[0], _mm256_mul_pd(c, dx));
             acc[1] = _mm256_add_pd(acc[1], _mm256_mul_pd(c, dy));
@@ -194,12 +214,16 @@ mod avx2 {
             q = e;
         }
         if n4 < n {
-            let far = pk3[0] + 2.0 * kn.rk;
-            let (mut xq, mut yq, mut zq, mut mq) = ([far; LANES], [pk3[1]; LANES], [pk3[2]; LANES], [0.0; LANES]);
-            for l in 0..n - n4 {
-                (xq[l], yq[l], zq[l], mq[l]) = (xs[n4 + l], ys[n4 + l], zs[n4 + l], ms[n4 + l]);
+            // the last 1-3 candidates by masked loads (masked-off lanes read nothing and are 0)
+            let rem = n - n4;
+            debug_assert!(rem < LANES);
+            let on = |l: usize| if l < rem { -1i64 } else { 0 };
+            // SAFETY: AVX2 is enabled; the mask enables only the lanes n4..n, inside the slices
+            unsafe {
+                let mask = _mm256_set_epi64x(on(3), on(2), on(1), on(0));
+                let ld = |v: &[f64]| _mm256_maskload_pd(v.as_ptr().add(n4), mask);
+                group_masked::<THREE_D>(ld(xs), ld(ys), ld(zs), ld(ms), _mm256_castsi256_pd(mask), pk, knv, acc);
             }
-            group::<THREE_D>(load(&xq), load(&yq), load(&zq), load(&mq), pk, knv, acc);
         }
     }
 
