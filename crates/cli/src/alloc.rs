@@ -10,8 +10,10 @@ pub struct Counting;
 
 static CURRENT: AtomicUsize = AtomicUsize::new(0);
 static PEAK: AtomicUsize = AtomicUsize::new(0);
+static COUNT: AtomicUsize = AtomicUsize::new(0);
 
 fn grow(n: usize) {
+    COUNT.fetch_add(1, Relaxed);
     let now = CURRENT.fetch_add(n, Relaxed) + n;
     PEAK.fetch_max(now, Relaxed);
 }
@@ -57,6 +59,11 @@ pub fn current() -> usize {
 /// Largest heap size since the last [`reset_peak`].
 pub fn peak() -> usize {
     PEAK.load(Relaxed)
+}
+
+/// Number of allocations (and growing reallocations) so far.
+pub fn count() -> usize {
+    COUNT.load(Relaxed)
 }
 
 /// Start a new peak measurement from the current heap size.

@@ -28,6 +28,8 @@ pub struct BenchRow {
     pub raster_bytes: usize,
     /// (peak heap - rasters) / largest particle count [bytes]
     pub bytes_per_particle: f64,
+    /// heap allocations per time step in the loop (the engine aims at none)
+    pub allocs_per_step: f64,
     pub stages: StageTimes,
 }
 
@@ -44,6 +46,7 @@ fn time_sim(case: &str, make: impl FnOnce() -> Scenario + Send, steps: Option<us
         let mut sim = Simulation::new(sc)?;
         let init_peak = crate::alloc::peak().saturating_sub(heap0);
         crate::alloc::reset_peak();
+        let allocs0 = crate::alloc::count();
         let t0 = Instant::now();
         let mut particle_steps = 0usize;
         let mut n = 0;
@@ -58,6 +61,7 @@ fn time_sim(case: &str, make: impl FnOnce() -> Scenario + Send, steps: Option<us
             }
         }
         let wall = t0.elapsed().as_secs_f64();
+        let allocs = crate::alloc::count() - allocs0;
         let peak = crate::alloc::peak().saturating_sub(heap0);
         let raster = sim.raster_bytes();
         Ok(BenchRow {
@@ -72,6 +76,7 @@ fn time_sim(case: &str, make: impl FnOnce() -> Scenario + Send, steps: Option<us
             peak_heap_bytes: peak,
             raster_bytes: raster,
             bytes_per_particle: peak.saturating_sub(raster) as f64 / max_particles.max(1) as f64,
+            allocs_per_step: allocs as f64 / n.max(1) as f64,
             stages: sim.times,
         })
     })
@@ -108,7 +113,7 @@ fn print_row(r: &BenchRow) {
     let s = &r.stages;
     let tot = (s.forces + s.mass_exchange + s.pressure + s.position + s.apply + s.fields).max(1e-12);
     println!(
-        "{:<22} threads {} particles {:>8} steps {:>5} wall {:>8.3} s  {:>6.3} us/particle-step  {:>4.0} B/particle (+{:.1} MB rasters, init peak {:.1} MB)  [forces {:.0}% pressure {:.0}% position {:.0}% apply {:.0}% fields {:.0}% mass {:.0}%]",
+        "{:<22} threads {} particles {:>8} steps {:>5} wall {:>8.3} s  {:>6.3} us/particle-step  {:>4.0} B/particle (+{:.1} MB rasters, init peak {:.1} MB) {:.1} allocs/step  [forces {:.0}% pressure {:.0}% position {:.0}% apply {:.0}% fields {:.0}% mass {:.0}%]",
         r.case,
         r.threads,
         r.particles,
@@ -118,6 +123,7 @@ fn print_row(r: &BenchRow) {
         r.bytes_per_particle,
         r.raster_bytes as f64 / 1e6,
         r.init_peak_heap_bytes as f64 / 1e6,
+        r.allocs_per_step,
         100.0 * s.forces / tot,
         100.0 * s.pressure / tot,
         100.0 * s.position / tot,

@@ -1,5 +1,6 @@
-//! `lawine bench` reports what it measures (issue #5): time per particle-step
-//! and heap per particle from the counting allocator of the binary. No
+//! `lawine bench` reports what it measures (issue #5): time per particle-step,
+//! heap per particle and allocations per step from the counting allocator of
+//! the binary. No
 //! timing is asserted (the machine is shared); the heap figures are
 //! deterministic up to the allocator's bookkeeping, so they are.
 
@@ -10,7 +11,7 @@ fn bench_reports_heap_per_particle_within_budget() {
     let dir = tempfile::tempdir().unwrap();
     let json = dir.path().join("bench.json");
     let out = Command::new(env!("CARGO_BIN_EXE_lawine"))
-        .args(["bench", "--particles", "3000,12000", "--steps", "3", "--threads", "1,2", "--json"])
+        .args(["bench", "--particles", "3000,12000", "--steps", "20", "--threads", "1,2", "--json"])
         .arg(&json)
         .output()
         .unwrap();
@@ -34,6 +35,11 @@ fn bench_reports_heap_per_particle_within_budget() {
         // and a second copy of the store or of the forces would push it past 300 B
         assert!((150.0..300.0).contains(&bpp), "bytes per particle {bpp}: {r}");
         assert!(f(r, "us_per_particle_step") > 0.0);
+        // no allocation in the time loop once its buffers have grown (the logs and the
+        // lists of touched cells still grow while the avalanche spreads: a few per step;
+        // per-band or per-chunk temporaries would be tens to hundreds per step)
+        let allocs = f(r, "allocs_per_step");
+        assert!(allocs < 10.0, "{allocs} allocations per step: {r}");
     }
     // memory per particle does not depend on the number of threads
     for pair in rows.chunks(2) {

@@ -25,6 +25,9 @@ const SCATTER_PAR_MIN: usize = 8192;
 /// Fewest touched cells per task when clearing and finishing.
 const FINISH_MIN_LEN: usize = 2048;
 
+/// A scatter band: its particles and the cells `[a, b)` their stencils reach.
+type Band = (std::ops::Range<usize>, (usize, usize));
+
 /// Current and peak fields on the mesh.
 #[derive(Clone, Debug)]
 pub struct Fields {
@@ -53,14 +56,10 @@ pub struct Fields {
     /// cells that received mass in the last accumulation
     pub touched: Vec<usize>,
     ta: Vec<f64>,
-}
-
-/// One band's share of the scatter: its particles and the cells from `off` on.
-struct BandJob<'a> {
-    parts: std::ops::Range<usize>,
-    off: usize,
-    acc: &'a mut [[f64; 4]],
-    ta: &'a mut [f64],
+    /// the scatter's bands (reused between steps)
+    band_buf: Vec<Band>,
+    /// cells each band touched first (reused between steps)
+    band_touched: Vec<Vec<usize>>,
 }
 
 /// Add particles `range` (bilinear weights) into `acc` / `ta`, which hold the
@@ -107,21 +106,6 @@ fn scatter(
     }
 }
 
-/// Cut `v` into the disjoint, increasing cell ranges `ranges` (missing parts skipped).
-fn split_ranges<'a, T>(mut v: &'a mut [T], ranges: &[(usize, usize)]) -> Vec<&'a mut [T]> {
-    let mut out = Vec::with_capacity(ranges.len());
-    let mut cur = 0;
-    for &(a, b) in ranges {
-        let rest = std::mem::take(&mut v);
-        let (_, tail) = rest.split_at_mut(a - cur);
-        let (mine, tail) = tail.split_at_mut(b - a);
-        out.push(mine);
-        v = tail;
-        cur = b;
-    }
-    out
-}
-
 impl Fields {
     pub fn new(mesh: &Mesh) -> Self {
         let n = mesh.ncols * mesh.nrows;
@@ -141,6 +125,8 @@ impl Fields {
             reached: vec![false; n],
             touched: Vec::new(),
             ta: z(),
+            band_buf: Vec::new(),
+            band_touched: Vec::new(),
         }
     }
 
@@ -201,88 +187,93 @@ impl Fields {
 
     /// [`Fields::update`] for particles sorted by `grid` (its last sort): the
     /// scatter runs in parallel by bands of grid rows, deterministically.
+    /// Allocates nothing once its buffers have grown to the run's size.
     pub fn update_sorted(&mut self, mesh: &Mesh, p: &mut Particles, rho: f64, travel_angle: Option<&[f64]>, grid: &NeighbourGrid) {
         self.clear_touched();
-        let bands = self.bands(mesh, p, grid);
+        let mut bands = std::mem::take(&mut self.band_buf);
+        self.bands(mesh, p, grid, &mut bands);
+        // bands two apart never share a cell: each one starts where the one before it ended or later
         let disjoint = |par: usize| {
-            let b: Vec<_> = bands.iter().skip(par).step_by(2).collect();
-            b.windows(2).all(|w| w[0].1 .1 <= w[1].1 .0)
+            let mut end = 0;
+            bands.iter().skip(par).step_by(2).all(|b| {
+                let ok = b.1 .0 >= end;
+                end = b.1 .1;
+                ok
+            })
         };
         if bands.len() < 3 || !disjoint(0) || !disjoint(1) {
             scatter(mesh, p, 0..p.len(), 0, &mut self.acc, &mut self.ta, travel_angle, &mut self.touched);
         } else {
+            let pr = &*p;
+            let serial = p.len() < SCATTER_PAR_MIN;
+            if self.band_touched.len() < bands.len() {
+                self.band_touched.resize_with(bands.len(), Vec::new);
+            }
+            let acc = SharedSlice::new(&mut self.acc);
+            let ta = SharedSlice::new(&mut self.ta);
+            let with_ta = travel_angle.is_some();
             for par in 0..2 {
-                let mine: Vec<_> = bands.iter().skip(par).step_by(2).cloned().collect();
-                let cells: Vec<(usize, usize)> = mine.iter().map(|b| b.1).collect();
-                let accs = split_ranges(&mut self.acc, &cells);
-                let tas: Vec<&mut [f64]> = if travel_angle.is_some() {
-                    split_ranges(&mut self.ta, &cells)
-                } else {
-                    cells.iter().map(|_| <&mut [f64]>::default()).collect()
+                let job = |(b, t): (&Band, &mut Vec<usize>)| {
+                    let (parts, (off, end)) = (b.0.clone(), b.1);
+                    // SAFETY: the bands of one parity own disjoint cell ranges (checked above),
+                    // and nothing else touches `acc` / `ta` while they scatter
+                    let (a, tv) = unsafe { (acc.slice(off..end), if with_ta { ta.slice(off..end) } else { &mut [][..] }) };
+                    scatter(mesh, pr, parts, off, a, tv, travel_angle, t);
                 };
-                let jobs: Vec<BandJob> = mine
-                    .into_iter()
-                    .zip(accs.into_iter().zip(tas))
-                    .map(|((parts, (off, _)), (acc, ta))| BandJob { parts, off, acc, ta })
-                    .collect();
-                let pr = &*p;
-                if p.len() < SCATTER_PAR_MIN {
+                if serial {
                     // the same bands in the same order, on this thread: the same sums
-                    for j in jobs {
-                        scatter(mesh, pr, j.parts, j.off, j.acc, j.ta, travel_angle, &mut self.touched);
-                    }
-                    continue;
+                    bands.iter().zip(self.band_touched.iter_mut()).skip(par).step_by(2).for_each(job);
+                } else {
+                    bands
+                        .par_iter()
+                        .zip(self.band_touched.par_iter_mut())
+                        .skip(par)
+                        .step_by(2)
+                        .for_each(job);
                 }
-                let touched: Vec<Vec<usize>> = jobs
-                    .into_par_iter()
-                    .map(|j| {
-                        let mut t = Vec::new();
-                        scatter(mesh, pr, j.parts, j.off, j.acc, j.ta, travel_angle, &mut t);
-                        t
-                    })
-                    .collect();
-                for t in touched {
-                    self.touched.extend_from_slice(&t);
+                for t in self.band_touched[..bands.len()].iter_mut().skip(par).step_by(2) {
+                    self.touched.extend_from_slice(t);
+                    t.clear();
                 }
             }
         }
+        self.band_buf = bands;
         self.finish(mesh, p, rho);
     }
 
     /// Bands of `BAND_ROWS` grid rows: their particle ranges and the cell
     /// ranges `[a, b)` (whole mesh rows) their stencils can reach.
-    fn bands(&self, mesh: &Mesh, p: &Particles, grid: &NeighbourGrid) -> Vec<(std::ops::Range<usize>, (usize, usize))> {
+    fn bands(&self, mesh: &Mesh, p: &Particles, grid: &NeighbourGrid, out: &mut Vec<Band>) {
+        out.clear();
         let (ni, nj) = (grid.ni, grid.nj);
         if p.is_empty() || grid.start.len() != ni * nj + 1 || grid.start[ni * nj] as usize != p.len() || mesh.nrows < 2 {
-            return vec![];
+            return;
         }
         let nb = nj.div_ceil(BAND_ROWS);
         let y = &p.y;
         let nc = mesh.ncols;
         // serial: a min/max per band, cheaper than waking another thread
-        (0..nb)
-            .filter_map(|b| {
-                let a = grid.start[b * BAND_ROWS * ni] as usize;
-                let e = grid.start[((b + 1) * BAND_ROWS).min(nj) * ni] as usize;
-                if e <= a {
-                    return None;
+        out.extend((0..nb).filter_map(|b| {
+            let a = grid.start[b * BAND_ROWS * ni] as usize;
+            let e = grid.start[((b + 1) * BAND_ROWS).min(nj) * ni] as usize;
+            if e <= a {
+                return None;
+            }
+            let (lo, hi) = y[a..e]
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &v| (l.min(v), h.max(v)));
+            // stencil rows j0 = floor(y / csz) (monotone in y), clamped to the valid
+            // stencils [0, nrows - 2]; the stencil also writes row j0 + 1
+            let row = |v: f64| {
+                let r = v / mesh.csz;
+                if r >= 0.0 {
+                    (r as usize).min(mesh.nrows - 2)
+                } else {
+                    0
                 }
-                let (lo, hi) = y[a..e]
-                    .iter()
-                    .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &v| (l.min(v), h.max(v)));
-                // stencil rows j0 = floor(y / csz) (monotone in y), clamped to the valid
-                // stencils [0, nrows - 2]; the stencil also writes row j0 + 1
-                let row = |v: f64| {
-                    let r = v / mesh.csz;
-                    if r >= 0.0 {
-                        (r as usize).min(mesh.nrows - 2)
-                    } else {
-                        0
-                    }
-                };
-                Some((a..e, (row(lo) * nc, (row(hi) + 2) * nc)))
-            })
-            .collect()
+            };
+            Some((a..e, (row(lo) * nc, (row(hi) + 2) * nc)))
+        }));
     }
 
     /// Thickness, velocity and peaks in the touched cells (each cell on its

@@ -35,6 +35,16 @@ impl<T: Copy> SharedSlice<T> {
         assert!(i < self.len);
         unsafe { *self.ptr.add(i) = v };
     }
+    /// The elements `r` as a slice of their own.
+    ///
+    /// # Safety
+    /// No other live slice or access overlaps `r`, and the data outlives it.
+    #[allow(clippy::mut_from_ref)]
+    #[inline]
+    pub(crate) unsafe fn slice(&self, r: std::ops::Range<usize>) -> &mut [T] {
+        assert!(r.start <= r.end && r.end <= self.len);
+        unsafe { std::slice::from_raw_parts_mut(self.ptr.add(r.start), r.end - r.start) }
+    }
     /// # Safety
     /// As for [`SharedSlice::write`].
     #[inline]
@@ -68,11 +78,18 @@ pub struct NeighbourGrid {
     /// `start[c]..start[c+1]` are the particles of window cell `c`
     pub start: Vec<u32>,
     keys: Vec<u32>,
+    /// one histogram per chunk (reused between sorts)
+    hist: Vec<Vec<u32>>,
 }
 
 impl NeighbourGrid {
     pub fn new(rk: f64) -> Self {
         NeighbourGrid { rk, ..Default::default() }
+    }
+
+    /// Heap bytes of the per-window-cell arrays (cell starts and the sort's histograms).
+    pub fn cell_bytes(&self) -> usize {
+        (self.start.capacity() + self.hist.iter().map(|h| h.capacity()).sum::<usize>()) * std::mem::size_of::<u32>()
     }
 
     #[inline]
@@ -128,21 +145,24 @@ impl NeighbourGrid {
         self.keys.clear();
         self.keys.resize(n, 0);
         // keys and per-chunk histograms
-        let mut hist: Vec<Vec<u32>> = self
-            .keys
+        let mut hist = std::mem::take(&mut self.hist);
+        hist.resize_with(n.div_ceil(ch), Vec::new);
+        for h in hist.iter_mut() {
+            h.clear();
+            h.resize(nc, 0);
+        }
+        self.keys
             .par_chunks_mut(ch)
             .zip(x.par_chunks(ch).zip(y.par_chunks(ch)))
-            .map(|(keys, (x, y))| {
-                let mut h = vec![0u32; nc];
+            .zip(hist.par_iter_mut())
+            .for_each(|((keys, (x, y)), h)| {
                 for (key, (&xk, &yk)) in keys.iter_mut().zip(x.iter().zip(y)) {
                     let (i, j) = (cell_of(rk, xk), cell_of(rk, yk));
                     let c = ((j - jmin) as usize) * ni + (i - imin) as usize;
                     *key = c as u32;
                     h[c] += 1;
                 }
-                h
-            })
-            .collect();
+            });
         // cell starts, and each chunk's first slot per cell (chunks in order)
         self.start.clear();
         self.start.resize(nc + 1, 0);
@@ -169,6 +189,7 @@ impl NeighbourGrid {
                     *slot += 1;
                 }
             });
+        self.hist = hist;
     }
 
     /// Ranges of particle indices (in sorted order) in the 3x3 block of

@@ -238,6 +238,8 @@ pub struct Simulation {
     keep: Vec<bool>,
     /// travel angle per particle [deg] (only with travel_angle)
     ta: Vec<f64>,
+    /// sums of the position update per chunk (reused between steps)
+    chunk_sums: Vec<StepSums>,
     umax: f64,
 }
 
@@ -331,6 +333,7 @@ impl Simulation {
             nrm_valid: false,
             keep: Vec::new(),
             ta: Vec::new(),
+            chunk_sums: Vec::new(),
             umax: 0.0,
             init,
             params: p,
@@ -368,7 +371,7 @@ impl Simulation {
         let f = std::mem::size_of::<f64>();
         self.mesh.heap_bytes()
             + self.fields.heap_bytes()
-            + self.grid.start.capacity() * std::mem::size_of::<u32>()
+            + self.grid.cell_bytes()
             + self.mu_xi.as_ref().map_or(0, |(a, b)| (a.capacity() + b.capacity()) * f)
             + self.ent_mass.as_ref().map_or(0, |v| v.capacity() * f)
             + self.res_cells.as_ref().map_or(0, |v| v.capacity())
@@ -669,7 +672,8 @@ impl Simulation {
             ..
         } = &mut self.particles;
         let m = &*m;
-        let chunks: Vec<StepSums> = (
+        let mut chunks = std::mem::take(&mut self.chunk_sums);
+        (
             x.par_chunks_mut(POS_CHUNK),
             y.par_chunks_mut(POS_CHUNK),
             z.par_chunks_mut(POS_CHUNK),
@@ -706,7 +710,7 @@ impl Simulation {
                 }
                 s
             })
-            .collect();
+            .collect_into_vec(&mut chunks);
         let mut tot = StepSums::default();
         for c in &chunks {
             tot.ke += c.ke;
@@ -715,6 +719,7 @@ impl Simulation {
             tot.umax = tot.umax.max(c.umax);
             tot.removed |= c.removed;
         }
+        self.chunk_sums = chunks;
         tot
     }
 
@@ -1418,6 +1423,18 @@ fn tangential_keep_magnitude(u: [f64; 3], n: [f64; 3], vel_mag_min: f64) -> [f64
 pub fn sum_fixed_by(n: usize, f: impl Fn(usize) -> f64 + Sync) -> f64 {
     const CH: usize = 4096;
     let nch = n.div_ceil(CH);
+    if nch <= 16 {
+        // the same chunks summed the same way, on this thread (and without allocating)
+        let mut tot = 0.0;
+        for c in 0..nch {
+            let mut s = 0.0;
+            for k in c * CH..((c + 1) * CH).min(n) {
+                s += f(k);
+            }
+            tot += s;
+        }
+        return tot;
+    }
     let parts: Vec<f64> = (0..nch)
         .into_par_iter()
         .map(|c| {
@@ -1428,7 +1445,7 @@ pub fn sum_fixed_by(n: usize, f: impl Fn(usize) -> f64 + Sync) -> f64 {
             s
         })
         .collect();
-    parts.iter().sum()
+    parts.iter().fold(0.0, |a, &b| a + b)
 }
 
 // silence an unused warning for sum_fixed in this module
