@@ -267,6 +267,8 @@ impl Window {
 /// An outline to draw over the map.
 pub struct Outline<'a> {
     pub polygons: &'a [MultiPolygon<f64>],
+    /// open lines (world x, y), e.g. dam crowns
+    pub lines: &'a [Vec<[f64; 2]>],
     pub color: Rgb,
     pub width: f64,
     pub dash: Option<(f64, f64)>,
@@ -442,6 +444,14 @@ pub fn render_map(dem: &Raster<f64>, hs: &[f64], win: Window, spec: &MapSpec, ou
                 }
             }
         }
+        for line in o.lines {
+            let mut ph = 0.0;
+            for seg in line.windows(2) {
+                let a = to_px((seg[0][0] - xll) / csz, (seg[0][1] - yll) / csz);
+                let b = to_px((seg[1][0] - xll) / csz, (seg[1][1] - yll) / csz);
+                img.line(a, b, o.color, o.width, o.dash, clip, &mut ph);
+            }
+        }
     }
     // frame
     for (a, b) in [((0, 0), (mw, 0)), ((mw, 0), (mw, mh)), ((mw, mh), (0, mh)), ((0, mh), (0, 0))] {
@@ -548,7 +558,7 @@ fn legend_items<'a>(spec: &'a MapSpec, outlines: &'a [Outline]) -> Vec<LegendIte
             halo: true,
         });
     }
-    for o in outlines.iter().filter(|o| !o.polygons.is_empty()) {
+    for o in outlines.iter().filter(|o| !o.polygons.is_empty() || !o.lines.is_empty()) {
         v.push(LegendItem {
             label: o.label,
             color: o.color,
@@ -606,6 +616,46 @@ fn bilinear(v: &[f64], nc: usize, nr: usize, u: f64, w: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn line_outlines_are_drawn_and_listed_in_the_legend() {
+        let g = lawine_io::GridGeom::new(40, 30, 1000.0, 2000.0, 5.0);
+        let mut dem = Raster::filled(g.clone(), 0.0);
+        for j in 0..30 {
+            for i in 0..40 {
+                dem.set(i, j, 500.0 - 2.0 * i as f64);
+            }
+        }
+        let hs = hillshade(&dem);
+        let win = Window::around(40, 30, |_| true);
+        let values = vec![f64::NAN; g.len()];
+        let spec = MapSpec {
+            values: &values,
+            gradient: colorous::BLUES,
+            gradient_range: (0.25, 1.0),
+            title: "t",
+            unit: "m",
+            contour: None,
+        };
+        let brown = [90, 60, 30];
+        // a dam crown across the middle of the map (world coordinates)
+        let dam = vec![vec![[1100.0, 2010.0], [1100.0, 2130.0]]];
+        let count = |lines: &[Vec<[f64; 2]>]| {
+            let o = Outline {
+                polygons: &[],
+                lines,
+                color: brown,
+                width: 3.4,
+                dash: None,
+                label: "dam",
+            };
+            let img = render_map(&dem, &hs, win, &spec, &[o]);
+            img.px.iter().filter(|p| **p == brown).count()
+        };
+        let (with, without) = (count(&dam), count(&[]));
+        // the line itself (tens of pixels long, 3 wide) plus its legend entry
+        assert!(with > 100 + without, "{with} dam-coloured pixels with the line, {without} without");
+    }
 
     #[test]
     fn base64_matches_rfc4648_vectors() {

@@ -213,6 +213,14 @@ fn peak_file(o: &SimOutput, res: &str) -> Option<PathBuf> {
         .cloned()
 }
 
+/// The lines of a line shapefile (world x, y); none when it is absent or unreadable
+/// (the run itself has read and checked it).
+fn lines_of(path: Option<&PathBuf>) -> Vec<Vec<[f64; 2]>> {
+    path.and_then(|p| lawine_io::read_lines(p).ok())
+        .map(|(f, _)| f.into_iter().map(|l| l.points.iter().map(|q| [q[0], q[1]]).collect()).collect())
+        .unwrap_or_default()
+}
+
 fn polygons_of(path: Option<&PathBuf>) -> Vec<MultiPolygon<f64>> {
     path.and_then(|p| lawine_io::read_polygons(p).ok())
         .map(|(f, _)| f.into_iter().map(|f| f.polygon).collect())
@@ -250,6 +258,13 @@ pub fn write_report(ctx: &Ctx, outs: &[SimOutput]) -> Result<PathBuf> {
     let ent_polys = polygons_of(ctx.ava.ent.as_ref());
     let res_polys = polygons_of(ctx.ava.res.as_ref());
     let p = &ctx.cfg.params;
+    // secondary release areas and dam crowns, where the run uses them
+    let secrel_polys = if p.sec_rel_area {
+        polygons_of(ctx.ava.secrel.as_ref())
+    } else {
+        vec![]
+    };
+    let dam_lines: Vec<Vec<[f64; 2]>> = if p.dam { lines_of(ctx.ava.dam.as_ref()) } else { vec![] };
     let mut index = String::new();
     let mut sections = String::new();
     for o in outs {
@@ -307,6 +322,7 @@ pub fn write_report(ctx: &Ctx, outs: &[SimOutput]) -> Result<PathBuf> {
         };
         let mut outlines = vec![Outline {
             polygons: &rel_polys,
+            lines: &[],
             color: [0, 0, 0],
             width: 2.6,
             dash: None,
@@ -315,6 +331,7 @@ pub fn write_report(ctx: &Ctx, outs: &[SimOutput]) -> Result<PathBuf> {
         if ty.contains("ent") {
             outlines.push(Outline {
                 polygons: &ent_polys,
+                lines: &[],
                 color: [0, 90, 200],
                 width: 2.2,
                 dash: Some((8.0, 5.0)),
@@ -324,10 +341,31 @@ pub fn write_report(ctx: &Ctx, outs: &[SimOutput]) -> Result<PathBuf> {
         if ty.contains("res") {
             outlines.push(Outline {
                 polygons: &res_polys,
+                lines: &[],
                 color: [0, 120, 40],
                 width: 2.2,
                 dash: Some((3.0, 4.0)),
                 label: "resistance",
+            });
+        }
+        if !secrel_polys.is_empty() {
+            outlines.push(Outline {
+                polygons: &secrel_polys,
+                lines: &[],
+                color: [150, 0, 170],
+                width: 2.2,
+                dash: Some((6.0, 3.0)),
+                label: "secondary release",
+            });
+        }
+        if !dam_lines.is_empty() {
+            outlines.push(Outline {
+                polygons: &[],
+                lines: &dam_lines,
+                color: [90, 60, 30],
+                width: 3.4,
+                dash: None,
+                label: "dam",
             });
         }
         let maps = [
@@ -379,15 +417,21 @@ pub fn write_report(ctx: &Ctx, outs: &[SimOutput]) -> Result<PathBuf> {
             let img = render::render_map(dem, &hs, win, &MapSpec { values: &r.data, ..spec }, &outlines);
             let bytes = img.encode_png();
             lawine_io::write_atomic(&plots.join(format!("{name}_{res}.png")), &bytes)?;
+            let drawn: Vec<&str> = outlines
+                .iter()
+                .filter(|o| !o.polygons.is_empty() || !o.lines.is_empty())
+                .map(|o| o.label)
+                .collect();
             let _ = write!(
                 figures,
-                "<figure><img src=\"data:image/png;base64,{}\" width=\"{}\" height=\"{}\" alt=\"{} of {}\"><figcaption>{}</figcaption></figure>",
+                "<figure><img src=\"data:image/png;base64,{}\" width=\"{}\" height=\"{}\" alt=\"{} of {}\"><figcaption>{} Outlines: {}.</figcaption></figure>",
                 render::base64(&bytes),
                 img.w,
                 img.h,
                 esc(spec.title),
                 esc(name),
-                esc(caption)
+                esc(caption),
+                esc(&drawn.join(", "))
             );
         }
         // time series

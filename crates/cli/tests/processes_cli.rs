@@ -85,6 +85,12 @@ fn msc_runs_beside_the_standard_scenario_with_secondary_release_and_dam() {
             .count();
         assert_eq!(below, 0, "{}: flow passed the dam", o.name);
     }
+    // the report's maps show the secondary release area and the dam crown
+    let html = std::fs::read_to_string(d.join("Outputs/lawine/report.html")).unwrap();
+    assert!(
+        html.contains("Outlines: release, secondary release, dam."),
+        "report captions lack the outlines"
+    );
     // both sets of outputs sit side by side
     let peak = d.join("Outputs/lawine/peakFiles");
     let names: Vec<String> = std::fs::read_dir(&peak)
