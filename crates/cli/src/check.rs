@@ -198,6 +198,7 @@ fn check_release(rel: &Path, dem: &Path, terrain: &Terrain, p: &Params) -> Vec<S
 
 /// Validate `dir` as `lawine run` would, collecting every problem.
 pub fn check_dir(dir: &Path, opts: &RunOpts) -> CheckReport {
+    let opts = &opts.normalised();
     let mut rep = CheckReport::default();
     let (p, sim_types, scenarios) = check_config(dir, opts, &mut rep);
     let inputs = dir.join("Inputs");

@@ -52,3 +52,26 @@ pub struct RunOpts {
     #[arg(long)]
     pub no_report: bool,
 }
+
+impl RunOpts {
+    /// `--set t_steps=...` is the output schedule, not a solver key: it moves to
+    /// `t_steps` (where `--t-steps` wins if both are given). Values as in the
+    /// TOML file: `0:5`, `"0:5"`, `10,20,40` or `[10, 20, 40]`.
+    pub fn normalised(&self) -> RunOpts {
+        let mut o = self.clone();
+        let mut from_set = None;
+        o.set.retain(|kv| match kv.split_once('=') {
+            Some((k, v)) if k.trim() == "t_steps" => {
+                let v = v.trim().trim_matches('"').trim_matches('\'');
+                let v = v.strip_prefix('[').and_then(|v| v.strip_suffix(']')).unwrap_or(v);
+                from_set = Some(v.split(',').map(str::trim).collect::<Vec<_>>().join(","));
+                false
+            }
+            _ => true,
+        });
+        if o.t_steps.is_none() {
+            o.t_steps = from_set;
+        }
+        o
+    }
+}

@@ -17,6 +17,7 @@ pub struct SimOutput {
 }
 
 pub fn load_config(dir: &Path, opts: &RunOpts) -> Result<RunConfig> {
+    let opts = &opts.normalised();
     let mut b = ConfigBuilder::new();
     let toml = opts
         .config
@@ -35,6 +36,7 @@ pub fn load_config(dir: &Path, opts: &RunOpts) -> Result<RunConfig> {
 }
 
 pub fn run_dir(dir: &Path, opts: &RunOpts) -> Result<Vec<SimOutput>> {
+    let opts = &opts.normalised();
     if let Some(n) = opts.threads {
         let _ = rayon::ThreadPoolBuilder::new().num_threads(n.max(1)).build_global();
     }

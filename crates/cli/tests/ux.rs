@@ -405,6 +405,42 @@ fn geotiff_outputs_are_deflate_compressed() {
 }
 
 #[test]
+fn t_steps_can_be_set_like_any_key() {
+    // documented as a configuration key: `--set t_steps=...` must work as in lawine.toml
+    let t = tempfile::tempdir().unwrap();
+    let d = hockey(t.path(), false);
+    let mut o = opts(&["t_end=3", "t_steps=[1, 2]"]);
+    o.no_report = true;
+    let outs = run_dir(&d, &o).unwrap();
+    let ts: Vec<String> = outs[0]
+        .files
+        .iter()
+        .filter(|p| p.to_string_lossy().contains("_FT_t"))
+        .map(|p| p.file_name().unwrap().to_string_lossy().into_owned())
+        .collect();
+    for want in ["_FT_t1.00.", "_FT_t2.00."] {
+        assert!(ts.iter().any(|n| n.contains(want)), "no {want} in {ts:?}");
+    }
+    // the --t-steps flag wins over --set
+    let t2 = tempfile::tempdir().unwrap();
+    let d2 = hockey(t2.path(), false);
+    let mut o = opts(&["t_end=3", "t_steps=1"]);
+    o.no_report = true;
+    o.t_steps = Some("2".into());
+    let outs = run_dir(&d2, &o).unwrap();
+    let ft: Vec<String> = outs[0]
+        .files
+        .iter()
+        .filter(|p| p.to_string_lossy().contains("_FT_t"))
+        .map(|p| p.file_name().unwrap().to_string_lossy().into_owned())
+        .collect();
+    assert!(
+        ft.iter().any(|n| n.contains("_FT_t2.00.")) && !ft.iter().any(|n| n.contains("_FT_t1.00.")),
+        "{ft:?}"
+    );
+}
+
+#[test]
 fn check_lists_every_problem_at_once_and_writes_nothing() {
     let t = tempfile::tempdir().unwrap();
     let d = hockey(t.path(), false);
