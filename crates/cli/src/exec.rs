@@ -165,7 +165,9 @@ fn run_one(ctx: &Ctx, job: &Job, inputs_hash: &str) -> Result<SimOutput> {
     let ty = &job.sim_type;
     let out_dir = &ctx.out_dir;
     let stem = rel.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
-    let sim = Simulation::new(job.scenario.clone()).with_context(|| format!("{}: cannot start the simulation", rel.display()))?;
+    let mut sim = Simulation::new(job.scenario.clone()).with_context(|| format!("{}: cannot start the simulation", rel.display()))?;
+    // several simulations at once share the pool: no thread waits busily for one of them
+    sim.keep_pool_awake = ctx.opts.jobs <= 1;
     let table_text = toml::to_string(&cfg.table).unwrap_or_default();
     let changed = cfg.params != lawine_dfa::Params::default();
     // like com1DFA's simHash: the configuration only (the inputs are in the skip fingerprint),

@@ -212,6 +212,11 @@ pub struct Simulation {
     n_particles_start: usize,
     /// wall time per stage, summed over the steps
     pub times: StageTimes,
+    /// keep a pool thread busily waiting through the serial part of each step
+    /// (faster when this is the only simulation in the pool; switch it off
+    /// when several simulations share the pool, as a waiting thread holds up
+    /// the simulation it was taken from)
+    pub keep_pool_awake: bool,
     /// initial particles per kernel disc
     nppk0: f64,
     secondary: Vec<SecondaryRelease>,
@@ -314,6 +319,7 @@ impl Simulation {
             secondary_events: vec![],
             n_particles_start: 0,
             times: StageTimes::default(),
+            keep_pool_awake: true,
             nppk0: 0.0,
             secondary,
             dams,
@@ -473,7 +479,8 @@ impl Simulation {
         lap(&mut times.apply);
         // the serial part of the step (sorting, the field update of small runs) with
         // the other pool threads kept awake, so that the next parallel stage starts at once
-        with_pool_awake(|| {
+        let awake = self.keep_pool_awake;
+        with_pool_awake(awake, || {
             // 9: splitting (only particles that grew by entrainment exceed the threshold)
             if self.params.split_option == 0 && self.ent_mass.is_some() && self.split_particles() {
                 self.nrm_valid = false;
@@ -1367,9 +1374,9 @@ fn move_particle(ctx: &StepCtx, dams: &[crate::dam::Dam], o: &ForceOut, u: [f64;
 /// still get help): without that, a worker that finds no work for a while
 /// goes to sleep, and waking it costs the next parallel stage tens of
 /// microseconds. Pure scheduling: the results do not change.
-fn with_pool_awake<R: Send>(f: impl FnOnce() -> R + Send) -> R {
+fn with_pool_awake<R: Send>(enabled: bool, f: impl FnOnce() -> R + Send) -> R {
     use std::sync::atomic::{AtomicBool, Ordering};
-    if rayon::current_num_threads() < 2 || rayon::current_thread_index().is_none() {
+    if !enabled || rayon::current_num_threads() < 2 || rayon::current_thread_index().is_none() {
         return f();
     }
     let done = AtomicBool::new(false);
