@@ -30,7 +30,7 @@ check it. Lengths are in metres, thicknesses are measured **slope-normal**.
 | `ENT/` | entrainment areas, polygons (one shapefile); used by sim types `ent` / `entres` | `thickness` of erodible snow (m); default `ent_th_if_missing` = 0.3 m |
 | `RES/` | resistance areas (forest), polygons (one shapefile); used by sim types `res` / `entres` | none (coefficients `c_res_h`, `det_k` in lawine.toml) |
 | `SECREL/` | secondary release areas, polygons: released when the flow reaches them (docs/model.md §2) | `thickness` (m, slope-normal) |
-| `DAM/` | dam crown lines, 3-D polylines (z = crest elevation, m) (docs/model.md §2) | `slope` of the wall (degrees) |
+| `DAM/` | dam crown lines, 3-D polylines (z = crest elevation, m), drawn so that the flow arrives from their left, as in AvaFrame (docs/model.md §2) | `slope` of the wall (degrees) |
 | `LINES/` | avalanche path / profile lines, polylines, for the analysis of results | `name` |
 | `POINTS/` | points, e.g. the split point of the path or observed runout points | `name` |
 | `RASTERS/` | optional rasters on the DEM grid, e.g. `*_mu.asc` and `*_xi.asc` for `frict_model = "spatialVoellmy"` | — |

@@ -36,12 +36,12 @@ fn msc_runs_beside_the_standard_scenario_with_secondary_release_and_dam() {
         None,
     )
     .unwrap();
-    // a high dam at x = 400 (line direction -y: flow arrives from its right)
+    // a high dam at x = 400 (line direction +y: flow arrives from its left, AvaFrame's convention)
     let z = 1000.0 - 32f64.to_radians().tan() * 400.0 + 20.0;
     lawine_io::write_lines(
         &d.join("Inputs/DAM/dam.shp"),
         &[(
-            vec![[400.0, 148.0, z], [400.0, 2.0, z]],
+            vec![[400.0, 2.0, z], [400.0, 148.0, z]],
             vec![("slope".into(), AttrValue::Number(60.0))],
         )],
         None,

@@ -307,6 +307,8 @@ pub struct Params {
     pub dam: bool,
     /// restitution coefficient of dam walls, 0..1 [-] (`restitutionCoefficient`)
     pub restitution_coefficient: f64,
+    /// flow over a dam loses the speed to climb it, up to sqrt(2 g H) (`dissDam`)
+    pub diss_dam: bool,
     /// MSC altitude model: snow cover thickness at the reference altitude (vertical) [m] (lawine)
     pub msc_ref_thickness: f64,
     /// MSC altitude model: reference altitude [m a.s.l.] (lawine)
@@ -405,6 +407,7 @@ impl Default for Params {
             secondary_rel_th: None,
             dam: true,
             restitution_coefficient: 1.0,
+            diss_dam: true,
             msc_ref_thickness: 1.0,
             msc_ref_altitude: 2000.0,
             msc_gradient: 0.05,

@@ -10,7 +10,7 @@ use crate::pressure;
 use crate::stop::StopCriterion;
 use crate::sum_fixed;
 use geo::MultiPolygon;
-use lawine_terrain::{dot, norm, normalize, Mesh};
+use lawine_terrain::{cross, dot, norm, normalize, Mesh};
 use rayon::prelude::*;
 use serde::Serialize;
 
@@ -1332,31 +1332,39 @@ fn move_particle(ctx: &StepCtx, dams: &[crate::dam::Dam], o: &ForceOut, u: [f64;
     // re-project the velocity into the tangent plane, keeping its magnitude
     let umag = norm(un);
     let mut ut = tangential_keep_magnitude(un, nn, p.vel_mag_min);
-    if !dams.is_empty() {
-        let c0 = ((x / mesh.csz + 0.5) as usize).min(mesh.ncols - 1) + ((y / mesh.csz + 0.5) as usize).min(mesh.nrows - 1) * mesh.ncols;
-        for dam in dams.iter().filter(|d| d.near[c0]) {
-            let surface = |xs: f64, ys: f64| match mesh.stencil(xs, ys) {
-                Some(s) => mesh.elevation(&s) + s.scalar(mesh.ncols, &fields.ft),
-                None => f64::INFINITY,
-            };
-            if let Some((b, u2)) = dam.interact([x, y], [xn, yn], ut, surface) {
-                let (bx, by) = if mesh.valid_stencil(b[0], b[1]).is_some() {
-                    (b[0], b[1])
-                } else {
-                    (x, y)
-                };
-                if let Some(s2) = mesh.valid_stencil(bx, by) {
-                    xn = bx;
-                    yn = by;
-                    zp = mesh.elevation(&s2);
-                    nn = mesh.normal(&s2);
-                    ut = tangential_keep_magnitude(u2, nn, p.vel_mag_min);
-                }
-            }
-        }
-    }
+    // travelled distances of the step (before a dam moves the particle, as com1DFA)
     let dl = norm([xn - x, yn - y, zp - z]);
     let ds = ((xn - x).powi(2) + (yn - y).powi(2)).sqrt();
+    if !dams.is_empty() {
+        let c0 = ((x / mesh.csz + 0.5) as usize).min(mesh.ncols - 1) + ((y / mesh.csz + 0.5) as usize).min(mesh.nrows - 1) * mesh.ncols;
+        let ground = |xs: f64, ys: f64| mesh.valid_stencil(xs, ys).map(|s| (mesh.elevation(&s), mesh.normal(&s)));
+        let flow = |xs: f64, ys: f64| mesh.stencil(xs, ys).map(|s| s.scalar(mesh.ncols, &fields.ft)).unwrap_or(0.0);
+        let hit = dams
+            .iter()
+            .filter(|d| d.near[c0])
+            .find_map(|d| d.interact([x, y], [xn, yn, zp], ut, ground, flow));
+        if let Some(hit) = hit {
+            // back onto the terrain; a particle thrown off the DEM is removed
+            let s2 = mesh.valid_stencil(hit.x[0], hit.x[1])?;
+            let mut u2 = hit.u;
+            if p.diss_dam && hit.height > 0.0 {
+                // the speed towards the wall pays for climbing the dam: up to sqrt(2 g H)
+                let f_n = normalize(cross(nn, hit.tangent));
+                let towards = -dot(u2, f_n);
+                let dv = (2.0 * p.grav_acc * hit.height).sqrt().min(towards);
+                if dv > 0.0 {
+                    for k in 0..3 {
+                        u2[k] += dv * f_n[k];
+                    }
+                }
+            }
+            xn = hit.x[0];
+            yn = hit.x[1];
+            zp = mesh.elevation(&s2);
+            nn = mesh.normal(&s2);
+            ut = tangential_keep_magnitude(u2, nn, p.vel_mag_min);
+        }
+    }
     Some(Moved {
         x: xn,
         y: yn,

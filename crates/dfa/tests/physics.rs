@@ -276,16 +276,16 @@ fn a_forest_strip_with_detrainment_shortens_the_runout() {
     assert!(runout(&b) < runout(&a), "forest runout {} vs open slope {}", runout(&b), runout(&a));
 }
 
-fn dam_run(height: f64) -> (SimResult, lawine_terrain::GridGeom) {
+fn dam_run(height: f64, slope_deg: f64) -> (SimResult, lawine_terrain::GridGeom) {
     let dem = topo::inclined(400.0, 150.0, 5.0, 30.0);
     let rel = topo::disc_release(&dem, 80.0, 75.0, 20.0, 1.0);
     let ground = |x: f64| 1000.0 - 30f64.to_radians().tan() * x;
-    // line direction -y: its right side is -x, where the flow comes from
+    // line direction +y: its left side is -x, where the flow comes from (AvaFrame's convention)
     let line = lawine_dfa::dam::DamLine {
         name: "wall".into(),
-        points: vec![[250.0, 145.0, ground(250.0) + height], [250.0, 5.0, ground(250.0) + height]],
-        slope_deg: 90.0,
-        restitution: 0.0,
+        points: vec![[250.0, 5.0, ground(250.0) + height], [250.0, 145.0, ground(250.0) + height]],
+        slope_deg,
+        restitution: 1.0,
     };
     let mut sc = Scenario::null(
         Mesh::new(&dem),
@@ -302,13 +302,15 @@ fn dam_run(height: f64) -> (SimResult, lawine_terrain::GridGeom) {
 
 #[test]
 fn a_high_dam_stops_every_particle_and_a_low_one_is_overflowed() {
-    let (high, g) = dam_run(15.0);
+    // com1DFA's wall: a steep face reflects, one flatter than 45 deg (or filled with snow
+    // below that) lets the flow over
+    let (high, g) = dam_run(15.0, 60.0);
     let downstream = |r: &SimResult| r.particles.x.iter().filter(|&&x| x > 250.0).count();
     assert_eq!(downstream(&high), 0, "no particle may pass a 15 m wall");
     let reached_below = (0..g.len()).any(|c| (c % g.ncols) as f64 * g.csz > 257.5 && high.fields.pft[c] > 0.0);
     assert!(!reached_below, "no flow below the wall");
-    let (low, _) = dam_run(0.3);
-    assert!(downstream(&low) > 0, "a 0.3 m wall is overflowed");
+    let (low, _) = dam_run(0.3, 30.0);
+    assert!(downstream(&low) > 0, "a 0.3 m wall with a 30 deg face is overflowed");
 }
 
 #[test]

@@ -457,6 +457,8 @@ fn ini_key(k: &str) -> IniKey {
         "initialiseParticlesFromFile" | "particleFile" => Ignored("particles are always initialised from the release areas"),
         "dam" => Map("dam", b),
         "restitutionCoefficient" => Map("restitution_coefficient", f),
+        "dissDam" => Map("diss_dam", b),
+        "nIterDam" => Ignored("a particle meets a dam once per time step (com1DFA's default nIterDam = 1)"),
         "secRelArea" => Map("sec_rel_area", b),
         "secondaryRelTh" => Map("secondary_rel_th", f),
         "modelType" | "resType" | "tSteps" => Ignored("lawine writes ppr, pft and pfv peak files"),
