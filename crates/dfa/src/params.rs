@@ -301,7 +301,11 @@ pub struct Params {
     // --- secondary release, dams, mountain snow cover
     /// use secondary release areas of Inputs/SECREL (`secRelArea`)
     pub sec_rel_area: bool,
-    /// secondary release thickness where a feature has none [m] (`secondaryRelTh`); unset = none
+    /// take each secondary area's thickness from its `thickness` attribute (`secondaryRelThFromFile`);
+    /// false: `secondary_rel_th` for every area
+    pub secondary_rel_th_from_file: bool,
+    /// secondary release thickness where a feature has none, or for all with
+    /// `secondary_rel_th_from_file = false` [m] (`secondaryRelTh`); unset = none
     pub secondary_rel_th: Option<f64>,
     /// use the dam of Inputs/DAM (`dam`)
     pub dam: bool,
@@ -404,6 +408,7 @@ impl Default for Params {
             forest_v_max: 40.0,
             forest_th_max: 10.0,
             sec_rel_area: true,
+            secondary_rel_th_from_file: true,
             secondary_rel_th: None,
             dam: true,
             restitution_coefficient: 1.0,

@@ -220,6 +220,8 @@ pub struct Simulation {
     /// initial particles per kernel disc
     nppk0: f64,
     secondary: Vec<SecondaryRelease>,
+    /// cells whose flow triggers each secondary area
+    secondary_trigger: Vec<Vec<usize>>,
     dams: Vec<crate::dam::Dam>,
     next_id: u32,
     grid: NeighbourGrid,
@@ -297,6 +299,21 @@ impl Simulation {
             })
             .filter(|s| !s.cells.is_empty())
             .collect();
+        // the cells whose flow triggers each area: as com1DFA's area raster, the polygon
+        // widened by half a cell diagonal (a cell counts when its centre is within
+        // csz sqrt(2)/2 of the polygon), less the primary release
+        let geom = sc.mesh.geom();
+        let widen = 0.5 * std::f64::consts::SQRT_2 * sc.mesh.csz * (1.0 + 1e-9);
+        let secondary_trigger: Vec<Vec<usize>> = secondary
+            .iter()
+            .map(|s| match &s.polygon {
+                Some(poly) => lawine_terrain::polygon::rasterize(&geom, poly, widen)
+                    .into_iter()
+                    .filter(|&c| sc.release_thickness[c] <= 0.0 && !sc.mesh.out[c])
+                    .collect(),
+                None => s.cells.clone(),
+            })
+            .collect();
         let dams: Vec<crate::dam::Dam> = sc.dams.iter().filter_map(|d| crate::dam::Dam::new(&sc.mesh, d)).collect();
         let next_id = init.particles.len() as u32;
         let rk = p.kernel_radius();
@@ -322,6 +339,7 @@ impl Simulation {
             keep_pool_awake: true,
             nppk0: 0.0,
             secondary,
+            secondary_trigger,
             dams,
             next_id,
             grid: NeighbourGrid::new(rk),
@@ -385,6 +403,11 @@ impl Simulation {
                 .secondary
                 .iter()
                 .map(|s| s.cells.capacity() * std::mem::size_of::<usize>())
+                .sum::<usize>()
+            + self
+                .secondary_trigger
+                .iter()
+                .map(|c| c.capacity() * std::mem::size_of::<usize>())
                 .sum::<usize>()
             + self.dams.iter().map(|d| d.near.capacity()).sum::<usize>()
     }
@@ -929,12 +952,13 @@ impl Simulation {
         let mut released = false;
         let mut k = 0;
         while k < self.secondary.len() {
-            let hit = self.secondary[k].cells.iter().any(|&c| self.fields.ft[c] > 0.0);
+            let hit = self.secondary_trigger[k].iter().any(|&c| self.fields.ft[c] > 0.0);
             if !hit {
                 k += 1;
                 continue;
             }
             let s = self.secondary.remove(k);
+            self.secondary_trigger.remove(k);
             released = true;
             let mut th = vec![0.0; self.mesh.ncols * self.mesh.nrows];
             for &c in &s.cells {

@@ -461,6 +461,7 @@ fn ini_key(k: &str) -> IniKey {
         "nIterDam" => Ignored("a particle meets a dam once per time step (com1DFA's default nIterDam = 1)"),
         "secRelArea" => Map("sec_rel_area", b),
         "secondaryRelTh" => Map("secondary_rel_th", f),
+        "secondaryRelThFromFile" => Map("secondary_rel_th_from_file", b),
         "modelType" | "resType" | "tSteps" => Ignored("lawine writes ppr, pft and pfv peak files"),
         _ => Unknown,
     }

@@ -81,12 +81,21 @@ pub fn secondary_areas(path: &Path, dem_path: &Path, terrain: &Terrain, p: &Para
     let g = &terrain.dem.geom;
     let mut out = vec![];
     for f in feats {
-        let th = f.number("thickness").or_else(|| f.number("d0")).or(p.secondary_rel_th);
+        let th = if p.secondary_rel_th_from_file {
+            f.number("thickness").or_else(|| f.number("d0")).or(p.secondary_rel_th)
+        } else {
+            p.secondary_rel_th
+        };
         let Some(th) = th else {
+            let msg = if p.secondary_rel_th_from_file {
+                "has no `thickness` attribute and no secondary release thickness is configured — add the attribute or set secondary_rel_th"
+            } else {
+                "secondary_rel_th_from_file is false but no secondary_rel_th is set — set it or take the thickness from the file"
+            };
             return Err(InputError::Feature {
                 path: path.into(),
                 feature: f.index,
-                msg: "has no `thickness` attribute and no secondary release thickness is configured — add the attribute or set secondary_rel_th".into(),
+                msg: msg.into(),
             });
         };
         if !th.is_finite() || th <= 0.0 || th > 50.0 {
