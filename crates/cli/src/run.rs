@@ -103,12 +103,20 @@ pub fn run_dir(dir: &Path, opts: &RunOpts) -> Result<Vec<SimOutput>> {
     // validate every scenario first
     let inputs = lawine_io::processes::load_inputs(&ava, &terrain, &types, p)?;
     let rels = ava.releases(&cfg.release_scenarios)?;
-    let mut prepared = vec![];
+    let mut jobs = vec![];
     for rel in &rels {
         let (sc, _area) = build_scenario(&ava.dem, &terrain, rel, p)?;
-        // create particles once to surface errors (e.g. no particle) before writing anything
-        Simulation::new(sc.clone()).with_context(|| format!("{}: cannot start the simulation", rel.display()))?;
-        prepared.push((rel.clone(), sc));
+        for ty in &types {
+            let sc = lawine_io::processes::scenario_for(&sc, &inputs, ty, rel)?;
+            // create particles once, with every input of the simulation type (e.g. the
+            // friction rasters), to surface errors before writing anything
+            Simulation::new(sc.clone()).with_context(|| format!("{}: cannot start the `{ty}` simulation", rel.display()))?;
+            jobs.push(crate::exec::Job {
+                rel: rel.clone(),
+                sim_type: ty.clone(),
+                scenario: sc,
+            });
+        }
     }
     // t_steps: --t-steps, else the configuration files (checked before anything is written)
     let toml_path = opts
@@ -117,17 +125,6 @@ pub fn run_dir(dir: &Path, opts: &RunOpts) -> Result<Vec<SimOutput>> {
         .or_else(|| Some(dir.join("lawine.toml")).filter(|p| p.is_file()));
     let t_steps = crate::export::t_steps_from_config(toml_path.as_deref(), opts.ini.as_deref(), opts.t_steps.as_deref())?;
     let out_dir = ava.output_dir();
-    let mut jobs = vec![];
-    for (rel, sc) in prepared {
-        for ty in &types {
-            let sc = lawine_io::processes::scenario_for(&sc, &inputs, ty, &rel)?;
-            jobs.push(crate::exec::Job {
-                rel: rel.clone(),
-                sim_type: ty.clone(),
-                scenario: sc,
-            });
-        }
-    }
     let ui = crate::progress::Ui::new(opts.quiet);
     let ctx = crate::exec::Ctx {
         ava: &ava,

@@ -227,3 +227,48 @@ fn particle_distribution_types() {
     };
     check("semirandom", &sims[0], &r, RANDOM_TOL);
 }
+
+#[test]
+fn a_thickness_raster_in_rel_is_a_release_scenario() {
+    // com1DFA 2.1 takes a raster in Inputs/REL as the release scenario itself and puts
+    // particles in every cell with a thickness > 0, not clipped to any outline
+    // (raster/relth.asc; com1DFA 2026-12-15: MTot 1961174.15 kg, 1577 particles in 357 cells)
+    let t = tempfile::tempdir().unwrap();
+    let d = t.path().join("raster");
+    copy_dir(&data().join("Inputs"), &d.join("Inputs"));
+    for f in std::fs::read_dir(d.join("Inputs/REL")).unwrap() {
+        std::fs::remove_file(f.unwrap().path()).unwrap();
+    }
+    std::fs::copy(data().join("raster/relth.asc"), d.join("Inputs/REL/relth.asc")).unwrap();
+    let opts = RunOpts {
+        ini: Some(data().join("default.ini")),
+        quiet: true,
+        no_report: true,
+        ..Default::default()
+    };
+    let out = run_dir(&d, &opts).unwrap().remove(0);
+    let pft = out.files.iter().find(|f| f.to_string_lossy().ends_with("_pft.asc")).unwrap();
+    let sim = Sim {
+        scenario: out.summary["release_scenario"].as_str().unwrap().to_string(),
+        pft: lawine_io::read_raster(pft).unwrap().0,
+        summary: out.summary,
+    };
+    assert_eq!(sim.scenario, "relth");
+    // the mass is the raster's, cell by cell: no outline clips it, so no seed noise
+    check(
+        "raster",
+        &sim,
+        &Ref {
+            mass: 1_961_174.15,
+            n_part: 1577.0,
+            pft: "com1dfa_raster_pft.asc",
+        },
+        0.001,
+    );
+    // shapefiles and rasters together in REL: refused, as by com1DFA
+    std::fs::copy(data().join("Inputs/REL/rel.shp"), d.join("Inputs/REL/rel.shp")).unwrap();
+    let Err(e) = run_dir(&d, &opts) else {
+        panic!("a REL folder with a shapefile and a raster was accepted")
+    };
+    assert!(format!("{e:#}").contains("both release shapefiles and release rasters"), "{e:#}");
+}

@@ -1255,7 +1255,10 @@ fn force_on(ctx: &StepCtx, x: f64, y: f64, z: f64, m: f64, h: f64, u: &mut [f64;
         let sigma = -a_eff * rho * h;
         let mx = match ctx.mu_xi {
             Some((mu, xi)) => {
-                let c = s.j0 * mesh.ncols + s.i0;
+                // the particle's nearest cell, as com1DFA's round(x / csz)
+                let ci = nearest_index(x / mesh.csz + 0.5).min(mesh.ncols - 1);
+                let cj = nearest_index(y / mesh.csz + 0.5).min(mesh.nrows - 1);
+                let c = cj * mesh.ncols + ci;
                 (mu[c], xi[c])
             }
             None => (0.0, 1.0),

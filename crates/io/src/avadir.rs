@@ -91,7 +91,18 @@ impl AvaDir {
                 return Err(InputError::TwoDems { dir: inputs, n, list });
             }
         };
-        let rel = files_with_ext(&inputs.join("REL"), &["shp"]);
+        // release scenarios: shapefiles, or (as in com1DFA 2.1) thickness rasters, one scenario each
+        let rel_shp = files_with_ext(&inputs.join("REL"), &["shp"]);
+        let rel_ras = files_with_ext(&inputs.join("REL"), &["asc", "tif", "tiff"]);
+        if !rel_shp.is_empty() && !rel_ras.is_empty() {
+            return Err(InputError::Other {
+                path: inputs.join("REL"),
+                msg: "holds both release shapefiles and release rasters — keep one kind (com1DFA 2.1 refuses the mix too): \
+                      shapefiles with a `thickness` attribute, or thickness rasters on the DEM's grid"
+                    .into(),
+            });
+        }
+        let rel = if rel_shp.is_empty() { rel_ras } else { rel_shp };
         if rel.is_empty() {
             return Err(InputError::NoRelease { dir: inputs.join("REL") });
         }
@@ -375,12 +386,70 @@ pub fn rasterise_features(
 
 /// Build the solver scenario for one release shapefile.
 pub fn build_scenario(dem_path: &Path, terrain: &Terrain, rel: &Path, p: &Params) -> Result<(Scenario, AreaRaster), InputError> {
+    if is_raster_release(rel) {
+        let area = release_raster(dem_path, terrain, rel)?;
+        let sc = Scenario::null(Mesh::new(&terrain.dem), area.values.clone(), p.clone());
+        return Ok((sc, area));
+    }
     let area = rasterise_features(rel, dem_path, terrain, p.threshold_point_in_poly, true, |f| {
         feature_thickness(rel, f, p)
     })?;
     let mut sc = Scenario::null(Mesh::new(&terrain.dem), area.values.clone(), p.clone());
     sc.release_polygons = Some(area.polygons.clone());
     Ok((sc, area))
+}
+
+/// A release scenario given as a thickness raster (`Inputs/REL/*.asc|tif`)?
+pub fn is_raster_release(rel: &Path) -> bool {
+    rel.extension()
+        .map(|e| matches!(e.to_string_lossy().to_ascii_lowercase().as_str(), "asc" | "tif" | "tiff"))
+        .unwrap_or(false)
+}
+
+/// A release thickness raster (slope-normal [m], on the DEM's grid or within
+/// three cells of it): every cell with a thickness > 0 is released, with no
+/// polygon to clip the particles to (as com1DFA 2.1 does for raster releases).
+fn release_raster(dem_path: &Path, terrain: &Terrain, rel: &Path) -> Result<AreaRaster, InputError> {
+    let v = crate::processes::read_aligned_raster(rel, dem_path, terrain)?;
+    let g = &terrain.dem.geom;
+    let mut values = vec![0.0; g.len()];
+    for (c, &h) in v.iter().enumerate() {
+        if !(h.is_finite() && h > 0.0) {
+            continue;
+        }
+        let (i, j) = (c % g.ncols, c / g.ncols);
+        let on_border = i == 0 || j == 0 || i + 1 == g.ncols || j + 1 == g.nrows;
+        if !terrain.dem.data[c].is_finite() || on_border {
+            let (x, y) = g.centre(i, j);
+            return Err(InputError::Other {
+                path: rel.into(),
+                msg: format!(
+                    "release thickness {h} m at x {x:.1}, y {y:.1}, {} — released snow needs valid DEM cells around it: set the raster to 0 there",
+                    if on_border { "on the DEM's border" } else { "where the DEM has no data" }
+                ),
+            });
+        }
+        if h > 50.0 {
+            return Err(InputError::Other {
+                path: rel.into(),
+                msg: format!("release thickness {h} m at cell ({i}, {j}) is not in (0, 50] m — check the raster's unit (metres)"),
+            });
+        }
+        values[c] = h;
+    }
+    if values.iter().all(|&h| h <= 0.0) {
+        return Err(InputError::Other {
+            path: rel.into(),
+            msg: "has no cell with a release thickness > 0 — a release raster holds the slope-normal thickness in metres".into(),
+        });
+    }
+    let name = rel.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+    Ok(AreaRaster {
+        values,
+        polygons: vec![],
+        names: vec![name],
+        prj: None,
+    })
 }
 
 /// Entrainable thickness per cell from an ENT shapefile (`thickness`

@@ -463,6 +463,21 @@ fn ini_key(k: &str) -> IniKey {
         "secondaryRelTh" => Map("secondary_rel_th", f),
         "secondaryRelThFromFile" => Map("secondary_rel_th_from_file", b),
         "modelType" | "resType" | "tSteps" => Ignored("lawine writes ppr, pft and pfv peak files"),
+        "relThPercentVariation"
+        | "relThRangeVariation"
+        | "relThRangeFromCiVariation"
+        | "relThDistVariation"
+        | "secondaryRelThPercentVariation"
+        | "secondaryRelThRangeVariation"
+        | "secondaryRelThRangeFromCiVariation"
+        | "secondaryRelThDistVariation"
+        | "entThPercentVariation"
+        | "entThRangeVariation"
+        | "entThRangeFromCiVariation"
+        | "entThDistVariation" => Ignored(
+            "thickness variations are not supported: lawine runs one simulation with the thickness given; \
+             for a study run it once per thickness, e.g. --set rel_th=1.2 with rel_th_from_file = false",
+        ),
         _ => Unknown,
     }
 }
