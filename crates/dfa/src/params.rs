@@ -270,6 +270,11 @@ pub struct Params {
     pub ent_def_resistance: f64,
     /// entrainable thickness where an ENT feature has none [m] (`entThIfMissingInShp`)
     pub ent_th_if_missing: f64,
+    /// take each entrainment area's thickness from its `thickness` attribute (`entThFromFile`);
+    /// false: `ent_th` for every area
+    pub ent_th_from_file: bool,
+    /// entrainment thickness for every area with `ent_th_from_file = false` [m] (`entTh`); unset = none
+    pub ent_th: Option<f64>,
     /// 0: split particles that grew too heavy; 1: split and merge to keep the particles per kernel disc (`splitOption`)
     pub split_option: u8,
     /// splitOption 1: pieces per split (`nSplit`)
@@ -393,6 +398,8 @@ impl Default for Params {
             ent_shear_resistance: 0.0,
             ent_def_resistance: 0.0,
             ent_th_if_missing: 0.3,
+            ent_th_from_file: true,
+            ent_th: None,
             split_option: 0,
             n_split: 2,
             c_min_nppk: 0.25,
@@ -585,6 +592,9 @@ impl Params {
         nonneg("cfl", self.cfl)?;
         if let Some(t) = self.secondary_rel_th {
             pos("secondary_rel_th", t)?;
+        }
+        if let Some(t) = self.ent_th {
+            nonneg("ent_th", t)?;
         }
         if !(0.0..=1.0).contains(&self.restitution_coefficient) {
             return Err(ParamError {

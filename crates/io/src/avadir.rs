@@ -455,8 +455,17 @@ fn release_raster(dem_path: &Path, terrain: &Terrain, rel: &Path) -> Result<Area
 /// Entrainable thickness per cell from an ENT shapefile (`thickness`
 /// attribute, else `ent_th_if_missing`).
 pub fn entrainment_field(ent: &Path, dem_path: &Path, terrain: &Terrain, p: &Params) -> Result<Vec<f64>, InputError> {
+    if !p.ent_th_from_file && p.ent_th.is_none() {
+        return Err(InputError::Other {
+            path: ent.into(),
+            msg: "ent_th_from_file is false but no ent_th is set — set ent_th (entTh) or take the thickness from the file".into(),
+        });
+    }
     let a = rasterise_features(ent, dem_path, terrain, p.threshold_point_in_poly, false, |f| {
-        let th = f.number("thickness").unwrap_or(p.ent_th_if_missing);
+        let th = match (p.ent_th_from_file, p.ent_th) {
+            (false, Some(t)) => t,
+            _ => f.number("thickness").unwrap_or(p.ent_th_if_missing),
+        };
         if !th.is_finite() || th < 0.0 {
             return Err(InputError::Feature {
                 path: ent.into(),

@@ -439,6 +439,8 @@ fn ini_key(k: &str) -> IniKey {
         "entShearResistance" => Map("ent_shear_resistance", f),
         "entDefResistance" => Map("ent_def_resistance", f),
         "entThIfMissingInShp" => Map("ent_th_if_missing", f),
+        "entThFromFile" => Map("ent_th_from_file", b),
+        "entTh" => Map("ent_th", f),
         "distSplitPart" => Map("dist_split_part", f),
         "splitOption" => Map("split_option", i),
         "nSplit" => Map("n_split", i),

@@ -76,6 +76,32 @@ fn entrainment_and_resistance_files_must_be_polygons_on_the_dem() {
     .unwrap();
     let ent = i.ent.unwrap();
     assert!(ent.iter().any(|&h| (h - 0.4).abs() < 1e-12) && ent.iter().all(|&h| h == 0.0 || (h - 0.4).abs() < 1e-12));
+    // entThFromFile = False: one thickness for every area, whatever the attribute says
+    lawine_io::write_polygons(
+        &d.join("Inputs/ENT/ent.shp"),
+        &[(square(100.0, 20.0, 100.0), vec![("thickness".into(), AttrValue::Number(0.9))])],
+        None,
+    )
+    .unwrap();
+    let fixed = Params {
+        ent_th_from_file: false,
+        ent_th: Some(0.25),
+        ..Params::default()
+    };
+    let ent = load(&d, &["ent"], &fixed).unwrap().ent.unwrap();
+    assert!(ent.iter().any(|&h| h > 0.0) && ent.iter().all(|&h| h == 0.0 || (h - 0.25).abs() < 1e-12));
+    let from_file = load(&d, &["ent"], &Params::default()).unwrap().ent.unwrap();
+    assert!(from_file.iter().all(|&h| h == 0.0 || (h - 0.9).abs() < 1e-12));
+    let e = load(
+        &d,
+        &["ent"],
+        &Params {
+            ent_th_from_file: false,
+            ..Params::default()
+        },
+    )
+    .unwrap_err();
+    assert!(e.contains("ent.shp") && e.contains("ent_th"), "{e}");
     // resistance area outside the DEM
     lawine_io::write_polygons(&d.join("Inputs/RES/res.shp"), &[(square(9000.0, 9000.0, 50.0), vec![])], None).unwrap();
     let e = load(&d, &["res"], &Params::default()).unwrap_err();
