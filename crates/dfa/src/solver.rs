@@ -522,7 +522,8 @@ impl Simulation {
             }
             // a forest hit by flow faster than forest_v_max or thicker than forest_th_max is
             // destroyed for the rest of the run (com1DFA removes it from the resistance raster)
-            if let Some(rc) = self.res_cells.as_mut() {
+            // (only with detrainment: com1DFA updates the forest only then)
+            if let Some(rc) = self.res_cells.as_mut().filter(|_| self.params.detrainment) {
                 let (vmax, thmax) = (self.params.forest_v_max, self.params.forest_th_max);
                 let f = &self.fields;
                 for &c in &f.touched {
@@ -1287,10 +1288,17 @@ fn force_on(ctx: &StepCtx, x: f64, y: f64, z: f64, m: f64, h: f64, u: &mut [f64;
             };
         }
     }
-    // resistance and detrainment (§4.6, default model with thresholds)
+    // resistance and detrainment (§4.6, default model with thresholds); without
+    // detrainment the resistance acts at every speed and thickness, as in com1DFA
     let mut dm_det = 0.0;
     if let Some(rc) = ctx.res_cells {
-        if rc[cell] {
+        if rc[cell] && !p.detrainment {
+            if p.explicit_friction == 1 {
+                ff += rho * area * p.c_res_h * um * um;
+            } else {
+                ff += rho * area * p.c_res_h * um;
+            }
+        } else if rc[cell] {
             let fv = norm([fields.v[0][cell], fields.v[1][cell], fields.v[2][cell]]);
             let ftc = fields.ft[cell];
             let destroyed = fv > p.forest_v_max || ftc > p.forest_th_max;

@@ -276,6 +276,43 @@ fn a_forest_strip_with_detrainment_shortens_the_runout() {
     assert!(runout(&b) < runout(&a), "forest runout {} vs open slope {}", runout(&b), runout(&a));
 }
 
+#[test]
+fn without_detrainment_the_forest_resists_at_every_thickness() {
+    // com1DFA: with detrainment = False the forest's thresholds are not used, the
+    // resistance cResH acts wherever there is forest. forest_th_min = 100 m would keep it
+    // off everywhere if the thresholds still applied.
+    let dem = topo::parabola(1200.0, 200.0, 5.0, 300.0, 800.0, 10.0);
+    let rel = topo::disc_release(&dem, 80.0, 100.0, 20.0, 1.0);
+    let g = dem.geom.clone();
+    let forest: Vec<bool> = (0..g.len())
+        .map(|c| (250.0..400.0).contains(&((c % g.ncols) as f64 * g.csz)))
+        .collect();
+    let runout = |r: &SimResult| {
+        (0..g.ncols)
+            .rev()
+            .find(|&i| (0..g.nrows).any(|j| r.fields.pft[g.idx(i, j)] > 0.0))
+            .unwrap() as f64
+            * g.csz
+    };
+    let p = Params {
+        detrainment: false,
+        c_res_h: 0.3,
+        forest_th_min: 100.0,
+        ..Params::default()
+    };
+    let open = run(&dem, rel.clone(), p.clone());
+    let mut sc = Scenario::null(Mesh::new(&dem), rel, p);
+    sc.resistance = Some(forest);
+    let b = Simulation::new(sc).unwrap().run(|_| {});
+    assert_eq!(b.mass_detrained, 0.0, "no detrainment");
+    assert!(
+        runout(&b) + 20.0 < runout(&open),
+        "forest runout {} vs open slope {}",
+        runout(&b),
+        runout(&open)
+    );
+}
+
 fn dam_run(height: f64, slope_deg: f64) -> (SimResult, lawine_terrain::GridGeom) {
     let dem = topo::inclined(400.0, 150.0, 5.0, 30.0);
     let rel = topo::disc_release(&dem, 80.0, 75.0, 20.0, 1.0);

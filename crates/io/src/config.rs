@@ -35,7 +35,7 @@ pub struct RunConfig {
 }
 
 /// Keys of [`Params`] that are unset by default (all floats).
-const OPTIONAL_KEYS: [&str; 2] = ["rel_th", "secondary_rel_th"];
+const OPTIONAL_KEYS: [&str; 3] = ["rel_th", "secondary_rel_th", "ent_th"];
 
 /// The default configuration as a TOML table.
 pub fn default_table() -> Table {
@@ -504,6 +504,27 @@ mod tests {
         assert_eq!(c.params.frict_model, lawine_dfa::params::FrictionModel::Coulomb);
         assert!(c.warnings.iter().any(|w| w.contains("fooBar")));
         assert!(!c.params.dam);
+    }
+
+    #[test]
+    fn optional_thickness_keys_reach_the_params() {
+        // keys unset by default (Option) must not be dropped when an .ini or --set gives them
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("th_com1DFACfg.ini");
+        std::fs::write(
+            &p,
+            "[GENERAL]\nentThFromFile = False\nentTh = 0.8\nsecondaryRelThFromFile = False\nsecondaryRelTh = 0.6\nrelThFromFile = False\nrelTh = 1.5\n",
+        )
+        .unwrap();
+        let c = ConfigBuilder::new().ini_file(&p).unwrap().build().unwrap();
+        assert!(!c.params.ent_th_from_file && !c.params.secondary_rel_th_from_file);
+        assert_eq!(
+            (c.params.ent_th, c.params.secondary_rel_th, c.params.rel_th),
+            (Some(0.8), Some(0.6), Some(1.5))
+        );
+        assert!(c.warnings.is_empty(), "{:?}", c.warnings);
+        let c = ConfigBuilder::new().set("ent_th=0.4").unwrap().build().unwrap();
+        assert_eq!(c.params.ent_th, Some(0.4));
     }
 
     #[test]
