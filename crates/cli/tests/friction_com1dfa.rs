@@ -4,63 +4,18 @@
 //! and its maxima / stop time as the reference. Each law must give the same
 //! footprint, runout, speeds, pressures and stop time as com1DFA's.
 
-use lawine::run::run_dir;
-use lawine::RunOpts;
-use std::path::{Path, PathBuf};
+mod common;
+use common::*;
+use std::path::Path;
 
-fn data() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/friction_com1dfa")
-}
-
-fn copy_dir(from: &Path, to: &Path) {
-    std::fs::create_dir_all(to).unwrap();
-    for e in std::fs::read_dir(from).unwrap() {
-        let p = e.unwrap().path();
-        let q = to.join(p.file_name().unwrap());
-        if p.is_dir() {
-            copy_dir(&p, &q);
-        } else {
-            std::fs::copy(&p, &q).unwrap();
-        }
-    }
-}
+const CASE: &str = "friction_com1dfa";
 
 /// Peak flow thickness and summary of a lawine run of the case `law` (`law.ini`).
 fn lawine_run(root: &Path, law: &str) -> (lawine_io::Raster<f64>, serde_json::Value) {
-    let d = root.join(law);
-    copy_dir(&data().join("Inputs"), &d.join("Inputs"));
-    let opts = RunOpts {
-        ini: Some(data().join(format!("{law}.ini"))),
-        quiet: true,
-        no_report: true,
-        ..Default::default()
-    };
-    let mut outs = run_dir(&d, &opts).unwrap();
+    let mut outs = run_case(CASE, &root.join(law), &format!("{law}.ini"), &[]);
     assert_eq!(outs.len(), 1, "one release scenario");
     let out = outs.remove(0);
-    let pft = out.files.iter().find(|f| f.to_string_lossy().ends_with("_pft.asc")).unwrap();
-    (lawine_io::read_raster(pft).unwrap().0, out.summary)
-}
-
-/// Cells with pft > 0.1 m and the runout: the largest x [m from the DEM's first column] among them.
-fn footprint(r: &lawine_io::Raster<f64>) -> (Vec<bool>, f64) {
-    let g = &r.geom;
-    let fp: Vec<bool> = r.data.iter().map(|v| v.is_finite() && *v > 0.1).collect();
-    let runout = (0..g.len())
-        .filter(|&c| fp[c])
-        .map(|c| (c % g.ncols) as f64 * g.csz)
-        .fold(f64::NAN, f64::max);
-    (fp, runout)
-}
-
-fn iou(a: &[bool], b: &[bool]) -> f64 {
-    let i = a.iter().zip(b).filter(|(x, y)| **x && **y).count();
-    let u = a.iter().zip(b).filter(|(x, y)| **x || **y).count();
-    i as f64 / u.max(1) as f64
-}
-
-fn max(r: &lawine_io::Raster<f64>) -> f64 {
-    r.data.iter().copied().filter(|v| v.is_finite()).fold(0.0, f64::max)
+    (pft_of(&out), out.summary)
 }
 
 /// com1DFA 2.1's figures of one law: max pfv [m/s], max ppr [kPa], stop time [s].
@@ -75,7 +30,7 @@ struct Reference {
 /// Compare the lawine run of `r.law` with com1DFA's; returns both pft rasters.
 fn compare(r: &Reference) -> (lawine_io::Raster<f64>, lawine_io::Raster<f64>) {
     let t = tempfile::tempdir().unwrap();
-    let (c, _) = lawine_io::read_raster(&data().join(format!("com1dfa_{}_pft.asc", r.law))).unwrap();
+    let c = read(&data(CASE).join(format!("com1dfa_{}_pft.asc", r.law)));
     let (l, s) = lawine_run(t.path(), r.law);
     assert_eq!((l.geom.ncols, l.geom.nrows), (c.geom.ncols, c.geom.nrows));
     assert_eq!(s["friction_model"].as_str(), Some(r.model), "{}: friction model used", r.law);

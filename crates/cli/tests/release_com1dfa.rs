@@ -6,25 +6,16 @@
 //! com1DFA's initial mass and particle count (its log "Initialized particles.
 //! MTot = ... kg, N particles") and its peak flow thickness are the reference.
 
-use lawine::run::run_dir;
+mod common;
+use common::*;
+use lawine::run::{run_dir, SimOutput};
 use lawine::RunOpts;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
-fn data() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/release_com1dfa")
-}
+const CASE: &str = "release_com1dfa";
 
-fn copy_dir(from: &Path, to: &Path) {
-    std::fs::create_dir_all(to).unwrap();
-    for e in std::fs::read_dir(from).unwrap() {
-        let p = e.unwrap().path();
-        let q = to.join(p.file_name().unwrap());
-        if p.is_dir() {
-            copy_dir(&p, &q);
-        } else {
-            std::fs::copy(&p, &q).unwrap();
-        }
-    }
+fn data_file(name: &str) -> std::path::PathBuf {
+    data(CASE).join(name)
 }
 
 struct Sim {
@@ -36,53 +27,25 @@ struct Sim {
 /// lawine runs of the case with `ini`; `both`: keep the second release scenario rel2.shp.
 fn lawine_run(root: &Path, ini: &str, both: bool) -> Vec<Sim> {
     let d = root.join(ini.trim_end_matches(".ini"));
-    copy_dir(&data().join("Inputs"), &d.join("Inputs"));
+    copy_dir(&data(CASE).join("Inputs"), &d.join("Inputs"));
     if !both {
         for ext in ["shp", "shx", "dbf"] {
             std::fs::remove_file(d.join(format!("Inputs/REL/rel2.{ext}"))).unwrap();
         }
     }
-    let opts = RunOpts {
-        ini: Some(data().join(ini)),
-        quiet: true,
-        no_report: true,
-        ..Default::default()
-    };
-    run_dir(&d, &opts)
-        .unwrap()
-        .into_iter()
-        .map(|out| {
-            let pft = out.files.iter().find(|f| f.to_string_lossy().ends_with("_pft.asc")).unwrap();
-            Sim {
-                scenario: out.summary["release_scenario"].as_str().unwrap().to_string(),
-                pft: lawine_io::read_raster(pft).unwrap().0,
-                summary: out.summary,
-            }
-        })
-        .collect()
+    run_in(&d, &data_file(ini), &[]).iter().map(sim_of).collect()
+}
+
+fn sim_of(out: &SimOutput) -> Sim {
+    Sim {
+        scenario: out.summary["release_scenario"].as_str().unwrap().to_string(),
+        pft: pft_of(out),
+        summary: out.summary.clone(),
+    }
 }
 
 fn reference(name: &str) -> lawine_io::Raster<f64> {
-    lawine_io::read_raster(&data().join(name)).unwrap().0
-}
-
-fn iou(a: &lawine_io::Raster<f64>, b: &lawine_io::Raster<f64>) -> f64 {
-    assert_eq!((a.geom.ncols, a.geom.nrows), (b.geom.ncols, b.geom.nrows));
-    let fp = |v: &f64| v.is_finite() && *v > 0.1;
-    let (mut i, mut u) = (0, 0);
-    for (x, y) in a.data.iter().zip(&b.data) {
-        i += (fp(x) && fp(y)) as usize;
-        u += (fp(x) || fp(y)) as usize;
-    }
-    i as f64 / u.max(1) as f64
-}
-
-fn max(r: &lawine_io::Raster<f64>) -> f64 {
-    r.data.iter().copied().filter(|v| v.is_finite()).fold(0.0, f64::max)
-}
-
-fn num(v: &serde_json::Value, k: &str) -> f64 {
-    v[k].as_f64().unwrap_or_else(|| panic!("summary has no number `{k}`: {v}"))
+    read(&data_file(name))
 }
 
 /// One com1DFA 2.1 run (2026-12-15): initial mass [kg], particle count, peak flow thickness file.
@@ -97,7 +60,7 @@ struct Ref {
 fn check(case: &str, sim: &Sim, r: &Ref, mass_tol: f64) {
     let c = reference(r.pft);
     let (m, n) = (num(&sim.summary, "release_mass_kg"), num(&sim.summary, "particles_start"));
-    let (j, mx_l, mx_c) = (iou(&c, &sim.pft), max(&sim.pft), max(&c));
+    let (j, mx_l, mx_c) = (footprint_iou(&c, &sim.pft), max(&sim.pft), max(&c));
     println!(
         "{case} / {}: mass lawine {m:.0} kg, com1DFA {:.0} kg ({:+.2} %); particles {n} / {} ({:+.1} %); IoU {j:.3}; max pft {mx_l:.2} / {mx_c:.2} m",
         sim.scenario,
@@ -235,24 +198,12 @@ fn a_thickness_raster_in_rel_is_a_release_scenario() {
     // (raster/relth.asc; com1DFA 2026-12-15: MTot 1961174.15 kg, 1577 particles in 357 cells)
     let t = tempfile::tempdir().unwrap();
     let d = t.path().join("raster");
-    copy_dir(&data().join("Inputs"), &d.join("Inputs"));
+    copy_dir(&data(CASE).join("Inputs"), &d.join("Inputs"));
     for f in std::fs::read_dir(d.join("Inputs/REL")).unwrap() {
         std::fs::remove_file(f.unwrap().path()).unwrap();
     }
-    std::fs::copy(data().join("raster/relth.asc"), d.join("Inputs/REL/relth.asc")).unwrap();
-    let opts = RunOpts {
-        ini: Some(data().join("default.ini")),
-        quiet: true,
-        no_report: true,
-        ..Default::default()
-    };
-    let out = run_dir(&d, &opts).unwrap().remove(0);
-    let pft = out.files.iter().find(|f| f.to_string_lossy().ends_with("_pft.asc")).unwrap();
-    let sim = Sim {
-        scenario: out.summary["release_scenario"].as_str().unwrap().to_string(),
-        pft: lawine_io::read_raster(pft).unwrap().0,
-        summary: out.summary,
-    };
+    std::fs::copy(data_file("raster/relth.asc"), d.join("Inputs/REL/relth.asc")).unwrap();
+    let sim = sim_of(&run_in(&d, &data_file("default.ini"), &[])[0]);
     assert_eq!(sim.scenario, "relth");
     // the mass is the raster's, cell by cell: no outline clips it, so no seed noise
     check(
@@ -266,7 +217,12 @@ fn a_thickness_raster_in_rel_is_a_release_scenario() {
         0.001,
     );
     // shapefiles and rasters together in REL: refused, as by com1DFA
-    std::fs::copy(data().join("Inputs/REL/rel.shp"), d.join("Inputs/REL/rel.shp")).unwrap();
+    std::fs::copy(data_file("Inputs/REL/rel.shp"), d.join("Inputs/REL/rel.shp")).unwrap();
+    let opts = RunOpts {
+        ini: Some(data_file("default.ini")),
+        quiet: true,
+        ..Default::default()
+    };
     let Err(e) = run_dir(&d, &opts) else {
         panic!("a REL folder with a shapefile and a raster was accepted")
     };

@@ -4,67 +4,18 @@
 //! flow from the primary release must trigger the SECREL area in the same time
 //! step, release the same (slope-normal) mass and reach as far as in com1DFA.
 
-use lawine::run::run_dir;
-use lawine::RunOpts;
-use std::path::{Path, PathBuf};
+mod common;
+use common::*;
+use std::path::Path;
 
-fn data() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/secrel_com1dfa")
-}
-
-fn copy_dir(from: &Path, to: &Path) {
-    std::fs::create_dir_all(to).unwrap();
-    for e in std::fs::read_dir(from).unwrap() {
-        let p = e.unwrap().path();
-        let q = to.join(p.file_name().unwrap());
-        if p.is_dir() {
-            copy_dir(&p, &q);
-        } else {
-            std::fs::copy(&p, &q).unwrap();
-        }
-    }
-}
+const CASE: &str = "secrel_com1dfa";
 
 /// Peak flow thickness and summary of a lawine run of the case with `ini`.
 fn lawine_run(root: &Path, ini: &str) -> (lawine_io::Raster<f64>, serde_json::Value) {
-    let d = root.join(ini.trim_end_matches(".ini"));
-    copy_dir(&data().join("Inputs"), &d.join("Inputs"));
-    let opts = RunOpts {
-        ini: Some(data().join(ini)),
-        quiet: true,
-        no_report: true,
-        ..Default::default()
-    };
-    let mut outs = run_dir(&d, &opts).unwrap();
+    let mut outs = run_case(CASE, &root.join(ini.trim_end_matches(".ini")), ini, &[]);
     assert_eq!(outs.len(), 1, "one release scenario");
     let out = outs.remove(0);
-    let pft = out.files.iter().find(|f| f.to_string_lossy().ends_with("_pft.asc")).unwrap();
-    (lawine_io::read_raster(pft).unwrap().0, out.summary)
-}
-
-/// Cells with pft > 0.1 m and the runout: the largest x [m from the DEM's first column] among them.
-fn footprint(r: &lawine_io::Raster<f64>) -> (Vec<bool>, f64) {
-    let g = &r.geom;
-    let fp: Vec<bool> = r.data.iter().map(|v| v.is_finite() && *v > 0.1).collect();
-    let runout = (0..g.len())
-        .filter(|&c| fp[c])
-        .map(|c| (c % g.ncols) as f64 * g.csz)
-        .fold(f64::NAN, f64::max);
-    (fp, runout)
-}
-
-fn iou(a: &[bool], b: &[bool]) -> f64 {
-    let i = a.iter().zip(b).filter(|(x, y)| **x && **y).count();
-    let u = a.iter().zip(b).filter(|(x, y)| **x || **y).count();
-    i as f64 / u.max(1) as f64
-}
-
-fn num(v: &serde_json::Value, k: &str) -> f64 {
-    v[k].as_f64().unwrap_or_else(|| panic!("summary has no number `{k}`: {v}"))
-}
-
-fn max(r: &lawine_io::Raster<f64>) -> f64 {
-    r.data.iter().copied().filter(|v| v.is_finite()).fold(0.0, f64::max)
+    (pft_of(&out), out.summary)
 }
 
 // com1DFA 2.1 log of the secRelArea = True run (2026-12-15):
@@ -81,8 +32,10 @@ const DT: f64 = 0.1;
 #[test]
 fn a_secondary_release_is_triggered_and_released_as_in_com1dfa() {
     let t = tempfile::tempdir().unwrap();
-    let (c_on, _) = lawine_io::read_raster(&data().join("com1dfa_secrel_pft.asc")).unwrap();
-    let (c_off, _) = lawine_io::read_raster(&data().join("com1dfa_nosecrel_pft.asc")).unwrap();
+    let (c_on, c_off) = (
+        read(&data(CASE).join("com1dfa_secrel_pft.asc")),
+        read(&data(CASE).join("com1dfa_nosecrel_pft.asc")),
+    );
     let (l_on, s_on) = lawine_run(t.path(), "sec_on.ini");
     let (l_off, s_off) = lawine_run(t.path(), "sec_off.ini");
     assert_eq!((l_on.geom.ncols, l_on.geom.nrows), (c_on.geom.ncols, c_on.geom.nrows));
@@ -187,15 +140,9 @@ fn the_trigger_area_and_the_thickness_switch_follow_com1dfa() {
     // released in the same step as before (t = 8.9 s at the end of the step)
     let t = tempfile::tempdir().unwrap();
     let d = t.path().join("inset");
-    copy_dir(&data().join("Inputs"), &d.join("Inputs"));
+    copy_dir(&data(CASE).join("Inputs"), &d.join("Inputs"));
     shrink_secrel(&d, 2.5);
-    let opts = RunOpts {
-        ini: Some(data().join("sec_on.ini")),
-        quiet: true,
-        no_report: true,
-        ..Default::default()
-    };
-    let out = run_dir(&d, &opts).unwrap().remove(0);
+    let out = run_in(&d, &data(CASE).join("sec_on.ini"), &[]).remove(0);
     let ev = out.summary["secondary_releases"].as_array().unwrap().clone();
     assert_eq!(ev.len(), 1);
     let t_sec = num(&ev[0], "t");
@@ -205,16 +152,8 @@ fn the_trigger_area_and_the_thickness_switch_follow_com1dfa() {
     );
     // com1DFA with secondaryRelThFromFile = False and secondaryRelTh = 0.5: every area
     // 0.5 m whatever its attribute says; it released 1 178 556 kg
-    let d2 = t.path().join("fixed_th");
-    copy_dir(&data().join("Inputs"), &d2.join("Inputs"));
-    let opts = RunOpts {
-        ini: Some(data().join("sec_on.ini")),
-        set: vec!["secondary_rel_th_from_file=false".into(), "secondary_rel_th=0.5".into()],
-        quiet: true,
-        no_report: true,
-        ..Default::default()
-    };
-    let out = run_dir(&d2, &opts).unwrap().remove(0);
+    let set = ["secondary_rel_th_from_file=false", "secondary_rel_th=0.5"];
+    let out = run_case(CASE, &t.path().join("fixed_th"), "sec_on.ini", &set).remove(0);
     let ev = out.summary["secondary_releases"].as_array().unwrap().clone();
     let m = num(&ev[0], "mass_kg");
     assert!(

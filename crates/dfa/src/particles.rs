@@ -1,5 +1,6 @@
 //! Struct-of-arrays particle store (model.md §3).
 
+use crate::neighbours::SharedSlice;
 use rayon::prelude::*;
 
 /// All particle state, one `Vec` per quantity; index `k` is one particle.
@@ -173,13 +174,17 @@ fn gather_region<const F: usize, const U: usize>(
         for v in ubufs.iter_mut() {
             v.resize(n, 0);
         }
-        let d: [RawOut<f64>; F] = std::array::from_fn(|i| RawOut::new(&mut bufs[i][..]));
-        let du: [RawOut<u32>; U] = std::array::from_fn(|i| RawOut::new(&mut ubufs[i][..]));
+        let d: [SharedSlice<f64>; F] = std::array::from_fn(|i| SharedSlice::new(&mut bufs[i][..]));
+        let du: [SharedSlice<u32>; U] = std::array::from_fn(|i| SharedSlice::new(&mut ubufs[i][..]));
         let srcs: [&[f64]; F] = std::array::from_fn(|i| &cols[i][..]);
         let usrcs: [&[u32]; U] = std::array::from_fn(|i| &ucols[i][..]);
         let (esrc, de) = match v3.as_mut() {
             Some((src, [b0, b1, b2])) => {
-                let outs = [RawOut::new_vec(b0, n), RawOut::new_vec(b1, n), RawOut::new_vec(b2, n)];
+                let out = |b: &mut Vec<f64>| {
+                    b.resize(n, 0.0);
+                    SharedSlice::new(&mut b[..])
+                };
+                let outs = [out(b0), out(b1), out(b2)];
                 (Some(&src[..]), Some(outs))
             }
             None => (None, None),
@@ -238,39 +243,5 @@ fn gather_region<const F: usize, const U: usize>(
                 .zip(b0.chunks(CH).zip(b1.chunks(CH)).zip(b2.chunks(CH)))
                 .for_each(copy);
         }
-    }
-}
-
-/// A destination slice written in disjoint chunks from several threads.
-struct RawOut<T> {
-    ptr: *mut T,
-    len: usize,
-}
-
-// SAFETY: `slice` hands out disjoint ranges only (its caller's promise)
-unsafe impl<T: Send> Send for RawOut<T> {}
-unsafe impl<T: Send> Sync for RawOut<T> {}
-
-impl<T> RawOut<T> {
-    fn new(v: &mut [T]) -> Self {
-        RawOut {
-            ptr: v.as_mut_ptr(),
-            len: v.len(),
-        }
-    }
-    /// `v` resized to `n` (new elements default).
-    fn new_vec(v: &mut Vec<T>, n: usize) -> Self
-    where
-        T: Default + Clone,
-    {
-        v.resize(n, T::default());
-        Self::new(&mut v[..])
-    }
-    /// # Safety
-    /// No two live slices overlap, and the data outlives them.
-    #[allow(clippy::mut_from_ref)]
-    unsafe fn slice(&self, r: std::ops::Range<usize>) -> &mut [T] {
-        assert!(r.start <= r.end && r.end <= self.len);
-        unsafe { std::slice::from_raw_parts_mut(self.ptr.add(r.start), r.end - r.start) }
     }
 }

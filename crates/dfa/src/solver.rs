@@ -8,7 +8,6 @@ use crate::params::{FrictionModel, Params, PressureMethod, StopCritType};
 use crate::particles::Particles;
 use crate::pressure;
 use crate::stop::StopCriterion;
-use crate::sum_fixed;
 use geo::MultiPolygon;
 use lawine_terrain::{cross, dot, norm, normalize, Mesh};
 use rayon::prelude::*;
@@ -1248,6 +1247,11 @@ fn force_on(ctx: &StepCtx, x: f64, y: f64, z: f64, m: f64, h: f64, u: &mut [f64;
     // gravity, tangential part (§4.3)
     let gt = g_norm + p.curv_acc_in_tangent as f64 * acc_curv;
     let f = [-gt * na[0] * m, -gt * na[1] * m, (-g - gt * na[2]) * m];
+    // the particle's cell (nearest centre, as com1DFA's round(x / csz)) for the friction
+    // rasters, entrainment and resistance
+    let ci = nearest_index(x / mesh.csz + 0.5).min(mesh.ncols - 1);
+    let cj = nearest_index(y / mesh.csz + 0.5).min(mesh.nrows - 1);
+    let cell = cj * mesh.ncols + ci;
     // friction (§4.4)
     let um = norm(*u);
     let tau = if -a_eff < 0.0 {
@@ -1255,13 +1259,7 @@ fn force_on(ctx: &StepCtx, x: f64, y: f64, z: f64, m: f64, h: f64, u: &mut [f64;
     } else {
         let sigma = -a_eff * rho * h;
         let mx = match ctx.mu_xi {
-            Some((mu, xi)) => {
-                // the particle's nearest cell, as com1DFA's round(x / csz)
-                let ci = nearest_index(x / mesh.csz + 0.5).min(mesh.ncols - 1);
-                let cj = nearest_index(y / mesh.csz + 0.5).min(mesh.nrows - 1);
-                let c = cj * mesh.ncols + ci;
-                (mu[c], xi[c])
-            }
+            Some((mu, xi)) => (mu[cell], xi[cell]),
             None => (0.0, 1.0),
         };
         ctx.friction.tau(rho, g, sigma, um, h, mx)
@@ -1272,10 +1270,6 @@ fn force_on(ctx: &StepCtx, x: f64, y: f64, z: f64, m: f64, h: f64, u: &mut [f64;
     } else {
         area * tau / um.max(p.vel_mag_min)
     };
-    // the particle's cell (nearest centre) for entrainment and resistance
-    let ci = nearest_index(x / mesh.csz + 0.5).min(mesh.ncols - 1);
-    let cj = nearest_index(y / mesh.csz + 0.5).min(mesh.nrows - 1);
-    let cell = cj * mesh.ncols + ci;
     // entrainment demand (§4.5), limited later by what the cell holds
     let mut dm_ent = 0.0;
     if let Some(em) = ctx.ent_mass {
@@ -1473,33 +1467,11 @@ fn tangential_keep_magnitude(u: [f64; 3], n: [f64; 3], vel_mag_min: f64) -> [f64
 pub fn sum_fixed_by(n: usize, f: impl Fn(usize) -> f64 + Sync) -> f64 {
     const CH: usize = 4096;
     let nch = n.div_ceil(CH);
+    let chunk = |c: usize| (c * CH..((c + 1) * CH).min(n)).fold(0.0, |s, k| s + f(k));
     if nch <= 16 {
         // the same chunks summed the same way, on this thread (and without allocating)
-        let mut tot = 0.0;
-        for c in 0..nch {
-            let mut s = 0.0;
-            for k in c * CH..((c + 1) * CH).min(n) {
-                s += f(k);
-            }
-            tot += s;
-        }
-        return tot;
+        return (0..nch).fold(0.0, |tot, c| tot + chunk(c));
     }
-    let parts: Vec<f64> = (0..nch)
-        .into_par_iter()
-        .map(|c| {
-            let mut s = 0.0;
-            for k in c * CH..((c + 1) * CH).min(n) {
-                s += f(k);
-            }
-            s
-        })
-        .collect();
+    let parts: Vec<f64> = (0..nch).into_par_iter().map(chunk).collect();
     parts.iter().fold(0.0, |a, &b| a + b)
-}
-
-// silence an unused warning for sum_fixed in this module
-#[allow(dead_code)]
-fn _use() -> f64 {
-    sum_fixed(&[])
 }

@@ -244,6 +244,15 @@ fn entrainment_adds_exactly_what_the_cells_lose_and_never_more_than_they_hold() 
     assert!(sim.particles.m.iter().all(|&mk| mk <= 2.0 * 1.5 * mpp));
 }
 
+/// The largest x [m from the first column] that the flow reached.
+fn runout_x(r: &SimResult, g: &lawine_terrain::GridGeom) -> f64 {
+    (0..g.ncols)
+        .rev()
+        .find(|&i| (0..g.nrows).any(|j| r.fields.pft[g.idx(i, j)] > 0.0))
+        .unwrap() as f64
+        * g.csz
+}
+
 #[test]
 fn a_forest_strip_with_detrainment_shortens_the_runout() {
     let dem = topo::parabola(1200.0, 200.0, 5.0, 300.0, 800.0, 10.0);
@@ -255,13 +264,7 @@ fn a_forest_strip_with_detrainment_shortens_the_runout() {
             (250.0..400.0).contains(&x)
         })
         .collect();
-    let runout = |r: &SimResult| {
-        (0..g.ncols)
-            .rev()
-            .find(|&i| (0..g.nrows).any(|j| r.fields.pft[g.idx(i, j)] > 0.0))
-            .unwrap() as f64
-            * g.csz
-    };
+    let runout = |r: &SimResult| runout_x(r, &g);
     let a = run(&dem, rel.clone(), Params::default());
     let mut sc = Scenario::null(Mesh::new(&dem), rel, Params::default());
     sc.resistance = Some(forest);
@@ -287,13 +290,7 @@ fn without_detrainment_the_forest_resists_at_every_thickness() {
     let forest: Vec<bool> = (0..g.len())
         .map(|c| (250.0..400.0).contains(&((c % g.ncols) as f64 * g.csz)))
         .collect();
-    let runout = |r: &SimResult| {
-        (0..g.ncols)
-            .rev()
-            .find(|&i| (0..g.nrows).any(|j| r.fields.pft[g.idx(i, j)] > 0.0))
-            .unwrap() as f64
-            * g.csz
-    };
+    let runout = |r: &SimResult| runout_x(r, &g);
     let p = Params {
         detrainment: false,
         c_res_h: 0.3,
