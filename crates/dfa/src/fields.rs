@@ -262,10 +262,10 @@ impl Fields {
             let (lo, hi) = y[a..e]
                 .iter()
                 .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &v| (l.min(v), h.max(v)));
-            // stencil rows j0 = floor(y / csz) (monotone in y), clamped to the valid
+            // stencil rows j0 = floor(y * (1 / csz)) (monotone in y), clamped to the valid
             // stencils [0, nrows - 2]; the stencil also writes row j0 + 1
             let row = |v: f64| {
-                let r = v / mesh.csz;
+                let r = v * mesh.inv_csz;
                 if r >= 0.0 {
                     (r as usize).min(mesh.nrows - 2)
                 } else {

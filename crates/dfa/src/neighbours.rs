@@ -54,10 +54,10 @@ impl<T: Copy> SharedSlice<T> {
     }
 }
 
-/// Round half up: `floor(x / rk + 0.5)`, with floor from a cast (no libm call).
+/// Round half up: `floor(x / rk + 0.5)` (as `x * (1 / rk)`), with floor from a cast (no libm call).
 #[inline]
-fn cell_of(rk: f64, x: f64) -> i64 {
-    let v = x / rk + 0.5;
+fn cell_of(inv_rk: f64, x: f64) -> i64 {
+    let v = x * inv_rk + 0.5;
     let t = v as i64;
     if (t as f64) > v {
         t - 1
@@ -70,6 +70,8 @@ fn cell_of(rk: f64, x: f64) -> i64 {
 #[derive(Clone, Debug, Default)]
 pub struct NeighbourGrid {
     pub rk: f64,
+    /// `1 / rk`
+    inv_rk: f64,
     /// window origin (cell indices) and size
     pub i0: i64,
     pub j0: i64,
@@ -84,7 +86,11 @@ pub struct NeighbourGrid {
 
 impl NeighbourGrid {
     pub fn new(rk: f64) -> Self {
-        NeighbourGrid { rk, ..Default::default() }
+        NeighbourGrid {
+            rk,
+            inv_rk: 1.0 / rk,
+            ..Default::default()
+        }
     }
 
     /// Heap bytes of the per-window-cell arrays (cell starts and the sort's histograms).
@@ -94,7 +100,7 @@ impl NeighbourGrid {
 
     #[inline]
     pub fn cell_index(&self, x: f64) -> i64 {
-        cell_of(self.rk, x)
+        cell_of(self.inv_rk, x)
     }
 
     /// Counting-sort particles by cell. Returns the permutation
@@ -121,7 +127,7 @@ impl NeighbourGrid {
             rayon::current_num_threads().clamp(1, n / SORT_MIN_CHUNK)
         };
         let ch = n.div_ceil(nch);
-        let rk = self.rk;
+        let rk = self.inv_rk;
         let lim = |(a, b, c, d): (i64, i64, i64, i64), (e, f, g, h): (i64, i64, i64, i64)| (a.min(e), b.max(f), c.min(g), d.max(h));
         let none = (i64::MAX, i64::MIN, i64::MAX, i64::MIN);
         // the window (cell indices are recomputed for the keys: cheaper than storing them)
@@ -167,12 +173,22 @@ impl NeighbourGrid {
         self.start.clear();
         self.start.resize(nc + 1, 0);
         let mut run = 0u32;
-        for c in 0..nc {
-            self.start[c] = run;
-            for h in hist.iter_mut() {
-                let cnt = h[c];
-                h[c] = run;
+        if let [h] = &mut hist[..] {
+            // one chunk (small runs): a plain exclusive scan, the window's cells dominate
+            for (s, hc) in self.start[..nc].iter_mut().zip(h.iter_mut()) {
+                let cnt = *hc;
+                *hc = run;
+                *s = run;
                 run += cnt;
+            }
+        } else {
+            for c in 0..nc {
+                self.start[c] = run;
+                for h in hist.iter_mut() {
+                    let cnt = h[c];
+                    h[c] = run;
+                    run += cnt;
+                }
             }
         }
         self.start[nc] = run;

@@ -9,7 +9,7 @@ use crate::particles::Particles;
 use crate::pressure;
 use crate::stop::StopCriterion;
 use geo::MultiPolygon;
-use lawine_terrain::{cross, dot, norm, normalize, Mesh};
+use lawine_terrain::{cross, dot, norm, normalize, Mesh, Stencil};
 use rayon::prelude::*;
 use serde::Serialize;
 
@@ -623,21 +623,51 @@ impl Simulation {
             .into_par_iter()
             .enumerate()
             .for_each(|(ci, (ux, uy, uz, fo))| {
-                for j in 0..ux.len() {
-                    let k = ci * POS_CHUNK + j;
-                    let mut u = [ux[j], uy[j], uz[j]];
-                    let (o, mo, g3) = force_on(&ctx, x[k], y[k], z[k], m[k], h[k], &mut u, nrm[k]);
-                    fo[j] = o;
-                    if let Some(pc) = &pc {
-                        let fs = pc.at(k, u, g3);
-                        for c in 0..3 {
-                            fo[j].f[c] += fs[c];
+                // the phases of the forces (`force_pre`), one block of particles at a time
+                let mut end = [(0.0, 0.0, 0.0, 0.0); FORCE_BLOCK];
+                let mut on = [false; FORCE_BLOCK];
+                let mut ne = [[0.0; 3]; FORCE_BLOCK];
+                for b0 in (0..ux.len()).step_by(FORCE_BLOCK) {
+                    let b1 = (b0 + FORCE_BLOCK).min(ux.len());
+                    for j in b0..b1 {
+                        let k = ci * POS_CHUNK + j;
+                        let mut u = [ux[j], uy[j], uz[j]];
+                        let pre = force_pre(&ctx, x[k], y[k], z[k], m[k], h[k], &mut u, nrm[k]);
+                        (ux[j], uy[j], uz[j]) = (u[0], u[1], u[2]);
+                        on[j - b0] = pre.is_some();
+                        end[j - b0] = pre.unwrap_or_default();
+                    }
+                    for j in b0..b1 {
+                        let (_, xe, ye, ze) = end[j - b0];
+                        ne[j - b0] = if on[j - b0] {
+                            end_normal(&ctx, xe, ye, ze, nrm[j + ci * POS_CHUNK])
+                        } else {
+                            [0.0; 3]
+                        };
+                    }
+                    for j in b0..b1 {
+                        let k = ci * POS_CHUNK + j;
+                        let (o, mo, g3) = if on[j - b0] {
+                            force_post(&ctx, x[k], y[k], m[k], end[j - b0].0, [ux[j], uy[j], uz[j]], nrm[k], ne[j - b0])
+                        } else {
+                            (ForceOut::default(), MassOut::default(), 0.0)
+                        };
+                        fo[j] = o;
+                        // g3 for the pressure pass below (`ne` is not needed any more)
+                        ne[j - b0][0] = g3;
+                        if exchange {
+                            // SAFETY: index k belongs to this chunk only
+                            unsafe { mout.write(k, mo) };
                         }
                     }
-                    (ux[j], uy[j], uz[j]) = (u[0], u[1], u[2]);
-                    if exchange {
-                        // SAFETY: index k belongs to this chunk only
-                        unsafe { mout.write(k, mo) };
+                    if let Some(pc) = &pc {
+                        for j in b0..b1 {
+                            let k = ci * POS_CHUNK + j;
+                            let fs = pc.at(k, [ux[j], uy[j], uz[j]], ne[j - b0][0]);
+                            for c in 0..3 {
+                                fo[j].f[c] += fs[c];
+                            }
+                        }
                     }
                 }
             });
@@ -721,7 +751,8 @@ impl Simulation {
                 let mut s = StepSums::default();
                 for j in 0..x.len() {
                     let k = ci * POS_CHUNK + j;
-                    let Some(mv) = move_particle(&ctx, dams, &fo[k], [ux[j], uy[j], uz[j]], m[k], x[j], y[j], z[j]) else {
+                    let mv = move_pre(&ctx, &fo[k], [ux[j], uy[j], uz[j]], m[k], x[j], y[j], z[j]);
+                    let Some(mv) = mv.and_then(|mv| move_post(&ctx, dams, &mv, x[j], y[j], z[j])) else {
                         keep[j] = false;
                         s.removed = true;
                         s.lost += m[k];
@@ -1100,6 +1131,9 @@ const MIN_LEN: usize = 256;
 /// Particles per chunk of the position update (its sums are per chunk).
 const POS_CHUNK: usize = 1024;
 
+/// Particles per block of the phased per-particle stages (see [`force_pre`]).
+const FORCE_BLOCK: usize = 32;
+
 /// What the per-particle stages of one step read.
 struct StepCtx<'a> {
     p: &'a Params,
@@ -1205,17 +1239,24 @@ struct Moved {
     umag: f64,
 }
 
-/// Steps 1-6 (§4.1-4.6) for a particle of mass `m` and thickness `h` at
-/// (x, y, z) with velocity `u` (replaced by its value after the artificial
-/// viscosity); `nv` is the unit normal at its position. Returns the forces,
-/// the mass exchange demand and the normal acceleration g3 of the SPH pressure.
+/// Steps 1-6 (§4.1-4.6) for a particle run in three phases, [`force_pre`],
+/// [`end_normal`] and [`force_post`], which the forces stage runs over blocks
+/// of particles one phase at a time: each phase is one long chain of
+/// dependent divisions, square roots and loads, and shorter loop bodies let
+/// the processor overlap the chains of consecutive particles. The
+/// arithmetic is the same as in one pass.
+///
+/// Phase 1: the artificial viscosity (§4.1) applied to `u`;
+/// returns the thickness used (at least `dep_min`) and the estimated end
+/// point of the step, or `None` (and `u = 0`) off the grid.
+#[allow(clippy::too_many_arguments)]
 #[inline]
-fn force_on(ctx: &StepCtx, x: f64, y: f64, z: f64, m: f64, h: f64, u: &mut [f64; 3], nv: [f64; 3]) -> (ForceOut, MassOut, f64) {
+fn force_pre(ctx: &StepCtx, x: f64, y: f64, z: f64, m: f64, h: f64, u: &mut [f64; 3], nv: [f64; 3]) -> Option<(f64, f64, f64, f64)> {
     let (p, mesh, fields, dt) = (ctx.p, ctx.mesh, ctx.fields, ctx.dt);
-    let (g, rho) = (p.grav_acc, p.rho);
+    let rho = p.rho;
     let Some(s) = mesh.stencil(x, y) else {
         *u = [0.0; 3];
-        return (ForceOut::default(), MassOut::default(), 0.0);
+        return None;
     };
     debug_assert!(nv == mesh.normal(&s), "stale normal cache");
     let h = h.max(p.dep_min);
@@ -1233,12 +1274,29 @@ fn force_on(ctx: &StepCtx, x: f64, y: f64, z: f64, m: f64, h: f64, u: &mut [f64;
             u[c] = (u[c] + cd * vb[c]) / (1.0 + cd);
         }
     }
-    // curvature (§4.2): normal at the estimated end point
-    let (xe, ye, ze) = (x + dt * u[0], y + dt * u[1], z + dt * u[2]);
-    let ne = match mesh.project_samos(xe, ye, ze, p.reprojection_iterations) {
+    // the end point of the step for the curvature (§4.2)
+    Some((h, x + dt * u[0], y + dt * u[1], z + dt * u[2]))
+}
+
+/// Phase 2 of the forces (see [`force_pre`]): the unit normal at the estimated end point
+/// (`nv` where it leaves the grid or the DEM).
+#[inline]
+fn end_normal(ctx: &StepCtx, xe: f64, ye: f64, ze: f64, nv: [f64; 3]) -> [f64; 3] {
+    let mesh = ctx.mesh;
+    match mesh.project_samos(xe, ye, ze, ctx.p.reprojection_iterations) {
         Some((_, _, se)) if mesh.valid_stencil_at(&se) => mesh.normal(&se),
         _ => nv,
-    };
+    }
+}
+
+/// Phase 3 of the forces (see [`force_pre`]): curvature, gravity, friction, entrainment and
+/// resistance from the velocity `u` after the viscosity and the normals at
+/// the position (`nv`) and at the end point (`ne`).
+#[allow(clippy::too_many_arguments)]
+#[inline]
+fn force_post(ctx: &StepCtx, x: f64, y: f64, m: f64, h: f64, u: [f64; 3], nv: [f64; 3], ne: [f64; 3]) -> (ForceOut, MassOut, f64) {
+    let (p, mesh, fields, dt) = (ctx.p, ctx.mesh, ctx.fields, ctx.dt);
+    let (g, rho) = (p.grav_acc, p.rho);
     let na = normalize([nv[0] + ne[0], nv[1] + ne[1], nv[2] + ne[2]]);
     let acc_curv = (u[0] * (ne[0] - nv[0]) + u[1] * (ne[1] - nv[1]) + u[2] * (ne[2] - nv[2])) / dt;
     let g_norm = -g * na[2];
@@ -1247,13 +1305,13 @@ fn force_on(ctx: &StepCtx, x: f64, y: f64, z: f64, m: f64, h: f64, u: &mut [f64;
     // gravity, tangential part (§4.3)
     let gt = g_norm + p.curv_acc_in_tangent as f64 * acc_curv;
     let f = [-gt * na[0] * m, -gt * na[1] * m, (-g - gt * na[2]) * m];
-    // the particle's cell (nearest centre, as com1DFA's round(x / csz)) for the friction
+    // the particle's cell (nearest centre, as com1DFA's round(x / csz), here x * (1 / csz)) for the friction
     // rasters, entrainment and resistance
-    let ci = nearest_index(x / mesh.csz + 0.5).min(mesh.ncols - 1);
-    let cj = nearest_index(y / mesh.csz + 0.5).min(mesh.nrows - 1);
+    let ci = nearest_index(x * mesh.inv_csz + 0.5).min(mesh.ncols - 1);
+    let cj = nearest_index(y * mesh.inv_csz + 0.5).min(mesh.nrows - 1);
     let cell = cj * mesh.ncols + ci;
     // friction (§4.4)
-    let um = norm(*u);
+    let um = norm(u);
     let tau = if -a_eff < 0.0 {
         0.0
     } else {
@@ -1313,10 +1371,13 @@ fn force_on(ctx: &StepCtx, x: f64, y: f64, z: f64, m: f64, h: f64, u: &mut [f64;
 }
 
 /// Step 8 (§4.8) for one particle of mass `m` at (x, y, z) with forces `o`
-/// and lateral pressure force `fs`; `None` when it leaves the DEM.
+/// (the lateral pressure force included), in two parts: [`move_pre`], the
+/// new velocity and the position projected onto the terrain, and
+/// [`move_post`]. `None` when it leaves the DEM. (Run one particle at a time:
+/// blocks of phases as in the forces stage were slower here.)
 #[inline]
-fn move_particle(ctx: &StepCtx, dams: &[crate::dam::Dam], o: &ForceOut, u: [f64; 3], m: f64, x: f64, y: f64, z: f64) -> Option<Moved> {
-    let (p, mesh, fields, dt) = (ctx.p, ctx.mesh, ctx.fields, ctx.dt);
+fn move_pre(ctx: &StepCtx, o: &ForceOut, u: [f64; 3], m: f64, x: f64, y: f64, z: f64) -> Option<Moving> {
+    let (p, mesh, dt) = (ctx.p, ctx.mesh, ctx.dt);
     if m <= 0.0 {
         return None;
     }
@@ -1352,7 +1413,25 @@ fn move_particle(ctx: &StepCtx, dams: &[crate::dam::Dam], o: &ForceOut, u: [f64;
     } else {
         (x + dt_stop * un[0], y + dt_stop * un[1], z + dt_stop * un[2])
     };
-    let (mut xn, mut yn, sn) = mesh.project_samos(xn, yn, zn, p.reprojection_iterations)?;
+    let (xn, yn, sn) = mesh.project_samos(xn, yn, zn, p.reprojection_iterations)?;
+    Some(Moving { xn, yn, sn, un })
+}
+
+/// A particle between the two phases of the position update.
+#[derive(Clone, Copy)]
+struct Moving {
+    xn: f64,
+    yn: f64,
+    sn: Stencil,
+    un: [f64; 3],
+}
+
+/// Phase 2 of the position update ([`move_pre`]): onto the DEM, the new
+/// normal, the velocity in the tangent plane, the distances and the dams.
+#[inline]
+fn move_post(ctx: &StepCtx, dams: &[crate::dam::Dam], mv: &Moving, x: f64, y: f64, z: f64) -> Option<Moved> {
+    let (p, mesh, fields) = (ctx.p, ctx.mesh, ctx.fields);
+    let Moving { mut xn, mut yn, sn, un } = *mv;
     if !mesh.valid_stencil_at(&sn) {
         return None;
     }

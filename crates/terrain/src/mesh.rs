@@ -44,6 +44,9 @@ pub struct Mesh {
     pub ncols: usize,
     pub nrows: usize,
     pub csz: f64,
+    /// `1 / csz`: positions are turned into cell units by a multiplication
+    /// (a division is 3-4 times the latency, on the critical path of every stencil).
+    pub inv_csz: f64,
     /// World coordinates of the lower-left cell centre.
     pub xll: f64,
     pub yll: f64,
@@ -128,6 +131,7 @@ impl Mesh {
             ncols: nc,
             nrows: nr,
             csz,
+            inv_csz: 1.0 / csz,
             xll: g.xll,
             yll: g.yll,
             z,
@@ -169,8 +173,8 @@ impl Mesh {
     /// (the square must lie inside the grid).
     #[inline]
     pub fn stencil(&self, x: f64, y: f64) -> Option<Stencil> {
-        let lx = x / self.csz;
-        let ly = y / self.csz;
+        let lx = x * self.inv_csz;
+        let ly = y * self.inv_csz;
         // floor(l) + 1 < n  <=>  l < n - 1 for l >= 0 (n - 1 is an integer); NaN is rejected
         // (usize -> i64 -> f64 is one conversion instruction; usize -> f64 is several)
         let (lxm, lym) = ((self.ncols as i64 as f64) - 1.0, (self.nrows as i64 as f64) - 1.0);
@@ -267,7 +271,9 @@ pub fn norm(v: [f64; 3]) -> f64 {
 pub fn normalize(v: [f64; 3]) -> [f64; 3] {
     let n = norm(v);
     if n > 0.0 {
-        [v[0] / n, v[1] / n, v[2] / n]
+        // one division (the three products are independent of each other)
+        let r = 1.0 / n;
+        [v[0] * r, v[1] * r, v[2] * r]
     } else {
         [0.0, 0.0, 0.0]
     }

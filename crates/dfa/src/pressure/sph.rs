@@ -58,15 +58,40 @@ impl Kernel {
     }
 }
 
-/// Candidates summed side by side (one AVX2 vector of f64).
-const LANES: usize = 4;
+/// Candidates per group: the kernel factor of a group is computed in one
+/// AVX2 vector of eight f32, its products with the distances are added into
+/// eight f64 partial sums (two vectors of four).
+const LANES: usize = 8;
 /// Partial sums per lane of the three components.
 type Acc = [[f64; LANES]; 3];
 
+/// Kernel constants in single precision (the kernel factor of a pair).
+#[derive(Clone, Copy)]
+struct Kernel32 {
+    rk: f32,
+    rk2: f32,
+    rmin: f32,
+    dfac: f32,
+}
+
+impl Kernel32 {
+    fn of(kn: &Kernel) -> Self {
+        Kernel32 {
+            rk: kn.rk as f32,
+            rk2: kn.rk2 as f32,
+            rmin: kn.rmin as f32,
+            dfac: kn.dfac as f32,
+        }
+    }
+}
+
 /// One group of [`LANES`] candidates: adds `m_l dW/dr / r (x_l - x_k)` to
-/// the lane sums. The particle itself (and any coincident one) has
-/// dx = dy = dz = 0 and adds nothing; a candidate outside r_k adds zero
-/// (branch-free on whole arrays, so the group becomes vector instructions).
+/// the lane sums. The distances `x_l - x_k` are f64; the kernel factor
+/// `c = m_l dW/dr / r` is computed in f32 from the distances rounded to f32
+/// (IEEE sqrt and division: the same bits on every CPU; relative error
+/// ~1e-7, far below the SPH estimate's own) and added as `f64(c) (x_l - x_k)`.
+/// The particle itself (and any coincident one) has zero distances and adds
+/// nothing; a candidate outside r_k adds zero.
 #[cfg_attr(all(target_arch = "x86_64", target_feature = "avx2"), allow(dead_code))]
 #[inline(always)]
 fn group<const THREE_D: bool>(
@@ -75,29 +100,31 @@ fn group<const THREE_D: bool>(
     zq: [f64; LANES],
     mq: [f64; LANES],
     pk: [f64; 3],
-    kn: &Kernel,
+    kn: &Kernel32,
     mut acc: Acc,
 ) -> Acc {
     let mut dx = [0.0; LANES];
     let mut dy = [0.0; LANES];
     let mut dz = [0.0; LANES];
-    let mut c = [0.0; LANES];
+    let mut c = [0.0f32; LANES];
     for l in 0..LANES {
         dx[l] = xq[l] - pk[0];
         dy[l] = yq[l] - pk[1];
         dz[l] = if THREE_D { zq[l] - pk[2] } else { 0.0 };
     }
     for l in 0..LANES {
-        let d2 = dx[l] * dx[l] + dy[l] * dy[l] + dz[l] * dz[l];
+        let (fx, fy, fz) = (dx[l] as f32, dy[l] as f32, dz[l] as f32);
+        let d2 = fx * fx + fy * fy + fz * fz;
         let d = d2.sqrt().max(kn.rmin);
         let hr = kn.rk - d;
-        c[l] = if d2 < kn.rk2 { mq[l] * kn.dfac * hr * hr / d } else { 0.0 };
+        c[l] = if d2 < kn.rk2 { (mq[l] as f32) * kn.dfac * hr * hr / d } else { 0.0 };
     }
     for l in 0..LANES {
-        acc[0][l] += c[l] * dx[l];
-        acc[1][l] += c[l] * dy[l];
+        let cl = c[l] as f64;
+        acc[0][l] += cl * dx[l];
+        acc[1][l] += cl * dy[l];
         if THREE_D {
-            acc[2][l] += c[l] * dz[l];
+            acc[2][l] += cl * dz[l];
         }
     }
     acc
@@ -107,23 +134,23 @@ fn group<const THREE_D: bool>(
 /// last, partial group is padded with massless points beyond r_k.
 #[cfg_attr(all(target_arch = "x86_64", target_feature = "avx2"), allow(dead_code))]
 #[inline(always)]
-fn band<const THREE_D: bool>(pts: &SphPoints, r: std::ops::Range<usize>, pk: [f64; 3], kn: &Kernel, mut acc: Acc) -> Acc {
+fn band<const THREE_D: bool>(pts: &SphPoints, r: std::ops::Range<usize>, pk: [f64; 3], kn: &Kernel32, mut acc: Acc) -> Acc {
     // contiguous slices of the sorted arrays: no bounds checks in the loop
     let (xs, ys, zs, ms) = (&pts.x[r.clone()], &pts.y[r.clone()], &pts.z[r.clone()], &pts.m[r]);
     let n = xs.len();
-    let n4 = n - n % LANES;
-    let arr = |v: &[f64]| -> [f64; LANES] { [v[0], v[1], v[2], v[3]] };
+    let n8 = n - n % LANES;
+    let arr = |v: &[f64]| -> [f64; LANES] { v.try_into().expect("a group has LANES candidates") };
     let mut q = 0;
-    while q < n4 {
+    while q < n8 {
         let e = q + LANES;
         acc = group::<THREE_D>(arr(&xs[q..e]), arr(&ys[q..e]), arr(&zs[q..e]), arr(&ms[q..e]), pk, kn, acc);
         q = e;
     }
-    if n4 < n {
-        let far = pk[0] + 2.0 * kn.rk;
+    if n8 < n {
+        let far = pk[0] + 2.0 * (kn.rk as f64);
         let (mut xq, mut yq, mut zq, mut mq) = ([far; LANES], [pk[1]; LANES], [pk[2]; LANES], [0.0; LANES]);
-        for l in 0..n - n4 {
-            (xq[l], yq[l], zq[l], mq[l]) = (xs[n4 + l], ys[n4 + l], zs[n4 + l], ms[n4 + l]);
+        for l in 0..n - n8 {
+            (xq[l], yq[l], zq[l], mq[l]) = (xs[n8 + l], ys[n8 + l], zs[n8 + l], ms[n8 + l]);
         }
         acc = group::<THREE_D>(xq, yq, zq, mq, pk, kn, acc);
     }
@@ -131,114 +158,148 @@ fn band<const THREE_D: bool>(pts: &SphPoints, r: std::ops::Range<usize>, pk: [f6
 }
 
 /// AVX2 version of [`group`] and [`band`]: the same operations lane by lane
-/// (IEEE add, mul, div, sqrt, max; no FMA), so it gives the same bits as
-/// the portable code.
+/// (IEEE add, mul, div, sqrt, max, conversions; no FMA), so it gives the
+/// same bits as the portable code.
 #[cfg(all(target_arch = "x86_64", target_feature = "avx2"))]
 mod avx2 {
-    use super::{Kernel, SphPoints, LANES};
+    use super::{Kernel32, SphPoints, LANES};
     use std::arch::x86_64::*;
 
-    pub type VAcc = [__m256d; 3];
+    /// Partial sums: lanes 0-3 and 4-7 of the three components.
+    pub type VAcc = [[__m256d; 3]; 2];
 
+    /// Four f64 from `v[o..o + 4]`, the lanes of `mask` only (the others 0).
+    ///
+    /// # Safety
+    /// `o + 4 <= v.len()`, or with a mask, every enabled lane lies inside `v`.
     #[inline(always)]
-    fn load(v: &[f64]) -> __m256d {
-        let v: &[f64; LANES] = v.try_into().expect("a group has LANES candidates");
-        // SAFETY: `v` holds LANES = 4 f64 (checked above); unaligned load
-        unsafe { _mm256_loadu_pd(v.as_ptr()) }
+    unsafe fn load4(v: &[f64], o: usize, mask: Option<__m256i>) -> __m256d {
+        debug_assert!(mask.is_some() || o + 4 <= v.len());
+        // SAFETY: by the caller's contract; unaligned (masked) loads
+        unsafe {
+            match mask {
+                None => _mm256_loadu_pd(v.as_ptr().add(o)),
+                Some(m) => _mm256_maskload_pd(v.as_ptr().add(o), m),
+            }
+        }
     }
 
-    #[inline(always)]
-    fn group<const THREE_D: bool>(x: __m256d, y: __m256d, z: __m256d, m: __m256d, pk: [__m256d; 3], kn: [__m256d; 4], acc: &mut VAcc) {
-        // SAFETY: AVX2 is enabled for this build; all lanes are used
-        let all = unsafe { _mm256_castsi256_pd(_mm256_set1_epi64x(-1)) };
-        group_masked::<THREE_D>(x, y, z, m, all, pk, kn, acc)
-    }
-
-    /// [`group`] with only the lanes of `lanes` (all bits set) taking part:
-    /// the others add an exact zero, as the far, massless padding of the
-    /// portable version does.
+    /// One group of eight candidates from offset `o`; with `mask` (lanes 0-3,
+    /// lanes 4-7) only the enabled lanes take part, the others add an exact zero.
     #[allow(clippy::too_many_arguments)]
     #[inline(always)]
-    fn group_masked<const THREE_D: bool>(
-        x: __m256d,
-        y: __m256d,
-        z: __m256d,
-        m: __m256d,
-        lanes: __m256d,
+    fn group<const THREE_D: bool>(
+        xs: &[f64],
+        ys: &[f64],
+        zs: &[f64],
+        ms: &[f64],
+        o: usize,
+        mask: Option<(__m256i, __m256i)>,
         pk: [__m256d; 3],
-        kn: [__m256d; 4],
+        kn: [__m256; 4],
         acc: &mut VAcc,
     ) {
         let [rk, rk2, rmin, dfac] = kn;
-        // SAFETY: AVX2 is enabled for this build (cfg above); pure register arithmetic
+        let (ma, mb) = (mask.map(|m| m.0), mask.map(|m| m.1));
+        // SAFETY: AVX2 is enabled for this build (cfg above); the caller passes `o + 8 <= len`
+        // (all four slices have the same length) or masks that enable only lanes inside them
         unsafe {
-            let dx = _mm256_sub_pd(x, pk[0]);
-            let dy = _mm256_sub_pd(y, pk[1]);
-            let dz = if THREE_D { _mm256_sub_pd(z, pk[2]) } else { _mm256_setzero_pd() };
-            let d2 = _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(dx, dx), _mm256_mul_pd(dy, dy)), _mm256_mul_pd(dz, dz));
+            let half = |o: usize, m: Option<__m256i>| {
+                let dx = _mm256_sub_pd(load4(xs, o, m), pk[0]);
+                let dy = _mm256_sub_pd(load4(ys, o, m), pk[1]);
+                let dz = if THREE_D {
+                    _mm256_sub_pd(load4(zs, o, m), pk[2])
+                } else {
+                    _mm256_setzero_pd()
+                };
+                (dx, dy, dz, load4(ms, o, m))
+            };
+            let (dxa, dya, dza, mma) = half(o, ma);
+            let (dxb, dyb, dzb, mmb) = half(o + 4, mb);
+            let f32x8 = |a: __m256d, b: __m256d| _mm256_set_m128(_mm256_cvtpd_ps(b), _mm256_cvtpd_ps(a));
+            let (fx, fy, fz, fm) = (f32x8(dxa, dxb), f32x8(dya, dyb), f32x8(dza, dzb), f32x8(mma, mmb));
+            let d2 = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(fx, fx), _mm256_mul_ps(fy, fy)), _mm256_mul_ps(fz, fz));
             // max(sqrt(d2), rmin): sqrt(d2) is never NaN for finite positions
-            let d = _mm256_max_pd(_mm256_sqrt_pd(d2), rmin);
-            let hr = _mm256_sub_pd(rk, d);
-            let c = _mm256_div_pd(_mm256_mul_pd(_mm256_mul_pd(_mm256_mul_pd(m, dfac), hr), hr), d);
-            let inside = _mm256_and_pd(_mm256_cmp_pd::<_CMP_LT_OQ>(d2, rk2), lanes);
-            let c = _mm256_and_pd(c, inside);
-            acc[0] = _mm256_add_pd(acc[0], _mm256_mul_pd(c, dx));
-            acc[1] = _mm256_add_pd(acc[1], _mm256_mul_pd(c, dy));
+            let d = _mm256_max_ps(_mm256_sqrt_ps(d2), rmin);
+            let hr = _mm256_sub_ps(rk, d);
+            let c = _mm256_div_ps(_mm256_mul_ps(_mm256_mul_ps(_mm256_mul_ps(fm, dfac), hr), hr), d);
+            let mut inside = _mm256_cmp_ps::<_CMP_LT_OQ>(d2, rk2);
+            if let Some((a, b)) = mask {
+                // the f64 lane masks as one f32 lane mask (each 64-bit lane is all ones or zeros)
+                let a32 = _mm256_castsi256_ps(_mm256_permutevar8x32_epi32(a, _mm256_setr_epi32(0, 2, 4, 6, 0, 2, 4, 6)));
+                let b32 = _mm256_castsi256_ps(_mm256_permutevar8x32_epi32(b, _mm256_setr_epi32(0, 2, 4, 6, 0, 2, 4, 6)));
+                let lanes = _mm256_blend_ps::<0b1111_0000>(a32, b32);
+                inside = _mm256_and_ps(inside, lanes);
+            }
+            let c = _mm256_and_ps(c, inside);
+            let ca = _mm256_cvtps_pd(_mm256_castps256_ps128(c));
+            let cb = _mm256_cvtps_pd(_mm256_extractf128_ps::<1>(c));
+            let [a, b] = acc;
+            a[0] = _mm256_add_pd(a[0], _mm256_mul_pd(ca, dxa));
+            a[1] = _mm256_add_pd(a[1], _mm256_mul_pd(ca, dya));
+            b[0] = _mm256_add_pd(b[0], _mm256_mul_pd(cb, dxb));
+            b[1] = _mm256_add_pd(b[1], _mm256_mul_pd(cb, dyb));
             if THREE_D {
-                acc[2] = _mm256_add_pd(acc[2], _mm256_mul_pd(c, dz));
+                a[2] = _mm256_add_pd(a[2], _mm256_mul_pd(ca, dza));
+                b[2] = _mm256_add_pd(b[2], _mm256_mul_pd(cb, dzb));
             }
         }
     }
 
     #[inline(always)]
-    pub fn band<const THREE_D: bool>(pts: &SphPoints, r: std::ops::Range<usize>, pk3: [f64; 3], kn: &Kernel, acc: &mut VAcc) {
+    pub fn band<const THREE_D: bool>(pts: &SphPoints, r: std::ops::Range<usize>, pk3: [f64; 3], kn: &Kernel32, acc: &mut VAcc) {
         let (xs, ys, zs, ms) = (&pts.x[r.clone()], &pts.y[r.clone()], &pts.z[r.clone()], &pts.m[r]);
+        // `group` reads the four slices at the same offsets
+        assert!(ys.len() == xs.len() && zs.len() == xs.len() && ms.len() == xs.len());
         // SAFETY: AVX2 is enabled for this build; broadcasts only
         let (pk, knv) = unsafe {
             (
                 [_mm256_set1_pd(pk3[0]), _mm256_set1_pd(pk3[1]), _mm256_set1_pd(pk3[2])],
                 [
-                    _mm256_set1_pd(kn.rk),
-                    _mm256_set1_pd(kn.rk2),
-                    _mm256_set1_pd(kn.rmin),
-                    _mm256_set1_pd(kn.dfac),
+                    _mm256_set1_ps(kn.rk),
+                    _mm256_set1_ps(kn.rk2),
+                    _mm256_set1_ps(kn.rmin),
+                    _mm256_set1_ps(kn.dfac),
                 ],
             )
         };
         let n = xs.len();
-        let n4 = n - n % LANES;
+        let n8 = n - n % LANES;
         let mut q = 0;
-        while q < n4 {
-            let e = q + LANES;
-            group::<THREE_D>(load(&xs[q..e]), load(&ys[q..e]), load(&zs[q..e]), load(&ms[q..e]), pk, knv, acc);
-            q = e;
+        while q < n8 {
+            group::<THREE_D>(xs, ys, zs, ms, q, None, pk, knv, acc);
+            q += LANES;
         }
-        if n4 < n {
-            // the last 1-3 candidates by masked loads (masked-off lanes read nothing and are 0)
-            let rem = n - n4;
-            debug_assert!(rem < LANES);
+        if n8 < n {
+            // the last 1-7 candidates by masked loads (masked-off lanes read nothing and add 0)
+            let rem = n - n8;
             let on = |l: usize| if l < rem { -1i64 } else { 0 };
-            // SAFETY: AVX2 is enabled; the mask enables only the lanes n4..n, inside the slices
-            unsafe {
-                let mask = _mm256_set_epi64x(on(3), on(2), on(1), on(0));
-                let ld = |v: &[f64]| _mm256_maskload_pd(v.as_ptr().add(n4), mask);
-                group_masked::<THREE_D>(ld(xs), ld(ys), ld(zs), ld(ms), _mm256_castsi256_pd(mask), pk, knv, acc);
-            }
+            // SAFETY: AVX2 is enabled; the masks enable only the lanes n8..n, inside the slices
+            let mask = unsafe {
+                (
+                    _mm256_set_epi64x(on(3), on(2), on(1), on(0)),
+                    _mm256_set_epi64x(on(7), on(6), on(5), on(4)),
+                )
+            };
+            group::<THREE_D>(xs, ys, zs, ms, n8, Some(mask), pk, knv, acc);
         }
     }
 
     #[inline(always)]
     pub fn zero() -> VAcc {
         // SAFETY: AVX2 is enabled for this build
-        unsafe { [_mm256_setzero_pd(); 3] }
+        unsafe { [[_mm256_setzero_pd(); 3]; 2] }
     }
 
     #[inline(always)]
     pub fn lanes(acc: &VAcc) -> [[f64; LANES]; 3] {
         let mut out = [[0.0; LANES]; 3];
         for c in 0..3 {
-            // SAFETY: `out[c]` holds 4 f64; unaligned store
-            unsafe { _mm256_storeu_pd(out[c].as_mut_ptr(), acc[c]) };
+            // SAFETY: `out[c]` holds 8 f64; unaligned stores of 4 each
+            unsafe {
+                _mm256_storeu_pd(out[c].as_mut_ptr(), acc[0][c]);
+                _mm256_storeu_pd(out[c].as_mut_ptr().add(4), acc[1][c]);
+            }
         }
         out
     }
@@ -249,19 +310,20 @@ mod avx2 {
 #[inline]
 fn gradient_sum_xy<const THREE_D: bool>(k: usize, pts: &SphPoints, grid: &NeighbourGrid, kn: &Kernel) -> [f64; 3] {
     let pk = [pts.x[k], pts.y[k], pts.z[k]];
+    let k32 = Kernel32::of(kn);
     #[cfg(all(target_arch = "x86_64", target_feature = "avx2"))]
     let acc = {
         let mut v = avx2::zero();
-        grid.for_each_near(pk[0], pk[1], |r| avx2::band::<THREE_D>(pts, r, pk, kn, &mut v));
+        grid.for_each_near(pk[0], pk[1], |r| avx2::band::<THREE_D>(pts, r, pk, &k32, &mut v));
         avx2::lanes(&v)
     };
     #[cfg(not(all(target_arch = "x86_64", target_feature = "avx2")))]
     let acc = {
         let mut a: Acc = [[0.0; LANES]; 3];
-        grid.for_each_near(pk[0], pk[1], |r| a = band::<THREE_D>(pts, r, pk, kn, a));
+        grid.for_each_near(pk[0], pk[1], |r| a = band::<THREE_D>(pts, r, pk, &k32, a));
         a
     };
-    let lanes = |a: [f64; LANES]| (a[0] + a[1]) + (a[2] + a[3]);
+    let lanes = |a: [f64; LANES]| ((a[0] + a[1]) + (a[2] + a[3])) + ((a[4] + a[5]) + (a[6] + a[7]));
     [lanes(acc[0]), lanes(acc[1]), lanes(acc[2])]
 }
 
@@ -363,4 +425,80 @@ pub fn force(k: usize, inp: &SphInput, grid: &NeighbourGrid, option: u8, rk: f64
         rho,
         vel_mag_min,
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Pseudo-random points in a 12 m square around the origin, masses 50-150 kg.
+    fn points(n: usize) -> (Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>) {
+        let mut s = 7u64;
+        let mut r = || {
+            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (s >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mut v = (vec![], vec![], vec![], vec![]);
+        for _ in 0..n {
+            v.0.push(12.0 * r() - 6.0);
+            v.1.push(12.0 * r() - 6.0);
+            v.2.push(3.0 * r());
+            v.3.push(50.0 + 100.0 * r());
+        }
+        v
+    }
+
+    /// The vector sum equals the portable one bit for bit (every band length
+    /// 0..40, so every remainder of a group), and both agree with the f64
+    /// formula to single precision.
+    #[test]
+    fn band_sums_are_the_same_bits_on_every_path_and_close_to_f64() {
+        let (x, y, z, m) = points(40);
+        let pts = SphPoints {
+            x: &x,
+            y: &y,
+            z: &z,
+            m: &m,
+        };
+        let kn = Kernel::new(5.0, 0.001);
+        let k32 = Kernel32::of(&kn);
+        let pk = [0.3, -0.2, 1.0];
+        for n in 0..=40 {
+            let portable = band::<true>(&pts, 0..n, pk, &k32, [[0.0; LANES]; 3]);
+            #[cfg(all(target_arch = "x86_64", target_feature = "avx2"))]
+            {
+                let mut v = avx2::zero();
+                avx2::band::<true>(&pts, 0..n, pk, &k32, &mut v);
+                let vec = avx2::lanes(&v);
+                for c in 0..3 {
+                    for l in 0..LANES {
+                        assert_eq!(vec[c][l].to_bits(), portable[c][l].to_bits(), "n {n} comp {c} lane {l}");
+                    }
+                }
+            }
+            // reference in f64
+            let mut exact = [0.0f64; 3];
+            let mut scale = 0.0f64;
+            for l in 0..n {
+                let d3 = [x[l] - pk[0], y[l] - pk[1], z[l] - pk[2]];
+                let d2 = d3[0] * d3[0] + d3[1] * d3[1] + d3[2] * d3[2];
+                if d2 < 25.0 {
+                    let d = d2.sqrt().max(0.005);
+                    let c = m[l] * kn.dfac * (5.0 - d) * (5.0 - d) / d;
+                    for q in 0..3 {
+                        exact[q] += c * d3[q];
+                    }
+                    scale += (c * d).abs();
+                }
+            }
+            for q in 0..3 {
+                let got: f64 = portable[q].iter().sum();
+                assert!(
+                    (got - exact[q]).abs() <= 1e-6 * scale.max(1e-30),
+                    "n {n} comp {q}: {got} vs {}",
+                    exact[q]
+                );
+            }
+        }
+    }
 }
