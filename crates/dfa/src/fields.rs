@@ -22,8 +22,10 @@ const BAND_ROWS: usize = 2;
 /// them faster than two can be started).
 const SCATTER_PAR_MIN: usize = 8192;
 
-/// Fewest touched cells per task when clearing and finishing.
-const FINISH_MIN_LEN: usize = 2048;
+/// Fewest touched cells per task when finishing (below, one thread: the cells
+/// were just written by the scatter, and splitting them moves cache lines
+/// between cores).
+const FINISH_MIN_LEN: usize = 16384;
 
 /// A scatter band: its particles and the cells `[a, b)` their stencils reach.
 type Band = (std::ops::Range<usize>, (usize, usize));
@@ -41,6 +43,9 @@ pub struct Fields {
     pub ft: Vec<f64>,
     /// flow velocity vector [m/s]
     pub v: [Vec<f64>; 3],
+    /// `(vx, vy, vz, ft)` per cell, interleaved for the per-particle
+    /// interpolation ([`Fields::velocity`]); the same values as `v` and `ft`
+    cur: Vec<[f64; 4]>,
     /// peak flow thickness [m]
     pub pft: Vec<f64>,
     /// peak flow velocity [m/s]
@@ -55,6 +60,8 @@ pub struct Fields {
     pub reached: Vec<bool>,
     /// cells that received mass in the last accumulation
     pub touched: Vec<usize>,
+    /// the accumulation's before (reused buffer)
+    prev_touched: Vec<usize>,
     ta: Vec<f64>,
     /// the scatter's bands (reused between steps)
     band_buf: Vec<Band>,
@@ -117,6 +124,7 @@ impl Fields {
             acc: vec![[0.0; 4]; n],
             ft: z(),
             v: [z(), z(), z()],
+            cur: vec![[0.0; 4]; n],
             pft: z(),
             pfv: z(),
             ppr: z(),
@@ -124,6 +132,7 @@ impl Fields {
             dm_det: z(),
             reached: vec![false; n],
             touched: Vec::new(),
+            prev_touched: Vec::new(),
             ta: z(),
             band_buf: Vec::new(),
             band_touched: Vec::new(),
@@ -147,32 +156,33 @@ impl Fields {
             &self.ta,
         ];
         vecs.iter().map(|v| v.capacity() * f).sum::<usize>()
-            + self.acc.capacity() * 4 * f
+            + (self.acc.capacity() + self.cur.capacity()) * 4 * f
             + self.reached.capacity()
-            + self.touched.capacity() * std::mem::size_of::<usize>()
+            + (self.touched.capacity() + self.prev_touched.capacity()) * std::mem::size_of::<usize>()
     }
 
-    /// Zero the cells of the last accumulation (distinct cells, in parallel).
-    fn clear_touched(&mut self) {
-        let fm = SharedSlice::new(&mut self.fm);
-        let acc = SharedSlice::new(&mut self.acc);
-        let ft = SharedSlice::new(&mut self.ft);
-        let ta = SharedSlice::new(&mut self.ta);
-        let [v0, v1, v2] = &mut self.v;
-        let v = [SharedSlice::new(v0), SharedSlice::new(v1), SharedSlice::new(v2)];
-        self.touched.par_iter().with_min_len(FINISH_MIN_LEN).for_each(|&c| {
-            // SAFETY: `touched` holds every cell once, so each index has one writer
-            unsafe {
-                fm.write(c, 0.0);
-                acc.write(c, [0.0; 4]);
-                ft.write(c, 0.0);
-                ta.write(c, 0.0);
-                for w in &v {
-                    w.write(c, 0.0);
+    /// Start an accumulation: the last one's cells become `prev_touched`.
+    /// (`acc` and `ta` are zero everywhere: `finish` zeroes them after use.)
+    fn begin_accumulation(&mut self) {
+        std::mem::swap(&mut self.touched, &mut self.prev_touched);
+        self.touched.clear();
+    }
+
+    /// Zero the current fields of the cells the last accumulation covered and
+    /// this one did not (after the scatter: `acc` tells which cells got mass);
+    /// the cells covered now are overwritten by `finish`. Serial: after a
+    /// step most of these cells are covered again, and a few writes are left.
+    fn zero_stale(&mut self) {
+        for &c in &self.prev_touched {
+            if self.acc[c][0] == 0.0 {
+                self.fm[c] = 0.0;
+                self.cur[c] = [0.0; 4];
+                self.ft[c] = 0.0;
+                for w in &mut self.v {
+                    w[c] = 0.0;
                 }
             }
-        });
-        self.touched.clear();
+        }
     }
 
     /// Scatter particles (bilinear) and update FT, V, peaks, and the
@@ -180,8 +190,9 @@ impl Fields {
     /// Only the cells that receive mass are visited (and cleared next time).
     /// Serial: for particles in any order.
     pub fn update(&mut self, mesh: &Mesh, p: &mut Particles, rho: f64, travel_angle: Option<&[f64]>) {
-        self.clear_touched();
+        self.begin_accumulation();
         scatter(mesh, p, 0..p.len(), 0, &mut self.acc, &mut self.ta, travel_angle, &mut self.touched);
+        self.zero_stale();
         self.finish(mesh, p, rho);
     }
 
@@ -189,7 +200,7 @@ impl Fields {
     /// scatter runs in parallel by bands of grid rows, deterministically.
     /// Allocates nothing once its buffers have grown to the run's size.
     pub fn update_sorted(&mut self, mesh: &Mesh, p: &mut Particles, rho: f64, travel_angle: Option<&[f64]>, grid: &NeighbourGrid) {
-        self.clear_touched();
+        self.begin_accumulation();
         let mut bands = std::mem::take(&mut self.band_buf);
         self.bands(mesh, p, grid, &mut bands);
         // bands two apart never share a cell: each one starts where the one before it ended or later
@@ -238,6 +249,7 @@ impl Fields {
             }
         }
         self.band_buf = bands;
+        self.zero_stale();
         self.finish(mesh, p, rho);
     }
 
@@ -287,9 +299,12 @@ impl Fields {
             },
             "a touched cell twice"
         );
-        let (acc, ta, area) = (&self.acc, &self.ta, &mesh.area);
+        let area = &mesh.area;
+        let acc = SharedSlice::new(&mut self.acc);
+        let ta = SharedSlice::new(&mut self.ta);
         let fm = SharedSlice::new(&mut self.fm);
         let ftw = SharedSlice::new(&mut self.ft);
+        let cur = SharedSlice::new(&mut self.cur);
         let [v0, v1, v2] = &mut self.v;
         let v = [SharedSlice::new(v0), SharedSlice::new(v1), SharedSlice::new(v2)];
         let reached = SharedSlice::new(&mut self.reached);
@@ -298,7 +313,13 @@ impl Fields {
         let ppr = SharedSlice::new(&mut self.ppr);
         let pta = SharedSlice::new(&mut self.pta);
         self.touched.par_iter().with_min_len(FINISH_MIN_LEN).for_each(|&c| {
-            let [m, mx, my, mz] = acc[c];
+            // SAFETY: `touched` holds every cell once, so each index has one reader and writer;
+            // the accumulators are zeroed for the next accumulation
+            let ([m, mx, my, mz], tac) = unsafe { (acc.get(c), ta.get(c)) };
+            unsafe {
+                acc.write(c, [0.0; 4]);
+                ta.write(c, 0.0);
+            }
             let ft = m / (area[c] * rho);
             let vx = mx / m;
             let vy = my / m;
@@ -310,6 +331,7 @@ impl Fields {
             unsafe {
                 fm.write(c, m);
                 ftw.write(c, ft);
+                cur.write(c, [vx, vy, vz, ft]);
                 v[0].write(c, vx);
                 v[1].write(c, vy);
                 v[2].write(c, vz);
@@ -323,8 +345,8 @@ impl Fields {
                 if pr > ppr.get(c) {
                     ppr.write(c, pr);
                 }
-                if ta[c] > pta.get(c) {
-                    pta.write(c, ta[c]);
+                if tac > pta.get(c) {
+                    pta.write(c, tac);
                 }
             }
         });
@@ -332,7 +354,7 @@ impl Fields {
         let nc = self.ncols;
         let ft = &self.ft;
         let (x, y) = (&p.x, &p.y);
-        p.h.par_iter_mut().with_min_len(1024).enumerate().for_each(|(k, h)| {
+        p.h.par_iter_mut().with_min_len(8192).enumerate().for_each(|(k, h)| {
             *h = match mesh.stencil(x[k], y[k]) {
                 Some(s) => s.scalar(nc, ft),
                 None => 0.0,
@@ -343,10 +365,7 @@ impl Fields {
     /// Velocity field interpolated at a stencil.
     #[inline]
     pub fn velocity(&self, s: &lawine_terrain::Stencil) -> [f64; 3] {
-        [
-            s.scalar(self.ncols, &self.v[0]),
-            s.scalar(self.ncols, &self.v[1]),
-            s.scalar(self.ncols, &self.v[2]),
-        ]
+        let [vx, vy, vz, _] = s.interp4(self.ncols, &self.cur);
+        [vx, vy, vz]
     }
 }

@@ -637,10 +637,23 @@ impl Simulation {
                         on[j - b0] = pre.is_some();
                         end[j - b0] = pre.unwrap_or_default();
                     }
+                    // the end-point normals: interpolated one by one, normalised all at once
+                    let (mut rx, mut ry, mut rz) = ([0.0; FORCE_BLOCK], [0.0; FORCE_BLOCK], [1.0; FORCE_BLOCK]);
+                    let mut raw = [false; FORCE_BLOCK];
                     for j in b0..b1 {
                         let (_, xe, ye, ze) = end[j - b0];
-                        ne[j - b0] = if on[j - b0] {
-                            end_normal(&ctx, xe, ye, ze, nrm[j + ci * POS_CHUNK])
+                        if let Some(r) = on[j - b0].then(|| end_normal_raw(&ctx, xe, ye, ze)).flatten() {
+                            (rx[j - b0], ry[j - b0], rz[j - b0]) = (r[0], r[1], r[2]);
+                            raw[j - b0] = true;
+                        }
+                    }
+                    normalize_block(&mut rx, &mut ry, &mut rz);
+                    for j in b0..b1 {
+                        let q = j - b0;
+                        ne[q] = if raw[q] {
+                            [rx[q], ry[q], rz[q]]
+                        } else if on[q] {
+                            nrm[j + ci * POS_CHUNK]
                         } else {
                             [0.0; 3]
                         };
@@ -1278,14 +1291,30 @@ fn force_pre(ctx: &StepCtx, x: f64, y: f64, z: f64, m: f64, h: f64, u: &mut [f64
     Some((h, x + dt * u[0], y + dt * u[1], z + dt * u[2]))
 }
 
-/// Phase 2 of the forces (see [`force_pre`]): the unit normal at the estimated end point
-/// (`nv` where it leaves the grid or the DEM).
+/// Phase 2 of the forces (see [`force_pre`]): the normal at the estimated
+/// end point before normalisation (`Mesh::normal_raw`), or `None` where the
+/// point leaves the grid or the DEM (the normal at the position is used then).
 #[inline]
-fn end_normal(ctx: &StepCtx, xe: f64, ye: f64, ze: f64, nv: [f64; 3]) -> [f64; 3] {
+fn end_normal_raw(ctx: &StepCtx, xe: f64, ye: f64, ze: f64) -> Option<[f64; 3]> {
     let mesh = ctx.mesh;
     match mesh.project_samos(xe, ye, ze, ctx.p.reprojection_iterations) {
-        Some((_, _, se)) if mesh.valid_stencil_at(&se) => mesh.normal(&se),
-        _ => nv,
+        Some((_, _, se)) if mesh.valid_stencil_at(&se) => Some(mesh.normal_raw(&se)),
+        _ => None,
+    }
+}
+
+/// `normalize` of the `n` vectors `(x, y, z)[..n]` in place, written over
+/// lanes without branches so that it compiles to vector square roots and
+/// divisions (the same bits as `normalize`).
+#[inline]
+fn normalize_block(x: &mut [f64; FORCE_BLOCK], y: &mut [f64; FORCE_BLOCK], z: &mut [f64; FORCE_BLOCK]) {
+    for l in 0..FORCE_BLOCK {
+        let n = (x[l] * x[l] + y[l] * y[l] + z[l] * z[l]).sqrt();
+        let pos = n > 0.0;
+        let r = 1.0 / n;
+        x[l] = if pos { x[l] * r } else { 0.0 };
+        y[l] = if pos { y[l] * r } else { 0.0 };
+        z[l] = if pos { z[l] * r } else { 0.0 };
     }
 }
 
@@ -1435,8 +1464,7 @@ fn move_post(ctx: &StepCtx, dams: &[crate::dam::Dam], mv: &Moving, x: f64, y: f6
     if !mesh.valid_stencil_at(&sn) {
         return None;
     }
-    let mut zp = mesh.elevation(&sn);
-    let mut nn = mesh.normal(&sn);
+    let (mut zp, mut nn) = mesh.surface(&sn);
     // re-project the velocity into the tangent plane, keeping its magnitude
     let umag = norm(un);
     let mut ut = tangential_keep_magnitude(un, nn, p.vel_mag_min);

@@ -24,6 +24,19 @@ impl Stencil {
         let (lo, hi) = (&v[k..k + 2], &v[k + ncols..k + ncols + 2]);
         lo[0] * self.w[0] + lo[1] * self.w[1] + hi[0] * self.w[2] + hi[1] * self.w[3]
     }
+    /// [`Stencil::scalar`] of four interleaved fields at once (one record of
+    /// four per cell: four vector loads instead of sixteen scalar ones; each
+    /// component is the same expression as `scalar`, so the same bits).
+    #[inline]
+    pub fn interp4(&self, ncols: usize, v: &[[f64; 4]]) -> [f64; 4] {
+        let k = self.j0 * ncols + self.i0;
+        let (lo, hi) = (&v[k..k + 2], &v[k + ncols..k + ncols + 2]);
+        let mut r = [0.0; 4];
+        for c in 0..4 {
+            r[c] = lo[0][c] * self.w[0] + lo[1][c] * self.w[1] + hi[0][c] * self.w[2] + hi[1][c] * self.w[3];
+        }
+        r
+    }
     /// `scalar` of a field that is 1 everywhere: `1 * w` is `w` exactly, so this
     /// is bit-identical to interpolating the ones.
     #[inline]
@@ -58,6 +71,9 @@ pub struct Mesh {
     pub nx: Vec<f64>,
     pub ny: Vec<f64>,
     pub nz: Vec<f64>,
+    /// `(z, nx, ny, 0)` per cell, interleaved: the elevation and the normal
+    /// of a stencil in one interpolation ([`Mesh::surface`], [`Mesh::normal`]).
+    pub zn: Vec<[f64; 4]>,
     /// True surface area of each cell `csz^2 / n_z` [m2].
     pub area: Vec<f64>,
     /// Cell is nodata ("out of DEM").
@@ -127,6 +143,7 @@ impl Mesh {
                 area[k] = csz * csz * norm;
             }
         }
+        let zn = (0..n).map(|c| [z[c], nx[c], ny[c], 0.0]).collect();
         let mut m = Mesh {
             ncols: nc,
             nrows: nr,
@@ -137,6 +154,7 @@ impl Mesh {
             z,
             nx,
             ny,
+            zn,
             nz,
             area,
             out,
@@ -160,7 +178,8 @@ impl Mesh {
     /// Heap bytes held by the mesh's per-cell arrays.
     pub fn heap_bytes(&self) -> usize {
         let f = std::mem::size_of::<f64>();
-        (self.z.capacity() + self.nx.capacity() + self.ny.capacity() + self.nz.capacity() + self.area.capacity()) * f
+        (self.z.capacity() + self.nx.capacity() + self.ny.capacity() + self.nz.capacity() + self.area.capacity() + 4 * self.zn.capacity())
+            * f
             + self.out.capacity()
             + self.sq_n.capacity() * 3 * f
     }
@@ -222,7 +241,23 @@ impl Mesh {
     /// Unit normal interpolated at a stencil.
     #[inline]
     pub fn normal(&self, s: &Stencil) -> [f64; 3] {
-        normalize([s.scalar(self.ncols, &self.nx), s.scalar(self.ncols, &self.ny), s.weight_sum()])
+        self.surface(s).1
+    }
+
+    /// The interpolated normal before normalisation (`normal` is
+    /// `normalize(normal_raw)`): lets a caller normalise many at once.
+    #[inline]
+    pub fn normal_raw(&self, s: &Stencil) -> [f64; 3] {
+        let [_, nx, ny, _] = s.interp4(self.ncols, &self.zn);
+        [nx, ny, s.weight_sum()]
+    }
+
+    /// Elevation and unit normal interpolated at a stencil (one interpolation
+    /// of the interleaved `zn`; the same values as `elevation` and `normal`).
+    #[inline]
+    pub fn surface(&self, s: &Stencil) -> (f64, [f64; 3]) {
+        let [z, nx, ny, _] = s.interp4(self.ncols, &self.zn);
+        (z, normalize([nx, ny, s.weight_sum()]))
     }
 
     /// Unit normal of the square (mean of its four corner normals).
