@@ -458,6 +458,13 @@ impl Simulation {
 
     /// Advance one time step. Returns `Some(reason)` when the run must stop.
     pub fn advance(&mut self) -> Option<StopReason> {
+        // the whole step with the other pool threads kept awake (they run the parallel
+        // stages' jobs while they wait), so no parallel stage waits for a thread to wake up
+        let awake = self.keep_pool_awake;
+        with_pool_awake(awake, || self.advance_step())
+    }
+
+    fn advance_step(&mut self) -> Option<StopReason> {
         let dt = self.current_dt();
         let mut clock = std::time::Instant::now();
         let mut lap = |slot: &mut f64| {
@@ -499,10 +506,8 @@ impl Simulation {
         let (ke, flowing) = (sums.ke, sums.flowing);
 
         lap(&mut times.apply);
-        // the serial part of the step (sorting, the field update of small runs) with
-        // the other pool threads kept awake, so that the next parallel stage starts at once
-        let awake = self.keep_pool_awake;
-        with_pool_awake(awake, || {
+        // the serial part of the step (sorting, the field update of small runs)
+        {
             // 9: splitting (only particles that grew by entrainment exceed the threshold)
             if self.params.split_option == 0 && self.ent_mass.is_some() && self.split_particles() {
                 self.nrm_valid = false;
@@ -540,7 +545,7 @@ impl Simulation {
                 detrained: step_det,
             });
             self.ke_log.push(ke);
-        });
+        }
 
         lap(&mut times.fields);
         self.times = times;
@@ -659,9 +664,9 @@ impl Simulation {
                         };
                     }
                     for j in b0..b1 {
-                        let k = ci * POS_CHUNK + j;
-                        let (o, mo, g3) = if on[j - b0] {
-                            force_post(&ctx, x[k], y[k], m[k], end[j - b0].0, [ux[j], uy[j], uz[j]], nrm[k], ne[j - b0])
+                        let (q, k) = (j - b0, ci * POS_CHUNK + j);
+                        let (o, mo, g3) = if on[q] {
+                            force_post(&ctx, x[k], y[k], m[k], end[q].0, [ux[j], uy[j], uz[j]], nrm[k], ne[q])
                         } else {
                             (ForceOut::default(), MassOut::default(), 0.0)
                         };
@@ -762,25 +767,55 @@ impl Simulation {
             .enumerate()
             .map(|(ci, (x, y, z, ux, uy, uz, sxy, lxyz, nrm, keep))| {
                 let mut s = StepSums::default();
-                for j in 0..x.len() {
-                    let k = ci * POS_CHUNK + j;
-                    let mv = move_pre(&ctx, &fo[k], [ux[j], uy[j], uz[j]], m[k], x[j], y[j], z[j]);
-                    let Some(mv) = mv.and_then(|mv| move_post(&ctx, dams, &mv, x[j], y[j], z[j])) else {
-                        keep[j] = false;
-                        s.removed = true;
-                        s.lost += m[k];
-                        continue;
-                    };
-                    (x[j], y[j], z[j]) = (mv.x, mv.y, mv.z);
-                    (ux[j], uy[j], uz[j]) = (mv.u[0], mv.u[1], mv.u[2]);
-                    sxy[j] += mv.ds;
-                    lxyz[j] += mv.dl;
-                    nrm[j] = mv.n;
-                    s.ke += 0.5 * m[k] * mv.umag * mv.umag;
-                    if mv.umag > ctx.p.u_flowing_threshold {
-                        s.flowing += m[k];
+                // in three phases over blocks of particles (see `force_pre`): the new
+                // velocity, position on the terrain and normal before normalisation;
+                // the normals normalised at once; the rest
+                let mut mv: [Option<Moving>; FORCE_BLOCK] = [None; FORCE_BLOCK];
+                let mut zp = [0.0; FORCE_BLOCK];
+                let (mut nx, mut ny, mut nz) = ([0.0; FORCE_BLOCK], [0.0; FORCE_BLOCK], [1.0; FORCE_BLOCK]);
+                for b0 in (0..x.len()).step_by(FORCE_BLOCK) {
+                    let b1 = (b0 + FORCE_BLOCK).min(x.len());
+                    for j in b0..b1 {
+                        let (q, k) = (j - b0, ci * POS_CHUNK + j);
+                        mv[q] = move_pre(&ctx, &fo[k], [ux[j], uy[j], uz[j]], m[k], x[j], y[j], z[j])
+                            .filter(|mv| ctx.mesh.valid_stencil_at(&mv.sn));
+                        if let Some(mv) = &mv[q] {
+                            zp[q] = ctx.mesh.elevation(&mv.sn);
+                            [nx[q], ny[q], nz[q]] = ctx.mesh.normal_raw(&mv.sn);
+                        }
                     }
-                    s.umax = s.umax.max(norm(mv.u));
+                    normalize_block(&mut nx, &mut ny, &mut nz);
+                    // the velocities in the tangent planes, also at once
+                    let mut un = [[0.0; FORCE_BLOCK]; 3];
+                    for (q, mv) in mv[..b1 - b0].iter().enumerate() {
+                        if let Some(mv) = mv {
+                            (un[0][q], un[1][q], un[2][q]) = (mv.un[0], mv.un[1], mv.un[2]);
+                        }
+                    }
+                    let (ut, umag) = tangential_block(&un, [&nx, &ny, &nz], ctx.p.vel_mag_min);
+                    for j in b0..b1 {
+                        let (q, k) = (j - b0, ci * POS_CHUNK + j);
+                        let (nn, utq) = ([nx[q], ny[q], nz[q]], [ut[0][q], ut[1][q], ut[2][q]]);
+                        let moved = mv[q]
+                            .as_ref()
+                            .and_then(|mv| move_post(&ctx, dams, mv, zp[q], nn, utq, umag[q], x[j], y[j], z[j]));
+                        let Some(mv) = moved else {
+                            keep[j] = false;
+                            s.removed = true;
+                            s.lost += m[k];
+                            continue;
+                        };
+                        (x[j], y[j], z[j]) = (mv.x, mv.y, mv.z);
+                        (ux[j], uy[j], uz[j]) = (mv.u[0], mv.u[1], mv.u[2]);
+                        sxy[j] += mv.ds;
+                        lxyz[j] += mv.dl;
+                        nrm[j] = mv.n;
+                        s.ke += 0.5 * m[k] * mv.umag * mv.umag;
+                        if mv.umag > ctx.p.u_flowing_threshold {
+                            s.flowing += m[k];
+                        }
+                        s.umax = s.umax.max(norm(mv.u));
+                    }
                 }
                 s
             })
@@ -1400,10 +1435,11 @@ fn force_post(ctx: &StepCtx, x: f64, y: f64, m: f64, h: f64, u: [f64; 3], nv: [f
 }
 
 /// Step 8 (§4.8) for one particle of mass `m` at (x, y, z) with forces `o`
-/// (the lateral pressure force included), in two parts: [`move_pre`], the
-/// new velocity and the position projected onto the terrain, and
-/// [`move_post`]. `None` when it leaves the DEM. (Run one particle at a time:
-/// blocks of phases as in the forces stage were slower here.)
+/// (the lateral pressure force included), in phases over blocks of particles
+/// like the forces (see [`force_pre`]): [`move_pre`], the new velocity and
+/// the position projected onto the terrain (`None` when it leaves the grid);
+/// the normals there and the velocities in the tangent planes
+/// ([`normalize_block`], [`tangential_block`]); [`move_post`].
 #[inline]
 fn move_pre(ctx: &StepCtx, o: &ForceOut, u: [f64; 3], m: f64, x: f64, y: f64, z: f64) -> Option<Moving> {
     let (p, mesh, dt) = (ctx.p, ctx.mesh, ctx.dt);
@@ -1455,19 +1491,29 @@ struct Moving {
     un: [f64; 3],
 }
 
-/// Phase 2 of the position update ([`move_pre`]): onto the DEM, the new
-/// normal, the velocity in the tangent plane, the distances and the dams.
+/// Phase 2 of the position update ([`move_pre`]): the distances, the dams
+/// and the particle's new state. `zp`, `nn`: elevation and unit normal at the
+/// new position; `ut`: the velocity `un` in the tangent plane with its
+/// magnitude `umag` kept ([`tangential_keep_magnitude`]); the caller computes
+/// them per block.
 #[inline]
-fn move_post(ctx: &StepCtx, dams: &[crate::dam::Dam], mv: &Moving, x: f64, y: f64, z: f64) -> Option<Moved> {
+#[allow(clippy::too_many_arguments)]
+fn move_post(
+    ctx: &StepCtx,
+    dams: &[crate::dam::Dam],
+    mv: &Moving,
+    zp: f64,
+    nn: [f64; 3],
+    ut: [f64; 3],
+    umag: f64,
+    x: f64,
+    y: f64,
+    z: f64,
+) -> Option<Moved> {
     let (p, mesh, fields) = (ctx.p, ctx.mesh, ctx.fields);
-    let Moving { mut xn, mut yn, sn, un } = *mv;
-    if !mesh.valid_stencil_at(&sn) {
-        return None;
-    }
-    let (mut zp, mut nn) = mesh.surface(&sn);
-    // re-project the velocity into the tangent plane, keeping its magnitude
-    let umag = norm(un);
-    let mut ut = tangential_keep_magnitude(un, nn, p.vel_mag_min);
+    let Moving { mut xn, mut yn, un, .. } = *mv;
+    let (mut zp, mut nn, mut ut) = (zp, nn, ut);
+    debug_assert!(umag == norm(un) && ut == tangential_keep_magnitude(un, nn, p.vel_mag_min));
     // travelled distances of the step (before a dam moves the particle, as com1DFA)
     let dl = norm([xn - x, yn - y, zp - z]);
     let ds = ((xn - x).powi(2) + (yn - y).powi(2)).sqrt();
@@ -1552,6 +1598,33 @@ fn nearest_index(v: f64) -> usize {
     } else {
         0
     }
+}
+
+/// [`tangential_keep_magnitude`] of a block of velocities `u` (components
+/// per lane) with unit normals `n`, and `|u|`: branch-free over lanes, so that
+/// it compiles to vector square roots and divisions (the same bits).
+#[inline]
+fn tangential_block(
+    u: &[[f64; FORCE_BLOCK]; 3],
+    n: [&[f64; FORCE_BLOCK]; 3],
+    vel_mag_min: f64,
+) -> ([[f64; FORCE_BLOCK]; 3], [f64; FORCE_BLOCK]) {
+    let mut ut = [[0.0; FORCE_BLOCK]; 3];
+    let mut umag = [0.0; FORCE_BLOCK];
+    for l in 0..FORCE_BLOCK {
+        let (ux, uy, uz) = (u[0][l], u[1][l], u[2][l]);
+        let m = (ux * ux + uy * uy + uz * uz).sqrt();
+        let un = ux * n[0][l] + uy * n[1][l] + uz * n[2][l];
+        let t = [ux - un * n[0][l], uy - un * n[1][l], uz - un * n[2][l]];
+        let tn = (t[0] * t[0] + t[1] * t[1] + t[2] * t[2]).sqrt();
+        // `1 * t` is `t`: the same as leaving it unscaled
+        let f = if m > 0.0 { m / tn.max(vel_mag_min) } else { 1.0 };
+        for c in 0..3 {
+            ut[c][l] = t[c] * f;
+        }
+        umag[l] = m;
+    }
+    (ut, umag)
 }
 
 /// `u` projected into the plane of unit normal `n`, scaled back to `|u|`.
