@@ -193,16 +193,37 @@ impl Fields {
         self.begin_accumulation();
         scatter(mesh, p, 0..p.len(), 0, &mut self.acc, &mut self.ta, travel_angle, &mut self.touched);
         self.zero_stale();
-        self.finish(mesh, p, rho);
+        self.finish_cells(mesh, rho);
+        self.particle_h(mesh, p);
     }
 
     /// [`Fields::update`] for particles sorted by `grid` (its last sort): the
     /// scatter runs in parallel by bands of grid rows, deterministically.
     /// Allocates nothing once its buffers have grown to the run's size.
     pub fn update_sorted(&mut self, mesh: &Mesh, p: &mut Particles, rho: f64, travel_angle: Option<&[f64]>, grid: &NeighbourGrid) {
+        self.begin(mesh, p, grid);
+        self.accumulate(mesh, p, travel_angle);
+        self.finish_cells(mesh, rho);
+        self.particle_h(mesh, p);
+    }
+
+    /// First part of [`Fields::update_sorted`] in parts (the caller may re-sort
+    /// `grid` after it, while [`Fields::accumulate`] runs): starts an
+    /// accumulation and cuts the particles, in the order of `grid`'s last sort,
+    /// into scatter bands.
+    pub fn begin(&mut self, mesh: &Mesh, p: &Particles, grid: &NeighbourGrid) {
         self.begin_accumulation();
         let mut bands = std::mem::take(&mut self.band_buf);
         self.bands(mesh, p, grid, &mut bands);
+        self.band_buf = bands;
+    }
+
+    /// Second part: the scatter of the particles (in the order [`Fields::begin`]
+    /// saw) by bands, in parallel where they are disjoint; any order of the
+    /// particles gives a correct sum (bands that could share a cell fall back to
+    /// one serial scatter), and the order alone fixes the sums.
+    pub fn accumulate(&mut self, mesh: &Mesh, p: &Particles, travel_angle: Option<&[f64]>) {
+        let bands = std::mem::take(&mut self.band_buf);
         // bands two apart never share a cell: each one starts where the one before it ended or later
         let disjoint = |par: usize| {
             let mut end = 0;
@@ -215,7 +236,7 @@ impl Fields {
         if bands.len() < 3 || !disjoint(0) || !disjoint(1) {
             scatter(mesh, p, 0..p.len(), 0, &mut self.acc, &mut self.ta, travel_angle, &mut self.touched);
         } else {
-            let pr = &*p;
+            let pr = p;
             let serial = p.len() < SCATTER_PAR_MIN;
             if self.band_touched.len() < bands.len() {
                 self.band_touched.resize_with(bands.len(), Vec::new);
@@ -250,7 +271,6 @@ impl Fields {
         }
         self.band_buf = bands;
         self.zero_stale();
-        self.finish(mesh, p, rho);
     }
 
     /// Bands of `BAND_ROWS` grid rows: their particle ranges and the cell
@@ -290,7 +310,9 @@ impl Fields {
 
     /// Thickness, velocity and peaks in the touched cells (each cell on its
     /// own, in parallel), and `h` at the particles.
-    fn finish(&mut self, mesh: &Mesh, p: &mut Particles, rho: f64) {
+    /// Third part: thickness, velocity and peaks in the touched cells (each
+    /// cell on its own); touches no particle.
+    pub fn finish_cells(&mut self, mesh: &Mesh, rho: f64) {
         debug_assert!(
             {
                 let mut t = self.touched.clone();
@@ -350,7 +372,10 @@ impl Fields {
                 }
             }
         });
-        // thickness at the particles
+    }
+
+    /// Last part: the flow thickness `h` at the particles.
+    pub fn particle_h(&self, mesh: &Mesh, p: &mut Particles) {
         let nc = self.ncols;
         let ft = &self.ft;
         let (x, y) = (&p.x, &p.y);

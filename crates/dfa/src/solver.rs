@@ -418,14 +418,13 @@ impl Simulation {
         self.mass_initial
     }
 
+    /// Re-sort the particles by neighbour cell and update the fields. The
+    /// scatter runs in the order before the sort (the last sort's, changed only
+    /// by the moves of one step, so its bands are still nearly disjoint), at the
+    /// same time as the sort; the cells are finished while the particles are
+    /// permuted. On one thread the same work runs one part after the other, with
+    /// the same sums.
     fn sort_and_update_fields(&mut self) {
-        self.grid.sort(&self.particles.x, &self.particles.y, &mut self.perm);
-        let keep_nrm = self.nrm_valid && self.nrm.len() == self.perm.len();
-        let nrm = keep_nrm.then_some(&mut self.nrm);
-        self.particles.permute(&self.perm, &mut self.scratch, nrm);
-        if !keep_nrm {
-            self.nrm_valid = false;
-        }
         // travel angle (for pta) only when asked for: it costs an atan per particle
         let travel = self.params.travel_angle;
         if travel {
@@ -443,8 +442,21 @@ impl Simulation {
                 .collect_into_vec(&mut self.ta);
         }
         let ta = travel.then_some(&self.ta[..]);
-        self.fields
-            .update_sorted(&self.mesh, &mut self.particles, self.params.rho, ta, &self.grid);
+        let (mesh, rho) = (&self.mesh, self.params.rho);
+        self.fields.begin(mesh, &self.particles, &self.grid);
+        let (grid, perm, fields, particles) = (&mut self.grid, &mut self.perm, &mut self.fields, &self.particles);
+        rayon::join(
+            || grid.sort(&particles.x, &particles.y, perm),
+            || fields.accumulate(mesh, particles, ta),
+        );
+        let keep_nrm = self.nrm_valid && self.nrm.len() == self.perm.len();
+        let nrm = keep_nrm.then_some(&mut self.nrm);
+        let (particles, scratch, perm, fields) = (&mut self.particles, &mut self.scratch, &self.perm, &mut self.fields);
+        rayon::join(|| particles.permute(perm, scratch, nrm), || fields.finish_cells(mesh, rho));
+        if !keep_nrm {
+            self.nrm_valid = false;
+        }
+        self.fields.particle_h(&self.mesh, &mut self.particles);
     }
 
     /// Current time step [s].

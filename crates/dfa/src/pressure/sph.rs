@@ -246,42 +246,68 @@ mod avx2 {
         }
     }
 
+    /// The broadcast constants of one particle's sum.
+    #[derive(Clone, Copy)]
+    pub struct Consts {
+        pk: [__m256d; 3],
+        kn: [__m256; 4],
+    }
+
     #[inline(always)]
-    pub fn band<const THREE_D: bool>(pts: &SphPoints, r: std::ops::Range<usize>, pk3: [f64; 3], kn: &Kernel32, acc: &mut VAcc) {
-        let (xs, ys, zs, ms) = (&pts.x[r.clone()], &pts.y[r.clone()], &pts.z[r.clone()], &pts.m[r]);
-        // `group` reads the four slices at the same offsets
-        assert!(ys.len() == xs.len() && zs.len() == xs.len() && ms.len() == xs.len());
+    pub fn consts(pk3: [f64; 3], kn: &Kernel32) -> Consts {
         // SAFETY: AVX2 is enabled for this build; broadcasts only
-        let (pk, knv) = unsafe {
-            (
-                [_mm256_set1_pd(pk3[0]), _mm256_set1_pd(pk3[1]), _mm256_set1_pd(pk3[2])],
-                [
+        unsafe {
+            Consts {
+                pk: [_mm256_set1_pd(pk3[0]), _mm256_set1_pd(pk3[1]), _mm256_set1_pd(pk3[2])],
+                kn: [
                     _mm256_set1_ps(kn.rk),
                     _mm256_set1_ps(kn.rk2),
                     _mm256_set1_ps(kn.rmin),
                     _mm256_set1_ps(kn.dfac),
                 ],
-            )
-        };
+            }
+        }
+    }
+
+    /// Lane masks of a last group of `rem` candidates (lanes `< rem` on).
+    const TAIL: [[i64; LANES]; LANES] = {
+        let mut t = [[0i64; LANES]; LANES];
+        let mut r = 0;
+        while r < LANES {
+            let mut l = 0;
+            while l < r {
+                t[r][l] = -1;
+                l += 1;
+            }
+            r += 1;
+        }
+        t
+    };
+
+    #[inline(always)]
+    pub fn band<const THREE_D: bool>(pts: &SphPoints, r: std::ops::Range<usize>, c: &Consts, acc: &mut VAcc) {
+        let (xs, ys, zs, ms) = (&pts.x[r.clone()], &pts.y[r.clone()], &pts.z[r.clone()], &pts.m[r]);
+        // `group` reads the four slices at the same offsets
+        assert!(ys.len() == xs.len() && zs.len() == xs.len() && ms.len() == xs.len());
         let n = xs.len();
         let n8 = n - n % LANES;
         let mut q = 0;
         while q < n8 {
-            group::<THREE_D>(xs, ys, zs, ms, q, None, pk, knv, acc);
+            group::<THREE_D>(xs, ys, zs, ms, q, None, c.pk, c.kn, acc);
             q += LANES;
         }
         if n8 < n {
             // the last 1-7 candidates by masked loads (masked-off lanes read nothing and add 0)
-            let rem = n - n8;
-            let on = |l: usize| if l < rem { -1i64 } else { 0 };
-            // SAFETY: AVX2 is enabled; the masks enable only the lanes n8..n, inside the slices
+            let t = &TAIL[n - n8];
+            // SAFETY: AVX2 is enabled; `t` holds 8 i64; the masks enable only the lanes n8..n,
+            // inside the slices
             let mask = unsafe {
                 (
-                    _mm256_set_epi64x(on(3), on(2), on(1), on(0)),
-                    _mm256_set_epi64x(on(7), on(6), on(5), on(4)),
+                    _mm256_loadu_si256(t.as_ptr() as *const __m256i),
+                    _mm256_loadu_si256(t.as_ptr().add(4) as *const __m256i),
                 )
             };
-            group::<THREE_D>(xs, ys, zs, ms, n8, Some(mask), pk, knv, acc);
+            group::<THREE_D>(xs, ys, zs, ms, n8, Some(mask), c.pk, c.kn, acc);
         }
     }
 
@@ -314,7 +340,8 @@ fn gradient_sum_xy<const THREE_D: bool>(k: usize, pts: &SphPoints, grid: &Neighb
     #[cfg(all(target_arch = "x86_64", target_feature = "avx2"))]
     let acc = {
         let mut v = avx2::zero();
-        grid.for_each_near(pk[0], pk[1], |r| avx2::band::<THREE_D>(pts, r, pk, &k32, &mut v));
+        let c = avx2::consts(pk, &k32);
+        grid.for_each_near(pk[0], pk[1], |r| avx2::band::<THREE_D>(pts, r, &c, &mut v));
         avx2::lanes(&v)
     };
     #[cfg(not(all(target_arch = "x86_64", target_feature = "avx2")))]
@@ -468,7 +495,7 @@ mod tests {
             #[cfg(all(target_arch = "x86_64", target_feature = "avx2"))]
             {
                 let mut v = avx2::zero();
-                avx2::band::<true>(&pts, 0..n, pk, &k32, &mut v);
+                avx2::band::<true>(&pts, 0..n, &avx2::consts(pk, &k32), &mut v);
                 let vec = avx2::lanes(&v);
                 for c in 0..3 {
                     for l in 0..LANES {
