@@ -14,6 +14,7 @@ use anyhow::{Context, Result};
 use geo::MultiPolygon;
 use lawine_dfa::params::StopCritType;
 use lawine_io::Raster;
+use rayon::prelude::*;
 use serde_json::Value;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -409,13 +410,22 @@ pub fn write_report(ctx: &Ctx, outs: &[SimOutput]) -> Result<PathBuf> {
                 "Peak flow velocity [m/s], maximum over the simulation.",
             ),
         ];
-        for (res, raster, spec, caption) in maps {
-            let Some(r) = raster else {
+        // the maps rendered and encoded side by side (the rest of the report is light)
+        let rendered: Vec<_> = maps
+            .par_iter()
+            .map(|(_, raster, spec, _)| {
+                raster.as_ref().map(|r| {
+                    let img = render::render_map(dem, &hs, win, &MapSpec { values: &r.data, ..*spec }, &outlines);
+                    let bytes = img.encode_png();
+                    (img, bytes)
+                })
+            })
+            .collect();
+        for ((res, _, spec, caption), rendered) in maps.into_iter().zip(rendered) {
+            let Some((img, bytes)) = rendered else {
                 let _ = write!(figures, "<p>no {res} file found</p>");
                 continue;
             };
-            let img = render::render_map(dem, &hs, win, &MapSpec { values: &r.data, ..spec }, &outlines);
-            let bytes = img.encode_png();
             lawine_io::write_atomic(&plots.join(format!("{name}_{res}.png")), &bytes)?;
             let drawn: Vec<&str> = outlines
                 .iter()

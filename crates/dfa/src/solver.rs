@@ -16,7 +16,9 @@ use serde::Serialize;
 /// Everything a simulation needs; built by the I/O layer or by a test.
 #[derive(Clone, Debug)]
 pub struct Scenario {
-    pub mesh: Mesh,
+    /// shared: the scenarios of one avalanche directory (release scenarios x
+    /// simulation types) and their simulations use one mesh, not a copy each
+    pub mesh: std::sync::Arc<Mesh>,
     /// slope-normal release thickness per cell [m] (0 outside release areas)
     pub release_thickness: Vec<f64>,
     /// release polygons in world coordinates; particles outside are dropped
@@ -59,7 +61,7 @@ impl Scenario {
     /// A scenario with only a release (the null simulation).
     pub fn null(mesh: Mesh, release_thickness: Vec<f64>, params: Params) -> Self {
         Scenario {
-            mesh,
+            mesh: std::sync::Arc::new(mesh),
             release_thickness,
             release_polygons: None,
             mu_xi: None,
@@ -189,7 +191,7 @@ struct MassOut {
 
 /// A running simulation.
 pub struct Simulation {
-    pub mesh: Mesh,
+    pub mesh: std::sync::Arc<Mesh>,
     pub params: Params,
     pub friction: Friction,
     pub friction_model: FrictionModel,
