@@ -7,6 +7,7 @@
 //! `xll`/`yll` are the centre of the lower-left cell (see
 //! `lawine_terrain::raster`).
 
+use rayon::prelude::*;
 use std::fmt::Write as _;
 use std::path::Path;
 
@@ -204,6 +205,31 @@ pub fn read_asc(path: &Path) -> Result<(Raster<f64>, Crs), IoError> {
     // Values in file order; the capacity is bounded by what the file can
     // hold (a value takes at least 2 bytes), so a lying header cannot make
     // us allocate more than the file size.
+    let lines: Vec<(usize, &str)> = lines.collect();
+    // fast path: the lines parsed in parallel, in chunks kept in file order; any
+    // problem (a bad token, a wrong count) and the serial pass below finds and
+    // reports it exactly
+    let parts: Option<Vec<Vec<f64>>> = lines
+        .par_chunks(512)
+        .map(|ch| {
+            let mut v = Vec::new();
+            for (_, line) in ch {
+                for tok in line.split_ascii_whitespace() {
+                    v.push(tok.parse::<f64>().ok()?);
+                }
+            }
+            Some(v)
+        })
+        .collect();
+    if let Some(parts) = parts.filter(|p| p.iter().map(Vec::len).sum::<usize>() == n) {
+        // file value g = r * ncols + c goes to raster row nrows-1-r
+        let mut data = vec![0.0; n];
+        for (g, v) in parts.iter().flatten().enumerate() {
+            let (r, c) = (g / ncols, g % ncols);
+            data[(nrows - 1 - r) * ncols + c] = *v;
+        }
+        return finish_asc(path, &h, ncols, nrows, xll, yll, csz, data);
+    }
     let mut vals: Vec<f64> = Vec::with_capacity(n.min(text.len() / 2 + 1));
     let mut count = 0usize;
     let mut last_line = 0usize;
@@ -253,6 +279,21 @@ pub fn read_asc(path: &Path) -> Result<(Raster<f64>, Crs), IoError> {
         data.extend_from_slice(&vals[r * ncols..(r + 1) * ncols]);
     }
     drop(vals);
+    finish_asc(path, &h, ncols, nrows, xll, yll, csz, data)
+}
+
+/// The raster of [`read_asc`] from its values (south row first): nodata to NaN, the .prj beside it.
+#[allow(clippy::too_many_arguments)]
+fn finish_asc(
+    path: &Path,
+    h: &Header,
+    ncols: usize,
+    nrows: usize,
+    xll: f64,
+    yll: f64,
+    csz: f64,
+    mut data: Vec<f64>,
+) -> Result<(Raster<f64>, Crs), IoError> {
     if let Some(nd) = h.nodata {
         if !nd.is_nan() {
             for v in data.iter_mut() {
