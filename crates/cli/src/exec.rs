@@ -31,6 +31,9 @@ pub struct Job {
     pub sim_type: String,
     /// the scenario with entrainment / resistance set for `sim_type`
     pub scenario: Scenario,
+    /// the simulation already built from `scenario` when the inputs were checked
+    /// (kept for the first job only: the others are built when they start)
+    pub prepared: Mutex<Option<Simulation>>,
 }
 
 /// What every job of a run shares.
@@ -165,7 +168,11 @@ fn run_one(ctx: &Ctx, job: &Job, inputs_hash: &str) -> Result<SimOutput> {
     let ty = &job.sim_type;
     let out_dir = &ctx.out_dir;
     let stem = rel.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
-    let mut sim = Simulation::new(job.scenario.clone()).with_context(|| format!("{}: cannot start the simulation", rel.display()))?;
+    let prepared = job.prepared.lock().unwrap_or_else(|e| e.into_inner()).take();
+    let mut sim = match prepared {
+        Some(sim) => sim,
+        None => Simulation::new(job.scenario.clone()).with_context(|| format!("{}: cannot start the simulation", rel.display()))?,
+    };
     // several simulations at once share the pool: no thread waits busily for one of them
     sim.keep_pool_awake = ctx.opts.jobs <= 1;
     let table_text = toml::to_string(&cfg.table).unwrap_or_default();

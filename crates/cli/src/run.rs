@@ -110,11 +110,13 @@ pub fn run_dir(dir: &Path, opts: &RunOpts) -> Result<Vec<SimOutput>> {
             let sc = lawine_io::processes::scenario_for(&sc, &inputs, ty, rel)?;
             // create particles once, with every input of the simulation type (e.g. the
             // friction rasters), to surface errors before writing anything
-            Simulation::new(sc.clone()).with_context(|| format!("{}: cannot start the `{ty}` simulation", rel.display()))?;
+            let sim = Simulation::new(sc.clone()).with_context(|| format!("{}: cannot start the `{ty}` simulation", rel.display()))?;
+            let first = jobs.is_empty();
             jobs.push(crate::exec::Job {
                 rel: rel.clone(),
                 sim_type: ty.clone(),
                 scenario: sc,
+                prepared: std::sync::Mutex::new(first.then_some(sim)),
             });
         }
     }

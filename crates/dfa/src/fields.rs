@@ -22,10 +22,9 @@ const BAND_ROWS: usize = 2;
 /// them faster than two can be started).
 const SCATTER_PAR_MIN: usize = 8192;
 
-/// Fewest touched cells per task when finishing (below, one thread: the cells
-/// were just written by the scatter, and splitting them moves cache lines
-/// between cores).
-const FINISH_MIN_LEN: usize = 16384;
+/// Fewest touched cells per task when finishing (the finishing runs beside the
+/// permutation of the particles, and rayon balances the two).
+const FINISH_MIN_LEN: usize = 2048;
 
 /// A scatter band: its particles and the cells `[a, b)` their stencils reach.
 type Band = (std::ops::Range<usize>, (usize, usize));
