@@ -166,8 +166,19 @@ pub fn hillshade(dem: &Raster<f64>) -> Vec<f64> {
 }
 
 /// Line segments of the `level` contour of `v` (cell-centre values, NaN
+/// A contour segment between two points in cell units.
+pub type Segment = ((f64, f64), (f64, f64));
+
 /// treated as `fill`), in cell coordinates (i, j), within the window.
-pub fn contour_segments(v: &[f64], ncols: usize, win: Window, level: f64, fill: f64) -> Vec<((f64, f64), (f64, f64))> {
+pub fn contour_segments(v: &[f64], ncols: usize, win: Window, level: f64, fill: f64) -> Vec<Segment> {
+    contour_levels(v, ncols, win, &[level], fill).pop().unwrap_or_default()
+}
+
+/// [`contour_segments`] of several ascending `levels` in one pass over the
+/// window: each cell is cut only by the levels between its lowest and highest
+/// corner (the same segments, in the same order, as one pass per level).
+pub fn contour_levels(v: &[f64], ncols: usize, win: Window, levels: &[f64], fill: f64) -> Vec<Vec<Segment>> {
+    debug_assert!(levels.windows(2).all(|w| w[0] < w[1]), "levels ascending");
     let at = |i: usize, j: usize| {
         let x = v[j * ncols + i];
         if x.is_finite() {
@@ -176,43 +187,61 @@ pub fn contour_segments(v: &[f64], ncols: usize, win: Window, level: f64, fill: 
             fill
         }
     };
-    let mut segs = vec![];
+    let mut segs = vec![vec![]; levels.len()];
     for j in win.j0..win.j1 {
         for i in win.i0..win.i1 {
             // corners counter-clockwise from the lower left
             let c = [(i, j), (i + 1, j), (i + 1, j + 1), (i, j + 1)];
             let val = c.map(|(a, b)| at(a, b));
-            let mut pts: Vec<(f64, f64)> = vec![];
-            for e in 0..4 {
-                let (a, b) = (e, (e + 1) % 4);
-                let (va, vb) = (val[a], val[b]);
-                if (va >= level) != (vb >= level) {
-                    let t = (level - va) / (vb - va);
-                    let (pa, pb) = (c[a], c[b]);
-                    pts.push((
-                        pa.0 as f64 + t * (pb.0 as f64 - pa.0 as f64),
-                        pa.1 as f64 + t * (pb.1 as f64 - pa.1 as f64),
-                    ));
+            // a level L cuts the cell only if some corner is >= L and some is not: lo < L <= hi
+            // (NaN corners, i.e. nodata with a NaN fill, cut nothing: min / max skip them)
+            let lo = val.iter().fold(f64::INFINITY, |a, &b| a.min(b));
+            let hi = val.iter().fold(f64::NEG_INFINITY, |a, &b| a.max(b));
+            let first = levels.partition_point(|&l| l <= lo);
+            for (q, &level) in levels.iter().enumerate().skip(first) {
+                if level > hi {
+                    break;
                 }
-            }
-            match pts.len() {
-                2 => segs.push((pts[0], pts[1])),
-                4 => {
-                    // saddle: pair by the centre value
-                    let centre = val.iter().sum::<f64>() / 4.0;
-                    if (centre >= level) == (val[0] >= level) {
-                        segs.push((pts[0], pts[3]));
-                        segs.push((pts[1], pts[2]));
-                    } else {
-                        segs.push((pts[0], pts[1]));
-                        segs.push((pts[2], pts[3]));
-                    }
-                }
-                _ => {}
+                cell_segments(c, val, level, &mut segs[q]);
             }
         }
     }
     segs
+}
+
+/// The segments of `level` in one cell with corners `c` and values `val`
+/// (an edge with a NaN end is not cut: contours stop at nodata).
+fn cell_segments(c: [(usize, usize); 4], val: [f64; 4], level: f64, segs: &mut Vec<Segment>) {
+    let mut pts = [(0.0, 0.0); 4];
+    let mut np = 0;
+    for e in 0..4 {
+        let (a, b) = (e, (e + 1) % 4);
+        let (va, vb) = (val[a], val[b]);
+        if !va.is_nan() && !vb.is_nan() && (va >= level) != (vb >= level) {
+            let t = (level - va) / (vb - va);
+            let (pa, pb) = (c[a], c[b]);
+            pts[np] = (
+                pa.0 as f64 + t * (pb.0 as f64 - pa.0 as f64),
+                pa.1 as f64 + t * (pb.1 as f64 - pa.1 as f64),
+            );
+            np += 1;
+        }
+    }
+    match np {
+        2 => segs.push((pts[0], pts[1])),
+        4 => {
+            // saddle: pair by the centre value
+            let centre = val.iter().sum::<f64>() / 4.0;
+            if (centre >= level) == (val[0] >= level) {
+                segs.push((pts[0], pts[3]));
+                segs.push((pts[1], pts[2]));
+            } else {
+                segs.push((pts[0], pts[1]));
+                segs.push((pts[2], pts[3]));
+            }
+        }
+        _ => {}
+    }
 }
 
 /// A window of DEM cells, inclusive: columns i0..=i1, rows j0..=j1 (row 0 south).
@@ -403,10 +432,15 @@ pub fn render_map(dem: &Raster<f64>, hs: &[f64], win: Window, spec: &MapSpec, ou
         .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &z| (a.min(z), b.max(z)));
     if zmax > zmin {
         let (_, dz) = nice_scale((zmax - zmin) / 3.0);
+        let mut levels = vec![];
         let mut level = (zmin / dz).ceil() * dz;
         while level <= zmax {
+            levels.push(level);
+            level += dz;
+        }
+        for (level, segs) in levels.iter().zip(contour_levels(&dem.data, nc, win, &levels, f64::NAN)) {
             let thick = ((level / dz).round() as i64) % 5 == 0;
-            for (a, b) in contour_segments(&dem.data, nc, win, level, f64::NAN) {
+            for (a, b) in segs {
                 let mut ph = 0.0;
                 let col = if thick { [95, 95, 95] } else { [135, 135, 135] };
                 img.line(
@@ -419,7 +453,6 @@ pub fn render_map(dem: &Raster<f64>, hs: &[f64], win: Window, spec: &MapSpec, ou
                     &mut ph,
                 );
             }
-            level += dz;
         }
     }
     // contour of the field
@@ -704,6 +737,50 @@ mod tests {
                 let r = ((p.0 - 5.0).powi(2) + (p.1 - 5.0).powi(2)).sqrt();
                 assert!((r - 3.0).abs() < 0.3, "{p:?} at r = {r}");
             }
+        }
+    }
+
+    #[test]
+    fn contours_of_several_levels_are_those_of_each_level() {
+        // a tilted, bumpy surface with a nodata hole
+        let n = 23;
+        let mut v: Vec<f64> = (0..n * n)
+            .map(|c| {
+                let (x, y) = ((c % n) as f64, (c / n) as f64);
+                10.0 * x + 3.0 * y + 7.0 * (0.5 * x).sin() * (0.3 * y).cos()
+            })
+            .collect();
+        v[5 * n + 7] = f64::NAN;
+        let win = Window {
+            i0: 0,
+            i1: n - 1,
+            j0: 0,
+            j1: n - 1,
+        };
+        let levels: Vec<f64> = (0..25).map(|k| 10.0 * k as f64).collect();
+        let all = contour_levels(&v, n, win, &levels, f64::NAN);
+        assert_eq!(all.len(), levels.len());
+        assert!(all.iter().filter(|s| !s.is_empty()).count() > 15);
+        for (level, segs) in levels.iter().zip(&all) {
+            let one = contour_segments(&v, n, win, *level, f64::NAN);
+            let brute = {
+                // every cell tried, as before the level ranges
+                let mut out = vec![];
+                for j in 0..n - 1 {
+                    for i in 0..n - 1 {
+                        let c = [(i, j), (i + 1, j), (i + 1, j + 1), (i, j + 1)];
+                        let val = c.map(|(a, b)| v[b * n + a]);
+                        cell_segments(c, val, *level, &mut out);
+                    }
+                }
+                out
+            };
+            assert_eq!(segs, &one);
+            assert_eq!(segs, &brute, "level {level}");
+            assert!(
+                segs.iter().all(|(a, b)| [a.0, a.1, b.0, b.1].iter().all(|c| c.is_finite())),
+                "no NaN ends at nodata"
+            );
         }
     }
 }
