@@ -63,7 +63,9 @@ fn time_sim(case: &str, make: impl FnOnce() -> Scenario + Send, steps: Option<us
         let wall = t0.elapsed().as_secs_f64();
         let allocs = crate::alloc::count() - allocs0;
         let peak = crate::alloc::peak().saturating_sub(heap0);
-        let raster = sim.raster_bytes();
+        // a mesh shared with a scenario built before the measurement is not in its heap
+        let mesh_outside = std::sync::Arc::strong_count(&sim.mesh) > 1;
+        let raster = sim.raster_bytes() - if mesh_outside { sim.mesh.heap_bytes() } else { 0 };
         Ok(BenchRow {
             case: case.to_string(),
             threads,

@@ -217,6 +217,23 @@ impl Fields {
         self.band_buf = bands;
     }
 
+    /// Size the scatter bands' lists of touched cells for particles sorted by
+    /// `grid` (before the time loop, so that the loop seldom has to grow them:
+    /// a band touches first about one cell per two to six particles; half a cell
+    /// per particle is reserved, 4 bytes per particle).
+    pub fn reserve_bands(&mut self, mesh: &Mesh, p: &Particles, grid: &NeighbourGrid) {
+        let mut bands = std::mem::take(&mut self.band_buf);
+        self.bands(mesh, p, grid, &mut bands);
+        if self.band_touched.len() < bands.len() {
+            self.band_touched.resize_with(bands.len(), Vec::new);
+        }
+        for (b, t) in bands.iter().zip(&mut self.band_touched) {
+            t.reserve(b.0.len() / 2 + 64);
+        }
+        bands.clear();
+        self.band_buf = bands;
+    }
+
     /// Second part: the scatter of the particles (in the order [`Fields::begin`]
     /// saw) by bands, in parallel where they are disjoint; any order of the
     /// particles gives a correct sum (bands that could share a cell fall back to
@@ -255,10 +272,10 @@ impl Fields {
                     // the same bands in the same order, on this thread: the same sums
                     bands.iter().zip(self.band_touched.iter_mut()).skip(par).step_by(2).for_each(job);
                 } else {
-                    bands
+                    // slices, not `skip`: rayon's `skip` spawns a heap-allocated job
+                    bands[par..]
                         .par_iter()
-                        .zip(self.band_touched.par_iter_mut())
-                        .skip(par)
+                        .zip(self.band_touched[par..bands.len()].par_iter_mut())
                         .step_by(2)
                         .for_each(job);
                 }

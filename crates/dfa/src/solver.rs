@@ -371,6 +371,7 @@ impl Simulation {
             .sum();
         sim.nppk0 = sim.particles.len() as f64 * std::f64::consts::PI * rk * rk / a_tot.max(1e-12);
         sim.sort_and_update_fields();
+        sim.fields.reserve_bands(&sim.mesh, &sim.particles, &sim.grid);
         Ok(sim)
     }
 
