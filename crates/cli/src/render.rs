@@ -762,7 +762,6 @@ mod tests {
         assert_eq!(all.len(), levels.len());
         assert!(all.iter().filter(|s| !s.is_empty()).count() > 15);
         for (level, segs) in levels.iter().zip(&all) {
-            let one = contour_segments(&v, n, win, *level, f64::NAN);
             let brute = {
                 // every cell tried, as before the level ranges
                 let mut out = vec![];
@@ -775,7 +774,6 @@ mod tests {
                 }
                 out
             };
-            assert_eq!(segs, &one);
             assert_eq!(segs, &brute, "level {level}");
             assert!(
                 segs.iter().all(|(a, b)| [a.0, a.1, b.0, b.1].iter().all(|c| c.is_finite())),

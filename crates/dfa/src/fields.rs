@@ -196,20 +196,12 @@ impl Fields {
         self.particle_h(mesh, p);
     }
 
-    /// [`Fields::update`] for particles sorted by `grid` (its last sort): the
-    /// scatter runs in parallel by bands of grid rows, deterministically.
-    /// Allocates nothing once its buffers have grown to the run's size.
-    pub fn update_sorted(&mut self, mesh: &Mesh, p: &mut Particles, rho: f64, travel_angle: Option<&[f64]>, grid: &NeighbourGrid) {
-        self.begin(mesh, p, grid);
-        self.accumulate(mesh, p, travel_angle);
-        self.finish_cells(mesh, rho);
-        self.particle_h(mesh, p);
-    }
-
-    /// First part of [`Fields::update_sorted`] in parts (the caller may re-sort
-    /// `grid` after it, while [`Fields::accumulate`] runs): starts an
-    /// accumulation and cuts the particles, in the order of `grid`'s last sort,
-    /// into scatter bands.
+    /// The field update for particles sorted by `grid` (its last sort), in four
+    /// parts so that the caller can overlap them with other work: `begin`, then
+    /// [`Fields::accumulate`] (`grid` may be re-sorted meanwhile), then
+    /// [`Fields::finish_cells`] (the particles may be permuted meanwhile), then
+    /// [`Fields::particle_h`]. This first part starts an accumulation and cuts
+    /// the particles into scatter bands. (Unsorted particles: [`Fields::update`].)
     pub fn begin(&mut self, mesh: &Mesh, p: &Particles, grid: &NeighbourGrid) {
         self.begin_accumulation();
         let mut bands = std::mem::take(&mut self.band_buf);

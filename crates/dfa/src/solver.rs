@@ -522,45 +522,43 @@ impl Simulation {
 
         lap(&mut times.apply);
         // the serial part of the step (sorting, the field update of small runs)
-        {
-            // 9: splitting (only particles that grew by entrainment exceed the threshold)
-            if self.params.split_option == 0 && self.ent_mass.is_some() && self.split_particles() {
-                self.nrm_valid = false;
-            }
+        // 9: splitting (only particles that grew by entrainment exceed the threshold)
+        if self.params.split_option == 0 && self.ent_mass.is_some() && self.split_particles() {
+            self.nrm_valid = false;
+        }
 
-            // secondary release: an area is released when the flow reaches it
-            if !self.secondary.is_empty() && self.release_secondary() {
-                self.nrm_valid = false;
-            }
+        // secondary release: an area is released when the flow reaches it
+        if !self.secondary.is_empty() && self.release_secondary() {
+            self.nrm_valid = false;
+        }
 
-            // 10: neighbours and fields
+        // 10: neighbours and fields
+        self.sort_and_update_fields();
+        if self.params.split_option == 1 && self.split_merge() {
+            self.nrm_valid = false;
             self.sort_and_update_fields();
-            if self.params.split_option == 1 && self.split_merge() {
-                self.nrm_valid = false;
-                self.sort_and_update_fields();
-            }
-            // a forest hit by flow faster than forest_v_max or thicker than forest_th_max is
-            // destroyed for the rest of the run (com1DFA removes it from the resistance raster)
-            // (only with detrainment: com1DFA updates the forest only then)
-            if let Some(rc) = self.res_cells.as_mut().filter(|_| self.params.detrainment) {
-                let (vmax, thmax) = (self.params.forest_v_max, self.params.forest_th_max);
-                let f = &self.fields;
-                for &c in &f.touched {
-                    if rc[c] && (norm([f.v[0][c], f.v[1][c], f.v[2][c]]) > vmax || f.ft[c] > thmax) {
-                        rc[c] = false;
-                    }
+        }
+        // a forest hit by flow faster than forest_v_max or thicker than forest_th_max is
+        // destroyed for the rest of the run (com1DFA removes it from the resistance raster)
+        // (only with detrainment: com1DFA updates the forest only then)
+        if let Some(rc) = self.res_cells.as_mut().filter(|_| self.params.detrainment) {
+            let (vmax, thmax) = (self.params.forest_v_max, self.params.forest_th_max);
+            let f = &self.fields;
+            for &c in &f.touched {
+                if rc[c] && (norm([f.v[0][c], f.v[1][c], f.v[2][c]]) > vmax || f.ft[c] > thmax) {
+                    rc[c] = false;
                 }
             }
-
-            let mass = self.particles.total_mass();
-            self.mass_log.push(MassRecord {
-                t: self.t,
-                current: mass,
-                entrained: step_ent,
-                detrained: step_det,
-            });
-            self.ke_log.push(ke);
         }
+
+        let mass = self.particles.total_mass();
+        self.mass_log.push(MassRecord {
+            t: self.t,
+            current: mass,
+            entrained: step_ent,
+            detrained: step_det,
+        });
+        self.ke_log.push(ke);
 
         lap(&mut times.fields);
         self.times = times;
@@ -647,6 +645,7 @@ impl Simulation {
                 let mut end = [(0.0, 0.0, 0.0, 0.0); FORCE_BLOCK];
                 let mut on = [false; FORCE_BLOCK];
                 let mut ne = [[0.0; 3]; FORCE_BLOCK];
+                let mut g3 = [0.0; FORCE_BLOCK];
                 for b0 in (0..ux.len()).step_by(FORCE_BLOCK) {
                     let b1 = (b0 + FORCE_BLOCK).min(ux.len());
                     for j in b0..b1 {
@@ -680,14 +679,13 @@ impl Simulation {
                     }
                     for j in b0..b1 {
                         let (q, k) = (j - b0, ci * POS_CHUNK + j);
-                        let (o, mo, g3) = if on[q] {
+                        let (o, mo, g) = if on[q] {
                             force_post(&ctx, x[k], y[k], m[k], end[q].0, [ux[j], uy[j], uz[j]], nrm[k], ne[q])
                         } else {
                             (ForceOut::default(), MassOut::default(), 0.0)
                         };
                         fo[j] = o;
-                        // g3 for the pressure pass below (`ne` is not needed any more)
-                        ne[j - b0][0] = g3;
+                        g3[q] = g;
                         if exchange {
                             // SAFETY: index k belongs to this chunk only
                             unsafe { mout.write(k, mo) };
@@ -696,7 +694,7 @@ impl Simulation {
                     if let Some(pc) = &pc {
                         for j in b0..b1 {
                             let k = ci * POS_CHUNK + j;
-                            let fs = pc.at(k, [ux[j], uy[j], uz[j]], ne[j - b0][0]);
+                            let fs = pc.at(k, [ux[j], uy[j], uz[j]], g3[j - b0]);
                             for c in 0..3 {
                                 fo[j].f[c] += fs[c];
                             }
@@ -1303,7 +1301,7 @@ struct Moved {
 }
 
 /// Steps 1-6 (§4.1-4.6) for a particle run in three phases, [`force_pre`],
-/// [`end_normal`] and [`force_post`], which the forces stage runs over blocks
+/// [`end_normal_raw`] and [`force_post`], which the forces stage runs over blocks
 /// of particles one phase at a time: each phase is one long chain of
 /// dependent divisions, square roots and loads, and shorter loop bodies let
 /// the processor overlap the chains of consecutive particles. The

@@ -71,8 +71,8 @@ pub struct Mesh {
     pub nx: Vec<f64>,
     pub ny: Vec<f64>,
     pub nz: Vec<f64>,
-    /// `(z, nx, ny, 0)` per cell, interleaved: the elevation and the normal
-    /// of a stencil in one interpolation ([`Mesh::surface`], [`Mesh::normal`]).
+    /// `(z, nx, ny, 0)` per cell, interleaved (a copy of `z`, `nx`, `ny`): the
+    /// normal of a stencil in one interpolation ([`Mesh::normal_raw`]).
     pub zn: Vec<[f64; 4]>,
     /// True surface area of each cell `csz^2 / n_z` [m2].
     pub area: Vec<f64>,
@@ -241,23 +241,16 @@ impl Mesh {
     /// Unit normal interpolated at a stencil.
     #[inline]
     pub fn normal(&self, s: &Stencil) -> [f64; 3] {
-        self.surface(s).1
+        normalize(self.normal_raw(s))
     }
 
     /// The interpolated normal before normalisation (`normal` is
     /// `normalize(normal_raw)`): lets a caller normalise many at once.
+    /// One interpolation of the interleaved `zn`.
     #[inline]
     pub fn normal_raw(&self, s: &Stencil) -> [f64; 3] {
         let [_, nx, ny, _] = s.interp4(self.ncols, &self.zn);
         [nx, ny, s.weight_sum()]
-    }
-
-    /// Elevation and unit normal interpolated at a stencil (one interpolation
-    /// of the interleaved `zn`; the same values as `elevation` and `normal`).
-    #[inline]
-    pub fn surface(&self, s: &Stencil) -> (f64, [f64; 3]) {
-        let [z, nx, ny, _] = s.interp4(self.ncols, &self.zn);
-        (z, normalize([nx, ny, s.weight_sum()]))
     }
 
     /// Unit normal of the square (mean of its four corner normals).
