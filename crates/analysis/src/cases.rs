@@ -324,6 +324,7 @@ pub fn run_similarity_with(cfg: SimiConfig, tweak: impl Fn(&mut Params)) -> Resu
             [g.centre(i0, j).1, f.ft[k], h_ref[k], mnum(k), mom(k, &m_ref)]
         })
         .collect();
+    sim.refresh_particle_h();
     let pp = &sim.particles;
     let particles = (0..pp.len())
         .filter(|&k| (pp.y[k] + g.yll).abs() < 0.5 * csz)

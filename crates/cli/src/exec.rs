@@ -316,7 +316,7 @@ pub fn drive(
     let t = ctx.terrain;
     let rho = sim.params.rho;
     let mut sched = ctx.t_steps.clone().map(Schedule::new);
-    let export = |sim: &Simulation, files: &mut Vec<PathBuf>| -> Result<()> {
+    let export = |sim: &mut Simulation, files: &mut Vec<PathBuf>| -> Result<()> {
         if ctx.t_steps.is_some() {
             files.extend(export::write_time_step(
                 &ctx.out_dir,
@@ -330,6 +330,8 @@ pub fn drive(
             )?);
         }
         if ctx.opts.particles {
+            // the thickness at the current positions (a step leaves the one before the move)
+            sim.refresh_particle_h();
             files.extend(export::write_particles(&ctx.out_dir, name, &sim.particles, xll, yll, sim.t)?);
         }
         Ok(())
@@ -337,7 +339,7 @@ pub fn drive(
     let mut last_export = None;
     if let Some(s) = sched.as_mut() {
         if s.due(0.0) {
-            export(&sim, files)?;
+            export(&mut sim, files)?;
             last_export = Some(sim.step);
         }
     }
@@ -346,7 +348,7 @@ pub fn drive(
         observer(&sim.info());
         if let Some(s) = sched.as_mut() {
             if s.due(sim.t) {
-                export(&sim, files)?;
+                export(&mut sim, files)?;
                 last_export = Some(sim.step);
             }
         }
@@ -355,7 +357,7 @@ pub fn drive(
         }
     };
     if last_export != Some(sim.step) {
-        export(&sim, files)?;
+        export(&mut sim, files)?;
     }
     Ok(sim.into_result(reason))
 }

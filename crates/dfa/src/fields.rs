@@ -62,6 +62,8 @@ pub struct Fields {
     /// the accumulation's before (reused buffer)
     prev_touched: Vec<usize>,
     ta: Vec<f64>,
+    /// the last accumulation scattered travel angles into `ta`
+    ta_used: bool,
     /// the scatter's bands (reused between steps)
     band_buf: Vec<Band>,
     /// cells each band touched first (reused between steps)
@@ -133,6 +135,7 @@ impl Fields {
             touched: Vec::new(),
             prev_touched: Vec::new(),
             ta: z(),
+            ta_used: false,
             band_buf: Vec::new(),
             band_touched: Vec::new(),
         }
@@ -190,6 +193,7 @@ impl Fields {
     /// Serial: for particles in any order.
     pub fn update(&mut self, mesh: &Mesh, p: &mut Particles, rho: f64, travel_angle: Option<&[f64]>) {
         self.begin_accumulation();
+        self.ta_used = travel_angle.is_some();
         scatter(mesh, p, 0..p.len(), 0, &mut self.acc, &mut self.ta, travel_angle, &mut self.touched);
         self.zero_stale();
         self.finish_cells(mesh, rho);
@@ -200,7 +204,9 @@ impl Fields {
     /// parts so that the caller can overlap them with other work: `begin`, then
     /// [`Fields::accumulate`] (`grid` may be re-sorted meanwhile), then
     /// [`Fields::finish_cells`] (the particles may be permuted meanwhile), then
-    /// [`Fields::particle_h`]. This first part starts an accumulation and cuts
+    /// the thickness at the particles, [`Fields::particle_h`] (the solver
+    /// interpolates it in its next forces pass instead, beside the velocity:
+    /// [`Fields::velocity_thickness`]). This first part starts an accumulation and cuts
     /// the particles into scatter bands. (Unsorted particles: [`Fields::update`].)
     pub fn begin(&mut self, mesh: &Mesh, p: &Particles, grid: &NeighbourGrid) {
         self.begin_accumulation();
@@ -232,6 +238,7 @@ impl Fields {
     /// one serial scatter), and the order alone fixes the sums.
     pub fn accumulate(&mut self, mesh: &Mesh, p: &Particles, travel_angle: Option<&[f64]>) {
         let bands = std::mem::take(&mut self.band_buf);
+        self.ta_used = travel_angle.is_some();
         // bands two apart never share a cell: each one starts where the one before it ended or later
         let disjoint = |par: usize| {
             let mut end = 0;
@@ -342,14 +349,22 @@ impl Fields {
         let pfv = SharedSlice::new(&mut self.pfv);
         let ppr = SharedSlice::new(&mut self.ppr);
         let pta = SharedSlice::new(&mut self.pta);
+        let ta_used = self.ta_used;
         self.touched.par_iter().with_min_len(FINISH_MIN_LEN).for_each(|&c| {
             // SAFETY: `touched` holds every cell once, so each index has one reader and writer;
-            // the accumulators are zeroed for the next accumulation
-            let ([m, mx, my, mz], tac) = unsafe { (acc.get(c), ta.get(c)) };
-            unsafe {
-                acc.write(c, [0.0; 4]);
-                ta.write(c, 0.0);
-            }
+            // the accumulators are zeroed for the next accumulation (`ta` is zero where unused)
+            let [m, mx, my, mz] = unsafe { acc.get(c) };
+            unsafe { acc.write(c, [0.0; 4]) };
+            let tac = if ta_used {
+                // SAFETY: as for `acc`
+                unsafe {
+                    let t = ta.get(c);
+                    ta.write(c, 0.0);
+                    t
+                }
+            } else {
+                0.0
+            };
             let ft = m / (area[c] * rho);
             let vx = mx / m;
             let vy = my / m;
@@ -375,14 +390,14 @@ impl Fields {
                 if pr > ppr.get(c) {
                     ppr.write(c, pr);
                 }
-                if tac > pta.get(c) {
+                if ta_used && tac > pta.get(c) {
                     pta.write(c, tac);
                 }
             }
         });
     }
 
-    /// Last part: the flow thickness `h` at the particles.
+    /// Last part: the flow thickness `h` at the particles (0 off the grid).
     pub fn particle_h(&self, mesh: &Mesh, p: &mut Particles) {
         let nc = self.ncols;
         let ft = &self.ft;
@@ -400,5 +415,12 @@ impl Fields {
     pub fn velocity(&self, s: &lawine_terrain::Stencil) -> [f64; 3] {
         let [vx, vy, vz, _] = s.interp4(self.ncols, &self.cur);
         [vx, vy, vz]
+    }
+
+    /// Velocity and thickness interpolated at a stencil, `(vx, vy, vz, ft)`
+    /// (the same bits as [`Fields::velocity`] and `Stencil::scalar` of `ft`).
+    #[inline]
+    pub fn velocity_thickness(&self, s: &lawine_terrain::Stencil) -> [f64; 4] {
+        s.interp4(self.ncols, &self.cur)
     }
 }

@@ -78,14 +78,16 @@ impl Particles {
         self.l_xyz.push(0.0);
     }
 
-    /// Reorder: new[k] = old[perm[k]], for every array and, when given, the
-    /// per-particle array `nrm` (the solver's normal cache). The arrays are
+    /// Reorder: new[k] = old[perm[k]], for every array (`h` only with
+    /// `with_h`: the solver recomputes it after the sort, so it skips it and
+    /// leaves `h` in the old order) and, when given, the per-particle array
+    /// `nrm` (the solver's normal cache). The arrays are
     /// gathered in parallel passes over fixed chunks of `perm`, three arrays
     /// per pass into the three buffers of `scratch` (32 bytes per particle
     /// with the id buffers, not a second copy of the store); a plain copy,
     /// so the result does not depend on the thread count. Serial when there
     /// are too few particles to be worth waking another thread.
-    pub fn permute(&mut self, perm: &[u32], scratch: &mut PermuteScratch, nrm: Option<&mut Vec<[f64; 3]>>) {
+    pub fn permute(&mut self, perm: &[u32], scratch: &mut PermuteScratch, nrm: Option<&mut Vec<[f64; 3]>>, with_h: bool) {
         let n = perm.len();
         debug_assert_eq!(n, self.len());
         let PermuteScratch { f, u } = scratch;
@@ -93,15 +95,19 @@ impl Particles {
         let [ua, ub] = u;
         gather_region(perm, [&mut self.x, &mut self.y, &mut self.z], [a, b, c], [], [], None);
         gather_region(perm, [&mut self.ux, &mut self.uy, &mut self.uz], [a, b, c], [], [], None);
-        gather_region(perm, [&mut self.m, &mut self.h, &mut self.z0], [a, b, c], [], [], None);
-        gather_region(
-            perm,
-            [&mut self.s_xy, &mut self.l_xyz],
-            [a, b],
-            [&mut self.id, &mut self.parent],
-            [ua, ub],
-            None,
-        );
+        gather_region(perm, [&mut self.m, &mut self.z0, &mut self.s_xy], [a, b, c], [], [], None);
+        if with_h {
+            gather_region(
+                perm,
+                [&mut self.l_xyz, &mut self.h],
+                [a, b],
+                [&mut self.id, &mut self.parent],
+                [ua, ub],
+                None,
+            );
+        } else {
+            gather_region(perm, [&mut self.l_xyz], [a], [&mut self.id, &mut self.parent], [ua, ub], None);
+        }
         // the normals go through a, b, c and are copied back
         if let Some(v) = nrm {
             gather_region(perm, [], [], [], [], Some((v, [a, b, c])));
@@ -129,6 +135,9 @@ fn retain_by<T: Copy>(v: &mut Vec<T>, keep: &[bool]) {
     v.truncate(j);
 }
 
+/// Fewest particles for the parallel permutation.
+const PERMUTE_PAR_MIN: usize = 8192;
+
 /// Scratch buffers of [`Particles::permute`], reused between steps.
 #[derive(Clone, Debug, Default)]
 pub struct PermuteScratch {
@@ -150,8 +159,14 @@ fn gather_region<const F: usize, const U: usize>(
     ubufs: [&mut Vec<u32>; U],
     v3: Option<Vec3Through>,
 ) {
-    const CH: usize = 4096;
     let n = perm.len();
+    let par = n >= PERMUTE_PAR_MIN;
+    // chunks: a few per thread (a copy: the result does not depend on their size)
+    let ch = if par {
+        n.div_ceil(4 * rayon::current_num_threads()).max(1024)
+    } else {
+        n.max(1)
+    };
     // every source has n elements: with all indices below n the gathers need no bounds checks
     assert!(
         perm.iter().fold(0u32, |a, &q| a.max(q)) < n as u32 || n == 0,
@@ -162,8 +177,7 @@ fn gather_region<const F: usize, const U: usize>(
         "arrays of unequal length"
     );
     assert!(v3.as_ref().is_none_or(|(src, _)| src.len() == n), "normal cache of another length");
-    let nch = n.div_ceil(CH);
-    let par = n >= 2 * CH;
+    let nch = n.div_ceil(ch);
     let mut bufs = bufs;
     let mut ubufs = ubufs;
     let mut v3 = v3;
@@ -190,7 +204,7 @@ fn gather_region<const F: usize, const U: usize>(
             None => (None, None),
         };
         let gather = |c: usize| {
-            let r = c * CH..((c + 1) * CH).min(n);
+            let r = c * ch..((c + 1) * ch).min(n);
             let idx = &perm[r.clone()];
             // SAFETY: the chunks `r` are disjoint and inside every destination (all of length n);
             // every index q < n, the length of every source (asserted above)
@@ -235,13 +249,56 @@ fn gather_region<const F: usize, const U: usize>(
             }
         };
         if par {
-            dst.par_chunks_mut(CH)
-                .zip(b0.par_chunks(CH).zip(b1.par_chunks(CH)).zip(b2.par_chunks(CH)))
+            dst.par_chunks_mut(ch)
+                .zip(b0.par_chunks(ch).zip(b1.par_chunks(ch)).zip(b2.par_chunks(ch)))
                 .for_each(copy);
         } else {
-            dst.chunks_mut(CH)
-                .zip(b0.chunks(CH).zip(b1.chunks(CH)).zip(b2.chunks(CH)))
+            dst.chunks_mut(ch)
+                .zip(b0.chunks(ch).zip(b1.chunks(ch)).zip(b2.chunks(ch)))
                 .for_each(copy);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every array (and the normals) follows the permutation, serial and
+    /// parallel sizes alike; `h` only when asked.
+    #[test]
+    fn permute_moves_every_array_and_h_only_when_asked() {
+        for n in [5usize, 9000, 20000] {
+            let mut p = Particles::default();
+            for k in 0..n {
+                let v = k as f64;
+                p.push(v, 2.0 * v, 3.0 * v, 4.0 * v, 5.0 * v, k as u32);
+                p.ux[k] = 6.0 * v;
+                p.uy[k] = 7.0 * v;
+                p.uz[k] = 8.0 * v;
+                p.s_xy[k] = 9.0 * v;
+                p.l_xyz[k] = 10.0 * v;
+                p.parent[k] = (n - k) as u32;
+            }
+            // a permutation with long and short cycles
+            let perm: Vec<u32> = (0..n).map(|k| ((k * 7 + 3) % n) as u32).collect();
+            assert!(n % 7 != 0);
+            for with_h in [false, true] {
+                let mut q = p.clone();
+                let mut nrm: Vec<[f64; 3]> = (0..n).map(|k| [k as f64, -(k as f64), 0.5]).collect();
+                q.permute(&perm, &mut PermuteScratch::default(), Some(&mut nrm), with_h);
+                for k in 0..n {
+                    let o = perm[k] as usize;
+                    let v = o as f64;
+                    assert_eq!(
+                        [q.x[k], q.y[k], q.z[k], q.ux[k], q.uy[k], q.uz[k], q.m[k], q.z0[k], q.s_xy[k], q.l_xyz[k]],
+                        [v, 2.0 * v, 3.0 * v, 6.0 * v, 7.0 * v, 8.0 * v, 4.0 * v, 3.0 * v, 9.0 * v, 10.0 * v]
+                    );
+                    assert_eq!((q.id[k], q.parent[k]), (o as u32, (n - o) as u32));
+                    assert_eq!(nrm[k], [v, -v, 0.5]);
+                    assert_eq!(q.h[k], if with_h { 5.0 * v } else { 5.0 * k as f64 });
+                }
+            }
         }
     }
 }

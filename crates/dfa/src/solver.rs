@@ -195,6 +195,10 @@ pub struct Simulation {
     pub params: Params,
     pub friction: Friction,
     pub friction_model: FrictionModel,
+    /// The particles. Their thickness `h` is the one the last forces pass
+    /// interpolated (at the positions before the last move); after a step,
+    /// [`Simulation::refresh_particle_h`] gives the thickness at the current
+    /// positions (the exports and [`Simulation::into_result`] call it).
     pub particles: Particles,
     pub fields: Fields,
     pub t: f64,
@@ -242,6 +246,10 @@ pub struct Simulation {
     /// unit surface normal per particle (see `ensure_normals`)
     nrm: Vec<[f64; 3]>,
     nrm_valid: bool,
+    /// `particles.h` is the thickness of the current fields at the current
+    /// positions (false after a field update until the next forces pass,
+    /// which interpolates it beside the viscosity)
+    h_fresh: bool,
     /// particle still on the DEM after the position update
     keep: Vec<bool>,
     /// travel angle per particle [deg] (only with travel_angle)
@@ -356,6 +364,7 @@ impl Simulation {
             mout: Vec::new(),
             nrm: Vec::new(),
             nrm_valid: false,
+            h_fresh: true,
             keep: Vec::new(),
             ta: Vec::new(),
             chunk_sums: Vec::new(),
@@ -455,11 +464,24 @@ impl Simulation {
         let keep_nrm = self.nrm_valid && self.nrm.len() == self.perm.len();
         let nrm = keep_nrm.then_some(&mut self.nrm);
         let (particles, scratch, perm, fields) = (&mut self.particles, &mut self.scratch, &self.perm, &mut self.fields);
-        rayon::join(|| particles.permute(perm, scratch, nrm), || fields.finish_cells(mesh, rho));
+        // `h` is not permuted: it is interpolated again before it is read (`h_fresh`)
+        rayon::join(|| particles.permute(perm, scratch, nrm, false), || fields.finish_cells(mesh, rho));
         if !keep_nrm {
             self.nrm_valid = false;
         }
-        self.fields.particle_h(&self.mesh, &mut self.particles);
+        // the thickness at the particles comes with the next forces pass (or `refresh_particle_h`)
+        self.h_fresh = false;
+    }
+
+    /// Interpolate the flow thickness of the current fields at the particles
+    /// into `particles.h`, unless it is there already. The time step leaves
+    /// `h` at the positions of the last forces pass (before the move): call
+    /// this before reading `particles.h` between steps.
+    pub fn refresh_particle_h(&mut self) {
+        if !self.h_fresh {
+            self.fields.particle_h(&self.mesh, &mut self.particles);
+            self.h_fresh = true;
+        }
     }
 
     /// Current time step [s].
@@ -628,7 +650,7 @@ impl Simulation {
         let Particles {
             x, y, z, ux, uy, uz, m, h, ..
         } = &mut self.particles;
-        let (x, y, z, m, h) = (&x[..], &y[..], &z[..], &m[..], &h[..]);
+        let (x, y, z, m) = (&x[..], &y[..], &z[..], &m[..]);
         let nrm = &self.nrm[..];
         let pc = with_pressure.then(|| PressureCtx::new(&self.params, x, y, z, m, &self.mesh, &self.fields, &self.grid, nrm, self.rk));
         let mout = crate::neighbours::SharedSlice::new(&mut self.mout);
@@ -636,11 +658,12 @@ impl Simulation {
             ux.par_chunks_mut(POS_CHUNK),
             uy.par_chunks_mut(POS_CHUNK),
             uz.par_chunks_mut(POS_CHUNK),
+            h.par_chunks_mut(POS_CHUNK),
             self.fout.par_chunks_mut(POS_CHUNK),
         )
             .into_par_iter()
             .enumerate()
-            .for_each(|(ci, (ux, uy, uz, fo))| {
+            .for_each(|(ci, (ux, uy, uz, h, fo))| {
                 // the phases of the forces (`force_pre`), one block of particles at a time
                 let mut end = [(0.0, 0.0, 0.0, 0.0); FORCE_BLOCK];
                 let mut on = [false; FORCE_BLOCK];
@@ -651,7 +674,7 @@ impl Simulation {
                     for j in b0..b1 {
                         let k = ci * POS_CHUNK + j;
                         let mut u = [ux[j], uy[j], uz[j]];
-                        let pre = force_pre(&ctx, x[k], y[k], z[k], m[k], h[k], &mut u, nrm[k]);
+                        let pre = force_pre(&ctx, x[k], y[k], z[k], m[k], &mut h[j], &mut u, nrm[k]);
                         (ux[j], uy[j], uz[j]) = (u[0], u[1], u[2]);
                         on[j - b0] = pre.is_some();
                         end[j - b0] = pre.unwrap_or_default();
@@ -943,6 +966,7 @@ impl Simulation {
     /// (mass-weighted position and velocity). Needs a current neighbour grid. Returns whether
     /// anything changed.
     fn split_merge(&mut self) -> bool {
+        self.refresh_particle_h();
         let p = self.params.clone();
         let rk = self.rk;
         let nppk = self.nppk();
@@ -1160,7 +1184,8 @@ impl Simulation {
     }
 
     /// Finish: hand the fields, logs and final particles back.
-    pub fn into_result(self, reason: StopReason) -> SimResult {
+    pub fn into_result(mut self, reason: StopReason) -> SimResult {
+        self.refresh_particle_h();
         SimResult {
             mass_final: self.particles.total_mass(),
             n_particles_end: self.particles.len(),
@@ -1307,23 +1332,29 @@ struct Moved {
 /// the processor overlap the chains of consecutive particles. The
 /// arithmetic is the same as in one pass.
 ///
-/// Phase 1: the artificial viscosity (§4.1) applied to `u`;
-/// returns the thickness used (at least `dep_min`) and the estimated end
-/// point of the step, or `None` (and `u = 0`) off the grid.
+/// Phase 1: the flow thickness at the particle into `h` (the fields
+/// interpolated at its stencil, 0 off the grid: what `Fields::particle_h`
+/// gives) and the artificial viscosity (§4.1) applied to `u`; returns the
+/// thickness used (at least `dep_min`) and the estimated end point of the
+/// step, or `None` (and `u = 0`) off the grid.
 #[allow(clippy::too_many_arguments)]
 #[inline]
-fn force_pre(ctx: &StepCtx, x: f64, y: f64, z: f64, m: f64, h: f64, u: &mut [f64; 3], nv: [f64; 3]) -> Option<(f64, f64, f64, f64)> {
+fn force_pre(ctx: &StepCtx, x: f64, y: f64, z: f64, m: f64, h: &mut f64, u: &mut [f64; 3], nv: [f64; 3]) -> Option<(f64, f64, f64, f64)> {
     let (p, mesh, fields, dt) = (ctx.p, ctx.mesh, ctx.fields, ctx.dt);
     let rho = p.rho;
     let Some(s) = mesh.stencil(x, y) else {
         *u = [0.0; 3];
+        *h = 0.0;
         return None;
     };
     debug_assert!(nv == mesh.normal(&s), "stale normal cache");
-    let h = h.max(p.dep_min);
+    // velocity and thickness of the fields at the particle in one interpolation
+    let [vx, vy, vz, hs] = fields.velocity_thickness(&s);
+    *h = hs;
+    let h = hs.max(p.dep_min);
     if p.visc_option == 1 {
         // artificial viscosity (§4.1)
-        let mut vb = fields.velocity(&s);
+        let mut vb = [vx, vy, vz];
         let vn = dot(vb, nv);
         for c in 0..3 {
             vb[c] -= vn * nv[c];
