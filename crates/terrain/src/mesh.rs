@@ -71,8 +71,10 @@ pub struct Mesh {
     pub nx: Vec<f64>,
     pub ny: Vec<f64>,
     pub nz: Vec<f64>,
-    /// `(z, nx, ny, 0)` per cell, interleaved (a copy of `z`, `nx`, `ny`): the
-    /// normal of a stencil in one interpolation ([`Mesh::normal_raw`]).
+    /// `(z, nx, ny, out)` per cell, interleaved (a copy of `z`, `nx`, `ny` and
+    /// of `out` as 1 / 0): the normal of a stencil in one interpolation
+    /// ([`Mesh::normal_raw`]); the elevation and the nodata check of a stencil
+    /// read the same two cache lines ([`Mesh::elevation`], [`Mesh::valid_stencil_at`]).
     pub zn: Vec<[f64; 4]>,
     /// True surface area of each cell `csz^2 / n_z` [m2].
     pub area: Vec<f64>,
@@ -143,7 +145,7 @@ impl Mesh {
                 area[k] = csz * csz * norm;
             }
         }
-        let zn = (0..n).map(|c| [z[c], nx[c], ny[c], 0.0]).collect();
+        let zn = (0..n).map(|c| [z[c], nx[c], ny[c], if out[c] { 1.0 } else { 0.0 }]).collect();
         let mut m = Mesh {
             ncols: nc,
             nrows: nr,
@@ -218,24 +220,25 @@ impl Mesh {
     #[inline]
     pub fn valid_stencil(&self, x: f64, y: f64) -> Option<Stencil> {
         let s = self.stencil(x, y)?;
-        let c = s.cells(self.ncols);
-        if self.out[c[0]] || self.out[c[1]] || self.out[c[2]] || self.out[c[3]] {
-            None
-        } else {
-            Some(s)
-        }
+        self.valid_stencil_at(&s).then_some(s)
     }
 
-    /// None of the stencil's four cells is nodata.
+    /// None of the stencil's four cells is nodata (`out`, read from `zn`).
     #[inline]
     pub fn valid_stencil_at(&self, s: &Stencil) -> bool {
-        let c = s.cells(self.ncols);
-        !(self.out[c[0]] || self.out[c[1]] || self.out[c[2]] || self.out[c[3]])
+        let (nc, k) = (self.ncols, s.j0 * self.ncols + s.i0);
+        // two bounds checks instead of four
+        let (lo, hi) = (&self.zn[k..k + 2], &self.zn[k + nc..k + nc + 2]);
+        lo[0][3] + lo[1][3] + hi[0][3] + hi[1][3] == 0.0
     }
 
+    /// Elevation at a stencil: `Stencil::scalar` of `z` (the same expression,
+    /// the same bits), read from `zn`.
     #[inline]
     pub fn elevation(&self, s: &Stencil) -> f64 {
-        s.scalar(self.ncols, &self.z)
+        let (nc, k) = (self.ncols, s.j0 * self.ncols + s.i0);
+        let (lo, hi) = (&self.zn[k..k + 2], &self.zn[k + nc..k + nc + 2]);
+        lo[0][0] * s.w[0] + lo[1][0] * s.w[1] + hi[0][0] * s.w[2] + hi[1][0] * s.w[3]
     }
 
     /// Unit normal interpolated at a stencil.
@@ -358,6 +361,32 @@ mod tests {
         assert!(m.stencil(-0.01, 1.0).is_none());
         assert!(m.stencil(30.0, 1.0).is_none()); // (ncols-1)*csz = 30 is outside
         assert!(m.stencil(29.99, 19.99).is_some());
+    }
+
+    /// The elevation and the nodata check read from `zn` agree with `z` and `out`
+    /// (bit for bit) at every stencil of a DEM with a nodata hole.
+    #[test]
+    fn elevation_and_nodata_from_the_interleaved_record_match_z_and_out() {
+        let mut dem = plane(9, 8, 5.0, -0.5, 0.25);
+        for (k, v) in dem.data.iter_mut().enumerate() {
+            *v += (k as f64 * 0.37).sin();
+        }
+        dem.data[3 * 9 + 4] = f64::NAN;
+        let m = Mesh::new(&dem);
+        let mut invalid = 0;
+        for q in 0..400 {
+            let (x, y) = ((q % 20) as f64 * 1.99, (q / 20) as f64 * 1.74);
+            let Some(s) = m.stencil(x, y) else { continue };
+            let c = s.cells(m.ncols);
+            let valid = !(m.out[c[0]] || m.out[c[1]] || m.out[c[2]] || m.out[c[3]]);
+            assert_eq!(m.valid_stencil_at(&s), valid, "at ({x}, {y})");
+            assert_eq!(m.valid_stencil(x, y).is_some(), valid);
+            invalid += usize::from(!valid);
+            if valid {
+                assert_eq!(m.elevation(&s).to_bits(), s.scalar(m.ncols, &m.z).to_bits());
+            }
+        }
+        assert!(invalid > 0, "the hole is seen");
     }
 
     #[test]
