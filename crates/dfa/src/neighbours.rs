@@ -128,6 +128,10 @@ impl NeighbourGrid {
         };
         let ch = n.div_ceil(nch);
         let rk = self.inv_rk;
+        if nch == 1 {
+            self.sort_serial(x, y, perm);
+            return;
+        }
         let lim = |(a, b, c, d): (i64, i64, i64, i64), (e, f, g, h): (i64, i64, i64, i64)| (a.min(e), b.max(f), c.min(g), d.max(h));
         let none = (i64::MAX, i64::MIN, i64::MAX, i64::MIN);
         // the window (cell indices are recomputed for the keys: cheaper than storing them)
@@ -173,22 +177,12 @@ impl NeighbourGrid {
         self.start.clear();
         self.start.resize(nc + 1, 0);
         let mut run = 0u32;
-        if let [h] = &mut hist[..] {
-            // one chunk (small runs): a plain exclusive scan, the window's cells dominate
-            for (s, hc) in self.start[..nc].iter_mut().zip(h.iter_mut()) {
-                let cnt = *hc;
-                *hc = run;
-                *s = run;
+        for c in 0..nc {
+            self.start[c] = run;
+            for h in hist.iter_mut() {
+                let cnt = h[c];
+                h[c] = run;
                 run += cnt;
-            }
-        } else {
-            for c in 0..nc {
-                self.start[c] = run;
-                for h in hist.iter_mut() {
-                    let cnt = h[c];
-                    h[c] = run;
-                    run += cnt;
-                }
             }
         }
         self.start[nc] = run;
@@ -206,6 +200,58 @@ impl NeighbourGrid {
                 }
             });
         self.hist = hist;
+    }
+
+    /// [`NeighbourGrid::sort`] on one thread (small runs), the same result with
+    /// fewer passes over the window's cells: the cell coordinates of the
+    /// window pass are kept (as `u32` bits in `keys` and `perm`), the counts
+    /// go into `start[c + 1]`, an inclusive scan turns them into cell ends,
+    /// the particles are placed from the last one down (which keeps them in
+    /// order within a cell), leaving each cell's start one slot up, and one
+    /// shift puts the starts in place.
+    fn sort_serial(&mut self, x: &[f64], y: &[f64], perm: &mut Vec<u32>) {
+        let n = x.len();
+        let rk = self.inv_rk;
+        // window pass: the cell coordinates (two's complement bits) and their bounds
+        self.keys.clear();
+        self.keys.resize(n, 0);
+        perm.resize(n, 0);
+        let (mut imin, mut imax, mut jmin, mut jmax) = (i64::MAX, i64::MIN, i64::MAX, i64::MIN);
+        for (((ki, kj), &xk), &yk) in self.keys.iter_mut().zip(perm.iter_mut()).zip(x).zip(y) {
+            let (i, j) = (cell_of(rk, xk), cell_of(rk, yk));
+            (imin, imax, jmin, jmax) = (imin.min(i), imax.max(i), jmin.min(j), jmax.max(j));
+            (*ki, *kj) = (i as u32, j as u32);
+        }
+        self.i0 = imin;
+        self.j0 = jmin;
+        self.ni = (imax - imin + 1) as usize;
+        self.nj = (jmax - jmin + 1) as usize;
+        let (ni, nc) = (self.ni, self.ni * self.nj);
+        // keys (cells in the window) and counts in start[c + 1]
+        self.start.clear();
+        self.start.resize(nc + 1, 0);
+        let (i0, j0) = (imin as u32, jmin as u32);
+        for (ki, &kj) in self.keys.iter_mut().zip(perm.iter()) {
+            // the offsets are the coordinates' differences, also in wrapping u32 arithmetic
+            let c = (kj.wrapping_sub(j0) as usize) * ni + ki.wrapping_sub(i0) as usize;
+            *ki = c as u32;
+            self.start[c + 1] += 1;
+        }
+        // inclusive scan: start[c + 1] = end of cell c
+        let mut run = 0u32;
+        for s in &mut self.start[1..] {
+            run += *s;
+            *s = run;
+        }
+        // from the last particle down: each takes the last free slot of its cell
+        for (k, &c) in self.keys.iter().enumerate().rev() {
+            let e = &mut self.start[c as usize + 1];
+            *e -= 1;
+            perm[*e as usize] = k as u32;
+        }
+        // start[c + 1] is now the start of cell c: shift down, the end of the last cell is n
+        self.start.copy_within(1..nc + 1, 0);
+        self.start[nc] = n as u32;
     }
 
     /// Ranges of particle indices (in sorted order) in the 3x3 block of
@@ -240,6 +286,38 @@ impl NeighbourGrid {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The serial sort (small runs) and the chunked one give the same
+    /// permutation and cell starts, a stable order by cell.
+    #[test]
+    fn serial_and_chunked_sorts_agree() {
+        let mut s = 3u64;
+        let mut r = || {
+            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (s >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let n = 3 * SORT_MIN_CHUNK;
+        // a corner below the origin too (negative cell indices)
+        let (x, y): (Vec<f64>, Vec<f64>) = (0..n).map(|_| (300.0 * r() - 4.0, 120.0 * r() - 3.0)).unzip();
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(3).build().unwrap();
+        let (mut a, mut pa) = (NeighbourGrid::new(5.0), vec![]);
+        pool.install(|| a.sort(&x, &y, &mut pa));
+        assert!(a.hist.len() > 1, "the chunked path ran");
+        let (mut b, mut pb) = (NeighbourGrid::new(5.0), vec![]);
+        b.sort_serial(&x, &y, &mut pb);
+        assert_eq!((a.i0, a.j0, a.ni, a.nj), (b.i0, b.j0, b.ni, b.nj));
+        assert!(a.i0 < 0 && a.j0 < 0);
+        assert!(pa == pb && a.start == b.start);
+        // stable: within a cell the original order
+        for c in 0..b.ni * b.nj {
+            let r = &pb[b.start[c] as usize..b.start[c + 1] as usize];
+            assert!(r.windows(2).all(|w| w[0] < w[1]));
+            for &k in r {
+                let (i, j) = (b.cell_index(x[k as usize]) - b.i0, b.cell_index(y[k as usize]) - b.j0);
+                assert_eq!(j as usize * b.ni + i as usize, c);
+            }
+        }
+    }
     #[test]
     fn sort_groups_by_cell_and_finds_all_pairs_within_radius() {
         // pseudo-random points
