@@ -10,7 +10,7 @@
 //! its contributions in an order fixed by the particle order alone.
 
 use crate::neighbours::{NeighbourGrid, SharedSlice};
-use crate::particles::Particles;
+use crate::particles::{Particles, ScatterCols};
 use lawine_terrain::Mesh;
 use rayon::prelude::*;
 
@@ -75,7 +75,7 @@ pub struct Fields {
 /// guarantees that every stencil of the range lies inside the slices.
 fn scatter(
     mesh: &Mesh,
-    p: &Particles,
+    p: ScatterCols,
     range: std::ops::Range<usize>,
     off: usize,
     acc: &mut [[f64; 4]],
@@ -194,7 +194,16 @@ impl Fields {
     pub fn update(&mut self, mesh: &Mesh, p: &mut Particles, rho: f64, travel_angle: Option<&[f64]>) {
         self.begin_accumulation();
         self.ta_used = travel_angle.is_some();
-        scatter(mesh, p, 0..p.len(), 0, &mut self.acc, &mut self.ta, travel_angle, &mut self.touched);
+        scatter(
+            mesh,
+            p.scatter_cols(),
+            0..p.len(),
+            0,
+            &mut self.acc,
+            &mut self.ta,
+            travel_angle,
+            &mut self.touched,
+        );
         self.zero_stale();
         self.finish_cells(mesh, rho);
         self.particle_h(mesh, p);
@@ -236,7 +245,7 @@ impl Fields {
     /// saw) by bands, in parallel where they are disjoint; any order of the
     /// particles gives a correct sum (bands that could share a cell fall back to
     /// one serial scatter), and the order alone fixes the sums.
-    pub fn accumulate(&mut self, mesh: &Mesh, p: &Particles, travel_angle: Option<&[f64]>) {
+    pub fn accumulate(&mut self, mesh: &Mesh, p: ScatterCols, travel_angle: Option<&[f64]>) {
         let bands = std::mem::take(&mut self.band_buf);
         self.ta_used = travel_angle.is_some();
         // bands two apart never share a cell: each one starts where the one before it ended or later

@@ -27,6 +27,68 @@ pub struct Particles {
     pub l_xyz: Vec<f64>,
 }
 
+/// What the field scatter reads of the particles: positions, masses and
+/// velocities (so that the other arrays can be permuted meanwhile).
+#[derive(Clone, Copy)]
+pub struct ScatterCols<'a> {
+    pub x: &'a [f64],
+    pub y: &'a [f64],
+    pub m: &'a [f64],
+    pub ux: &'a [f64],
+    pub uy: &'a [f64],
+    pub uz: &'a [f64],
+}
+
+impl ScatterCols<'_> {
+    pub fn len(&self) -> usize {
+        self.x.len()
+    }
+    pub fn is_empty(&self) -> bool {
+        self.x.is_empty()
+    }
+}
+
+/// The arrays of [`Particles`] the field scatter does not read, borrowed
+/// apart from the ones it reads ([`Particles::split_for_scatter`]).
+pub struct ColdCols<'a> {
+    z: &'a mut Vec<f64>,
+    h: &'a mut Vec<f64>,
+    z0: &'a mut Vec<f64>,
+    s_xy: &'a mut Vec<f64>,
+    l_xyz: &'a mut Vec<f64>,
+    id: &'a mut Vec<u32>,
+    parent: &'a mut Vec<u32>,
+}
+
+impl ColdCols<'_> {
+    /// The first part of [`Particles::permute`]: these arrays (`h` only with `with_h`).
+    pub fn permute(&mut self, perm: &[u32], scratch: &mut PermuteScratch, with_h: bool) {
+        let PermuteScratch { f, u } = scratch;
+        let [a, b, c] = f;
+        let [ua, ub] = u;
+        gather_region(
+            perm,
+            [&mut *self.z, &mut *self.z0, &mut *self.s_xy],
+            [&mut *a, &mut *b, &mut *c],
+            [],
+            [],
+            None,
+        );
+        if with_h {
+            gather_region(
+                perm,
+                [&mut *self.l_xyz, &mut *self.h],
+                [a, b],
+                [&mut *self.id, &mut *self.parent],
+                [ua, ub],
+                None,
+            );
+        } else {
+            gather_region(perm, [&mut *self.l_xyz], [a], [&mut *self.id, &mut *self.parent], [ua, ub], None);
+        }
+    }
+}
+
 macro_rules! each_f64 {
     ($s:ident, $f:ident) => {
         $f(&mut $s.x);
@@ -50,6 +112,49 @@ impl Particles {
     pub fn is_empty(&self) -> bool {
         self.x.is_empty()
     }
+    /// The arrays the field scatter reads, and the others apart (mutable).
+    pub fn split_for_scatter(&mut self) -> (ScatterCols<'_>, ColdCols<'_>) {
+        let Particles {
+            x,
+            y,
+            z,
+            ux,
+            uy,
+            uz,
+            m,
+            h,
+            id,
+            parent,
+            z0,
+            s_xy,
+            l_xyz,
+        } = self;
+        (
+            ScatterCols { x, y, m, ux, uy, uz },
+            ColdCols {
+                z,
+                h,
+                z0,
+                s_xy,
+                l_xyz,
+                id,
+                parent,
+            },
+        )
+    }
+
+    /// The arrays the field scatter reads.
+    pub fn scatter_cols(&self) -> ScatterCols<'_> {
+        ScatterCols {
+            x: &self.x,
+            y: &self.y,
+            m: &self.m,
+            ux: &self.ux,
+            uy: &self.uy,
+            uz: &self.uz,
+        }
+    }
+
     pub fn total_mass(&self) -> f64 {
         crate::sum_fixed(&self.m)
     }
@@ -82,36 +187,34 @@ impl Particles {
     /// `with_h`: the solver recomputes it after the sort, so it skips it and
     /// leaves `h` in the old order) and, when given, the per-particle array
     /// `nrm` (the solver's normal cache). The arrays are
-    /// gathered in parallel passes over fixed chunks of `perm`, three arrays
+    /// gathered in parallel passes over chunks of `perm`, three arrays
     /// per pass into the three buffers of `scratch` (32 bytes per particle
     /// with the id buffers, not a second copy of the store); a plain copy,
     /// so the result does not depend on the thread count. Serial when there
     /// are too few particles to be worth waking another thread.
     pub fn permute(&mut self, perm: &[u32], scratch: &mut PermuteScratch, nrm: Option<&mut Vec<[f64; 3]>>, with_h: bool) {
-        let n = perm.len();
-        debug_assert_eq!(n, self.len());
-        let PermuteScratch { f, u } = scratch;
-        let [a, b, c] = f;
-        let [ua, ub] = u;
-        gather_region(perm, [&mut self.x, &mut self.y, &mut self.z], [a, b, c], [], [], None);
-        gather_region(perm, [&mut self.ux, &mut self.uy, &mut self.uz], [a, b, c], [], [], None);
-        gather_region(perm, [&mut self.m, &mut self.z0, &mut self.s_xy], [a, b, c], [], [], None);
-        if with_h {
-            gather_region(
-                perm,
-                [&mut self.l_xyz, &mut self.h],
-                [a, b],
-                [&mut self.id, &mut self.parent],
-                [ua, ub],
-                None,
-            );
-        } else {
-            gather_region(perm, [&mut self.l_xyz], [a], [&mut self.id, &mut self.parent], [ua, ub], None);
-        }
-        // the normals go through a, b, c and are copied back
+        debug_assert_eq!(perm.len(), self.len());
+        self.split_for_scatter().1.permute(perm, scratch, with_h);
+        self.permute_scatter_cols(perm, scratch);
         if let Some(v) = nrm {
-            gather_region(perm, [], [], [], [], Some((v, [a, b, c])));
+            permute_normals(perm, scratch, v);
         }
+    }
+
+    /// The second part of [`Particles::permute`]: the arrays the field scatter
+    /// reads (with [`ColdCols::permute`], in either order, this is `permute`
+    /// without the normals: [`permute_normals`]).
+    pub fn permute_scatter_cols(&mut self, perm: &[u32], scratch: &mut PermuteScratch) {
+        let [a, b, c] = &mut scratch.f;
+        gather_region(
+            perm,
+            [&mut self.x, &mut self.y, &mut self.m],
+            [&mut *a, &mut *b, &mut *c],
+            [],
+            [],
+            None,
+        );
+        gather_region(perm, [&mut self.ux, &mut self.uy, &mut self.uz], [a, b, c], [], [], None);
     }
 
     /// Keep only the particles with `keep[k]`, preserving order.
@@ -133,6 +236,13 @@ fn retain_by<T: Copy>(v: &mut Vec<T>, keep: &[bool]) {
         }
     }
     v.truncate(j);
+}
+
+/// A per-particle normal cache permuted like the particles (through the three
+/// scratch buffers, copied back).
+pub fn permute_normals(perm: &[u32], scratch: &mut PermuteScratch, nrm: &mut Vec<[f64; 3]>) {
+    let [a, b, c] = &mut scratch.f;
+    gather_region(perm, [], [], [], [], Some((nrm, [a, b, c])));
 }
 
 /// Fewest particles for the parallel permutation.

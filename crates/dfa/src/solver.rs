@@ -456,16 +456,25 @@ impl Simulation {
         let ta = travel.then_some(&self.ta[..]);
         let (mesh, rho) = (&self.mesh, self.params.rho);
         self.fields.begin(mesh, &self.particles, &self.grid);
-        let (grid, perm, fields, particles) = (&mut self.grid, &mut self.perm, &mut self.fields, &self.particles);
+        let (grid, perm, fields, scratch) = (&mut self.grid, &mut self.perm, &mut self.fields, &mut self.scratch);
+        // the sort, then the arrays the scatter does not read permuted, beside the scatter
+        // (`h` is not permuted: it is interpolated again before it is read, `h_fresh`)
+        let (cols, mut cold) = self.particles.split_for_scatter();
+        let keep_nrm = self.nrm_valid && self.nrm.len() == cols.len();
+        let nrm = &mut self.nrm;
         rayon::join(
-            || grid.sort(&particles.x, &particles.y, perm),
-            || fields.accumulate(mesh, particles, ta),
+            || {
+                grid.sort(cols.x, cols.y, perm);
+                cold.permute(perm, scratch, false);
+                if keep_nrm {
+                    crate::particles::permute_normals(perm, scratch, nrm);
+                }
+            },
+            || fields.accumulate(mesh, cols, ta),
         );
-        let keep_nrm = self.nrm_valid && self.nrm.len() == self.perm.len();
-        let nrm = keep_nrm.then_some(&mut self.nrm);
         let (particles, scratch, perm, fields) = (&mut self.particles, &mut self.scratch, &self.perm, &mut self.fields);
-        // `h` is not permuted: it is interpolated again before it is read (`h_fresh`)
-        rayon::join(|| particles.permute(perm, scratch, nrm, false), || fields.finish_cells(mesh, rho));
+        // the rest of the permutation beside the finishing of the cells
+        rayon::join(|| particles.permute_scatter_cols(perm, scratch), || fields.finish_cells(mesh, rho));
         if !keep_nrm {
             self.nrm_valid = false;
         }
