@@ -246,9 +246,11 @@ pub struct Simulation {
     /// unit surface normal per particle (see `ensure_normals`)
     nrm: Vec<[f64; 3]>,
     nrm_valid: bool,
-    /// `particles.h` is the thickness of the current fields at the current
-    /// positions (false after a field update until the next forces pass,
-    /// which interpolates it beside the viscosity)
+    /// `particles.h` was interpolated from the current fields at the current
+    /// positions (by `refresh_particle_h`); the field update clears it. The
+    /// forces pass interpolates `h` for its own step, and the stages after
+    /// it up to the next field update (mass exchange; splitting, after the
+    /// move) read that value, at the positions before the move, as before.
     h_fresh: bool,
     /// particle still on the DEM after the position update
     keep: Vec<bool>,
