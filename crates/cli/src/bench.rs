@@ -133,6 +133,12 @@ fn print_row(r: &BenchRow) {
         100.0 * s.fields / tot,
         100.0 * s.mass_exchange / tot,
     );
+    // the parts of the field update, timed on the thread that ran each (two pairs run side by side)
+    let f = &s.field_parts;
+    println!(
+        "{:<22} field update {:.3} s: sort {:.3} s + permutation, first part {:.3} s | scatter {:.3} s; permutation, rest {:.3} s | finish {:.3} s",
+        "", s.fields, f.sort, f.permute_cold, f.scatter, f.permute_hot, f.finish
+    );
 }
 
 /// Run the benchmark; `dir` times a real avalanche directory instead.

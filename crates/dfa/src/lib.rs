@@ -13,7 +13,8 @@ pub mod stop;
 
 pub use params::Params;
 pub use solver::{
-    MassRecord, Scenario, SecondaryEvent, SecondaryRelease, SimError, SimResult, Simulation, StageTimes, StepInfo, StopReason,
+    FieldPartTimes, MassRecord, Scenario, SecondaryEvent, SecondaryRelease, SimError, SimResult, Simulation, StageTimes, StepInfo,
+    StopReason,
 };
 
 /// Deterministic sum (fixed chunking, independent of the thread count).

@@ -12,6 +12,7 @@ use geo::MultiPolygon;
 use lawine_terrain::{cross, dot, norm, normalize, Mesh, Stencil};
 use rayon::prelude::*;
 use serde::Serialize;
+use std::time::Instant;
 
 /// Everything a simulation needs; built by the I/O layer or by a test.
 #[derive(Clone, Debug)]
@@ -114,6 +115,26 @@ pub struct StageTimes {
     pub apply: f64,
     /// neighbour sort and fields (§4.10)
     pub fields: f64,
+    /// parts of `fields`, each timed on the thread that ran it (the field
+    /// update runs two pairs side by side: sort + first part of the
+    /// permutation beside the scatter, the rest of the permutation beside the
+    /// finishing of the cells; on one thread one after the other)
+    pub field_parts: FieldPartTimes,
+}
+
+/// Time of each part of the field update on the thread that ran it, summed over the run [s].
+#[derive(Clone, Copy, Debug, Default, Serialize)]
+pub struct FieldPartTimes {
+    /// counting sort by neighbour cell
+    pub sort: f64,
+    /// the arrays the scatter does not read permuted (after the sort, beside the scatter)
+    pub permute_cold: f64,
+    /// scatter of mass and momentum to the cells
+    pub scatter: f64,
+    /// positions, masses and velocities permuted (beside the finishing)
+    pub permute_hot: f64,
+    /// thickness, velocity and peaks of the touched cells
+    pub finish: f64,
 }
 
 /// One line of the mass log.
@@ -464,19 +485,45 @@ impl Simulation {
         let (cols, mut cold) = self.particles.split_for_scatter();
         let keep_nrm = self.nrm_valid && self.nrm.len() == cols.len();
         let nrm = &mut self.nrm;
-        rayon::join(
+        let since = |t: Instant| t.elapsed().as_secs_f64();
+        let ((t_sort, t_cold), t_scatter) = rayon::join(
             || {
+                let t = Instant::now();
                 grid.sort(cols.x, cols.y, perm);
+                let t_sort = since(t);
+                let t = Instant::now();
                 cold.permute(perm, scratch, false);
                 if keep_nrm {
                     crate::particles::permute_normals(perm, scratch, nrm);
                 }
+                (t_sort, since(t))
             },
-            || fields.accumulate(mesh, cols, ta),
+            || {
+                let t = Instant::now();
+                fields.accumulate(mesh, cols, ta);
+                since(t)
+            },
         );
         let (particles, scratch, perm, fields) = (&mut self.particles, &mut self.scratch, &self.perm, &mut self.fields);
         // the rest of the permutation beside the finishing of the cells
-        rayon::join(|| particles.permute_scatter_cols(perm, scratch), || fields.finish_cells(mesh, rho));
+        let (t_hot, t_finish) = rayon::join(
+            || {
+                let t = Instant::now();
+                particles.permute_scatter_cols(perm, scratch);
+                since(t)
+            },
+            || {
+                let t = Instant::now();
+                fields.finish_cells(mesh, rho);
+                since(t)
+            },
+        );
+        let fp = &mut self.times.field_parts;
+        fp.sort += t_sort;
+        fp.permute_cold += t_cold;
+        fp.scatter += t_scatter;
+        fp.permute_hot += t_hot;
+        fp.finish += t_finish;
         if !keep_nrm {
             self.nrm_valid = false;
         }
@@ -594,6 +641,8 @@ impl Simulation {
         self.ke_log.push(ke);
 
         lap(&mut times.fields);
+        // (the field update adds its parts to `self.times` itself)
+        times.field_parts = self.times.field_parts;
         self.times = times;
         // 11: stop criterion
         if self.particles.is_empty() {
