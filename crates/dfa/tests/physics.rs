@@ -195,6 +195,42 @@ fn identical_results_for_one_and_two_threads() {
     assert!(one.particles.x == two.particles.x);
 }
 
+/// After a step the particles' `h` is the thickness of the forces pass (before the
+/// move); `refresh_particle_h` and the result give the current fields interpolated at
+/// the current positions, bit for bit.
+#[test]
+fn particle_thickness_is_refreshed_for_readers_between_steps() {
+    let dem = topo::parabola(600.0, 200.0, 5.0, 200.0, 450.0, 10.0);
+    let rel = topo::disc_release(&dem, 60.0, 100.0, 20.0, 1.5);
+    let p = Params {
+        t_end: 6.0,
+        ..Params::default()
+    };
+    let mut sim = Simulation::new(Scenario::null(Mesh::new(&dem), rel, p)).expect("valid scenario");
+    let expected = |sim: &Simulation| -> Vec<f64> {
+        let (m, pp) = (&sim.mesh, &sim.particles);
+        (0..pp.len())
+            .map(|k| m.stencil(pp.x[k], pp.y[k]).map_or(0.0, |s| s.scalar(m.ncols, &sim.fields.ft)))
+            .collect()
+    };
+    for _ in 0..20 {
+        sim.advance();
+    }
+    // the particles moved since the forces pass: the stale values differ
+    assert!(sim.particles.h != expected(&sim));
+    sim.refresh_particle_h();
+    let h = expected(&sim);
+    assert!(h.iter().any(|&v| v > 0.0));
+    assert!(sim.particles.h.iter().zip(&h).all(|(a, b)| a.to_bits() == b.to_bits()));
+    // a second call keeps them; the result refreshes too
+    sim.refresh_particle_h();
+    assert!(sim.particles.h.iter().zip(&h).all(|(a, b)| a.to_bits() == b.to_bits()));
+    sim.advance();
+    let h = expected(&sim);
+    let r = sim.into_result(StopReason::EndTime);
+    assert!(r.particles.h.iter().zip(&h).all(|(a, b)| a.to_bits() == b.to_bits()));
+}
+
 #[test]
 fn mass_leaving_the_dem_is_accounted_for() {
     // a steep plane that ends: the avalanche flows out at x = len
