@@ -134,7 +134,7 @@ impl NeighbourGrid {
         }
         let lim = |(a, b, c, d): (i64, i64, i64, i64), (e, f, g, h): (i64, i64, i64, i64)| (a.min(e), b.max(f), c.min(g), d.max(h));
         let none = (i64::MAX, i64::MIN, i64::MAX, i64::MIN);
-        // the window (cell indices are recomputed for the keys: cheaper than storing them)
+        // the window (the chunked sort recomputes the cell indices for the keys; `sort_serial` keeps them)
         let (imin, imax, jmin, jmax) = x
             .par_chunks(ch)
             .zip(y.par_chunks(ch))

@@ -49,10 +49,10 @@ impl ScatterCols<'_> {
 }
 
 /// The arrays of [`Particles`] the field scatter does not read, borrowed
-/// apart from the ones it reads ([`Particles::split_for_scatter`]).
+/// apart from the ones it reads ([`Particles::split_for_scatter`]); not `h`,
+/// which the solver interpolates again after the sort instead of permuting it.
 pub struct ColdCols<'a> {
     z: &'a mut Vec<f64>,
-    h: &'a mut Vec<f64>,
     z0: &'a mut Vec<f64>,
     s_xy: &'a mut Vec<f64>,
     l_xyz: &'a mut Vec<f64>,
@@ -61,8 +61,8 @@ pub struct ColdCols<'a> {
 }
 
 impl ColdCols<'_> {
-    /// The first part of [`Particles::permute`]: these arrays (`h` only with `with_h`).
-    pub fn permute(&mut self, perm: &[u32], scratch: &mut PermuteScratch, with_h: bool) {
+    /// The first part of [`Particles::permute`]: these arrays.
+    pub fn permute(&mut self, perm: &[u32], scratch: &mut PermuteScratch) {
         let PermuteScratch { f, u } = scratch;
         let [a, b, c] = f;
         let [ua, ub] = u;
@@ -74,18 +74,7 @@ impl ColdCols<'_> {
             [],
             None,
         );
-        if with_h {
-            gather_region(
-                perm,
-                [&mut *self.l_xyz, &mut *self.h],
-                [a, b],
-                [&mut *self.id, &mut *self.parent],
-                [ua, ub],
-                None,
-            );
-        } else {
-            gather_region(perm, [&mut *self.l_xyz], [a], [&mut *self.id, &mut *self.parent], [ua, ub], None);
-        }
+        gather_region(perm, [&mut *self.l_xyz], [a], [&mut *self.id, &mut *self.parent], [ua, ub], None);
     }
 }
 
@@ -122,18 +111,17 @@ impl Particles {
             uy,
             uz,
             m,
-            h,
             id,
             parent,
             z0,
             s_xy,
             l_xyz,
+            ..
         } = self;
         (
             ScatterCols { x, y, m, ux, uy, uz },
             ColdCols {
                 z,
-                h,
                 z0,
                 s_xy,
                 l_xyz,
@@ -183,18 +171,18 @@ impl Particles {
         self.l_xyz.push(0.0);
     }
 
-    /// Reorder: new[k] = old[perm[k]], for every array (`h` only with
-    /// `with_h`: the solver recomputes it after the sort, so it skips it and
-    /// leaves `h` in the old order) and, when given, the per-particle array
-    /// `nrm` (the solver's normal cache). The arrays are
+    /// Reorder: new[k] = old[perm[k]], for every array and, when given, the
+    /// per-particle array `nrm` (the solver's normal cache; the solver runs
+    /// the parts itself, without `h`: [`Particles::split_for_scatter`]). The arrays are
     /// gathered in parallel passes over chunks of `perm`, three arrays
     /// per pass into the three buffers of `scratch` (32 bytes per particle
     /// with the id buffers, not a second copy of the store); a plain copy,
     /// so the result does not depend on the thread count. Serial when there
     /// are too few particles to be worth waking another thread.
-    pub fn permute(&mut self, perm: &[u32], scratch: &mut PermuteScratch, nrm: Option<&mut Vec<[f64; 3]>>, with_h: bool) {
+    pub fn permute(&mut self, perm: &[u32], scratch: &mut PermuteScratch, nrm: Option<&mut Vec<[f64; 3]>>) {
         debug_assert_eq!(perm.len(), self.len());
-        self.split_for_scatter().1.permute(perm, scratch, with_h);
+        self.split_for_scatter().1.permute(perm, scratch);
+        gather_region(perm, [&mut self.h], [&mut scratch.f[0]], [], [], None);
         self.permute_scatter_cols(perm, scratch);
         if let Some(v) = nrm {
             permute_normals(perm, scratch, v);
@@ -203,7 +191,7 @@ impl Particles {
 
     /// The second part of [`Particles::permute`]: the arrays the field scatter
     /// reads (with [`ColdCols::permute`], in either order, this is `permute`
-    /// without the normals: [`permute_normals`]).
+    /// without `h` and the normals: [`permute_normals`]).
     pub fn permute_scatter_cols(&mut self, perm: &[u32], scratch: &mut PermuteScratch) {
         let [a, b, c] = &mut scratch.f;
         gather_region(
@@ -375,9 +363,9 @@ mod tests {
     use super::*;
 
     /// Every array (and the normals) follows the permutation, serial and
-    /// parallel sizes alike; `h` only when asked.
+    /// parallel sizes alike.
     #[test]
-    fn permute_moves_every_array_and_h_only_when_asked() {
+    fn permute_moves_every_array() {
         for n in [5usize, 9000, 20000] {
             let mut p = Particles::default();
             for k in 0..n {
@@ -393,10 +381,10 @@ mod tests {
             // a permutation with long and short cycles
             let perm: Vec<u32> = (0..n).map(|k| ((k * 7 + 3) % n) as u32).collect();
             assert!(n % 7 != 0);
-            for with_h in [false, true] {
+            {
                 let mut q = p.clone();
                 let mut nrm: Vec<[f64; 3]> = (0..n).map(|k| [k as f64, -(k as f64), 0.5]).collect();
-                q.permute(&perm, &mut PermuteScratch::default(), Some(&mut nrm), with_h);
+                q.permute(&perm, &mut PermuteScratch::default(), Some(&mut nrm));
                 for k in 0..n {
                     let o = perm[k] as usize;
                     let v = o as f64;
@@ -406,7 +394,7 @@ mod tests {
                     );
                     assert_eq!((q.id[k], q.parent[k]), (o as u32, (n - o) as u32));
                     assert_eq!(nrm[k], [v, -v, 0.5]);
-                    assert_eq!(q.h[k], if with_h { 5.0 * v } else { 5.0 * k as f64 });
+                    assert_eq!(q.h[k], 5.0 * v);
                 }
             }
         }

@@ -137,6 +137,16 @@ pub struct FieldPartTimes {
     pub finish: f64,
 }
 
+impl FieldPartTimes {
+    fn add(&mut self, o: FieldPartTimes) {
+        self.sort += o.sort;
+        self.permute_cold += o.permute_cold;
+        self.scatter += o.scatter;
+        self.permute_hot += o.permute_hot;
+        self.finish += o.finish;
+    }
+}
+
 /// One line of the mass log.
 #[derive(Clone, Copy, Debug, Serialize)]
 pub struct MassRecord {
@@ -458,8 +468,8 @@ impl Simulation {
     /// by the moves of one step, so its bands are still nearly disjoint), at the
     /// same time as the sort; the cells are finished while the particles are
     /// permuted. On one thread the same work runs one part after the other, with
-    /// the same sums.
-    fn sort_and_update_fields(&mut self) {
+    /// the same sums. Returns the time of each part, on the thread that ran it.
+    fn sort_and_update_fields(&mut self) -> FieldPartTimes {
         // travel angle (for pta) only when asked for: it costs an atan per particle
         let travel = self.params.travel_angle;
         if travel {
@@ -492,7 +502,7 @@ impl Simulation {
                 grid.sort(cols.x, cols.y, perm);
                 let t_sort = since(t);
                 let t = Instant::now();
-                cold.permute(perm, scratch, false);
+                cold.permute(perm, scratch);
                 if keep_nrm {
                     crate::particles::permute_normals(perm, scratch, nrm);
                 }
@@ -518,17 +528,18 @@ impl Simulation {
                 since(t)
             },
         );
-        let fp = &mut self.times.field_parts;
-        fp.sort += t_sort;
-        fp.permute_cold += t_cold;
-        fp.scatter += t_scatter;
-        fp.permute_hot += t_hot;
-        fp.finish += t_finish;
         if !keep_nrm {
             self.nrm_valid = false;
         }
         // the thickness at the particles comes with the next forces pass (or `refresh_particle_h`)
         self.h_fresh = false;
+        FieldPartTimes {
+            sort: t_sort,
+            permute_cold: t_cold,
+            scatter: t_scatter,
+            permute_hot: t_hot,
+            finish: t_finish,
+        }
     }
 
     /// Interpolate the flow thickness of the current fields at the particles
@@ -613,10 +624,10 @@ impl Simulation {
         }
 
         // 10: neighbours and fields
-        self.sort_and_update_fields();
+        times.field_parts.add(self.sort_and_update_fields());
         if self.params.split_option == 1 && self.split_merge() {
             self.nrm_valid = false;
-            self.sort_and_update_fields();
+            times.field_parts.add(self.sort_and_update_fields());
         }
         // a forest hit by flow faster than forest_v_max or thicker than forest_th_max is
         // destroyed for the rest of the run (com1DFA removes it from the resistance raster)
@@ -641,8 +652,6 @@ impl Simulation {
         self.ke_log.push(ke);
 
         lap(&mut times.fields);
-        // (the field update adds its parts to `self.times` itself)
-        times.field_parts = self.times.field_parts;
         self.times = times;
         // 11: stop criterion
         if self.particles.is_empty() {

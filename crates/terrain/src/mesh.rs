@@ -17,11 +17,16 @@ pub struct Stencil {
 }
 
 impl Stencil {
+    /// The stencil's two cells of each row of the per-cell array `v`
+    /// (two bounds checks instead of four).
+    #[inline]
+    pub fn rows<'a, T>(&self, ncols: usize, v: &'a [T]) -> (&'a [T], &'a [T]) {
+        let k = self.j0 * ncols + self.i0;
+        (&v[k..k + 2], &v[k + ncols..k + ncols + 2])
+    }
     #[inline]
     pub fn scalar(&self, ncols: usize, v: &[f64]) -> f64 {
-        let k = self.j0 * ncols + self.i0;
-        // two bounds checks instead of four
-        let (lo, hi) = (&v[k..k + 2], &v[k + ncols..k + ncols + 2]);
+        let (lo, hi) = self.rows(ncols, v);
         lo[0] * self.w[0] + lo[1] * self.w[1] + hi[0] * self.w[2] + hi[1] * self.w[3]
     }
     /// [`Stencil::scalar`] of four interleaved fields at once (one record of
@@ -29,8 +34,7 @@ impl Stencil {
     /// component is the same expression as `scalar`, so the same bits).
     #[inline]
     pub fn interp4(&self, ncols: usize, v: &[[f64; 4]]) -> [f64; 4] {
-        let k = self.j0 * ncols + self.i0;
-        let (lo, hi) = (&v[k..k + 2], &v[k + ncols..k + ncols + 2]);
+        let (lo, hi) = self.rows(ncols, v);
         let mut r = [0.0; 4];
         for c in 0..4 {
             r[c] = lo[0][c] * self.w[0] + lo[1][c] * self.w[1] + hi[0][c] * self.w[2] + hi[1][c] * self.w[3];
@@ -226,9 +230,7 @@ impl Mesh {
     /// None of the stencil's four cells is nodata (`out`, read from `zn`).
     #[inline]
     pub fn valid_stencil_at(&self, s: &Stencil) -> bool {
-        let (nc, k) = (self.ncols, s.j0 * self.ncols + s.i0);
-        // two bounds checks instead of four
-        let (lo, hi) = (&self.zn[k..k + 2], &self.zn[k + nc..k + nc + 2]);
+        let (lo, hi) = s.rows(self.ncols, &self.zn);
         lo[0][3] + lo[1][3] + hi[0][3] + hi[1][3] == 0.0
     }
 
@@ -236,8 +238,7 @@ impl Mesh {
     /// the same bits), read from `zn`.
     #[inline]
     pub fn elevation(&self, s: &Stencil) -> f64 {
-        let (nc, k) = (self.ncols, s.j0 * self.ncols + s.i0);
-        let (lo, hi) = (&self.zn[k..k + 2], &self.zn[k + nc..k + nc + 2]);
+        let (lo, hi) = s.rows(self.ncols, &self.zn);
         lo[0][0] * s.w[0] + lo[1][0] * s.w[1] + hi[0][0] * s.w[2] + hi[1][0] * s.w[3]
     }
 
