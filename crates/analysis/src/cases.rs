@@ -283,7 +283,8 @@ pub fn run_similarity_with(cfg: SimiConfig, tweak: impl Fn(&mut Params)) -> Resu
                 }
             }
         }
-        let f = &sim.fields;
+        let cur = sim.fields.current();
+        let f = &cur;
         let m_num: Vec<Vec<f64>> = (0..3).map(|c| f.ft.iter().zip(&f.v[c]).map(|(h, v)| h * v).collect()).collect();
         let eh = norms::rel_errors_scalar(&f.ft, &h_ref);
         let em = norms::rel_errors_vector(
@@ -306,7 +307,8 @@ pub fn run_similarity_with(cfg: SimiConfig, tweak: impl Fn(&mut Params)) -> Resu
     let t_ref_c = com1dfa_timing(&sol, sim.t, dt);
     let (eh_c, em_c, ..) = eval(&sim, t_ref_c);
     // profiles along (row nearest y = 0) and across (column nearest the centre)
-    let f = &sim.fields;
+    let cur = sim.fields.current();
+    let f = &cur;
     let j0 = ((0.0 - g.yll) / csz).round() as usize;
     let xc = sol.x_centre(sim.t) * cz;
     let i0 = (((xc - g.xll) / csz).round().max(0.0) as usize).min(g.ncols - 1);
@@ -628,7 +630,8 @@ pub fn dambreak(level: Level) -> Result<CaseOutput, CaseError> {
         let t = sim.t;
         let xm = db.x_middle(t, DAM_X_BACK / phi.cos()) * phi.cos();
         let (c0, c1, r0, r1) = (col(xm), col(DAM_X_END), row(-DAM_Y), row(DAM_Y));
-        let f = &sim.fields;
+        let cur = sim.fields.current();
+        let f = &cur;
         let (mut hn, mut hr, mut mn, mut mr) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
         for j in r0..r1 {
             for i in c0..c1 {
@@ -657,7 +660,8 @@ pub fn dambreak(level: Level) -> Result<CaseOutput, CaseError> {
     let (eh, em, xm) = eval(&sim);
     let t = sim.t;
     // profile along the centre line
-    let f = &sim.fields;
+    let cur = sim.fields.current();
+    let f = &cur;
     let j0 = row(0.0).min(g.nrows - 1);
     let prof: Vec<[f64; 5]> = (0..g.ncols)
         .map(|i| {
@@ -945,7 +949,7 @@ pub fn flat_plane(level: Level) -> Result<CaseOutput, CaseError> {
         (cx, cy)
     };
     let c0 = com(&sim);
-    let ft_peak_start = sim.fields.ft.iter().copied().fold(0.0, f64::max);
+    let ft_peak_start = sim.fields.current().ft.iter().copied().fold(0.0, f64::max);
     let mut umax_t = Vec::new();
     while sim.advance().is_none() {
         if sim.step % 10 == 0 {
@@ -975,7 +979,7 @@ pub fn flat_plane(level: Level) -> Result<CaseOutput, CaseError> {
     }
     let mean_disp = disp / pp.len().max(1) as f64;
     let drift = (c1.0 - c0.0).hypot(c1.1 - c0.1);
-    let ft_peak_end = sim.fields.ft.iter().copied().fold(0.0, f64::max);
+    let ft_peak_end = sim.fields.current().ft.iter().copied().fold(0.0, f64::max);
     let xs: Vec<f64> = pp.x.iter().map(|v| v + ox).collect();
     let ys: Vec<f64> = pp.y.iter().map(|v| v + oy).collect();
     let aniso = four_fold_anisotropy(&xs, &ys, c0);
@@ -989,7 +993,7 @@ pub fn flat_plane(level: Level) -> Result<CaseOutput, CaseError> {
             let r = (x - c0.0).hypot(y - c0.1);
             let b = (r / 5.0) as usize;
             if b < nb {
-                sum[b] += sim.fields.ft[g.idx(i, j)];
+                sum[b] += sim.fields.ft_at(g.idx(i, j));
                 cnt[b] += 1.0;
             }
         }

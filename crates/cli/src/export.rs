@@ -133,13 +133,13 @@ pub fn write_time_step(
 ) -> Result<Vec<PathBuf>> {
     let ts = dir.join("timeSteps");
     std::fs::create_dir_all(&ts).map_err(|e| anyhow::anyhow!("{}: cannot create the folder: {e} — check the permissions", ts.display()))?;
-    let n = geom.len();
-    let speed: Vec<f64> = (0..n)
-        .map(|c| (fields.v[0][c].powi(2) + fields.v[1][c].powi(2) + fields.v[2][c].powi(2)).sqrt())
+    let cur = fields.current();
+    let speed: Vec<f64> = (0..geom.len())
+        .map(|c| (cur.v[0][c].powi(2) + cur.v[1][c].powi(2) + cur.v[2][c].powi(2)).sqrt())
         .collect();
     let pressure: Vec<f64> = speed.iter().map(|s| rho * s * s * 1e-3).collect();
     let mut out = vec![];
-    for (res, data) in [("FT", fields.ft.clone()), ("FV", speed), ("P", pressure), ("FM", fields.fm.clone())] {
+    for (res, data) in [("FT", cur.ft), ("FV", speed), ("P", pressure), ("FM", fields.fm.clone())] {
         let p = ts.join(format!("{name}_{res}_{}.{ext}", time_tag(t)));
         let r = Raster { geom: geom.clone(), data };
         lawine_io::write_raster(&p, &r, crs)?;

@@ -29,6 +29,15 @@ const FINISH_MIN_LEN: usize = 2048;
 /// A scatter band: its particles and the cells `[a, b)` their stencils reach.
 type Band = (std::ops::Range<usize>, (usize, usize));
 
+/// The current flow thickness and velocity rasters ([`Fields::current`]).
+#[derive(Clone, Debug)]
+pub struct CurrentFields {
+    /// flow thickness [m]
+    pub ft: Vec<f64>,
+    /// flow velocity vector [m/s]
+    pub v: [Vec<f64>; 3],
+}
+
 /// Current and peak fields on the mesh.
 #[derive(Clone, Debug)]
 pub struct Fields {
@@ -38,12 +47,10 @@ pub struct Fields {
     pub fm: Vec<f64>,
     /// scatter accumulators per cell: mass and the three momentum components
     acc: Vec<[f64; 4]>,
-    /// flow thickness [m]
-    pub ft: Vec<f64>,
-    /// flow velocity vector [m/s]
-    pub v: [Vec<f64>; 3],
-    /// `(vx, vy, vz, ft)` per cell, interleaved for the per-particle
-    /// interpolation ([`Fields::velocity`]); the same values as `v` and `ft`
+    /// the current flow velocity and thickness per cell, `(vx, vy, vz, ft)` [m/s, m]
+    /// (interleaved for the per-particle interpolation, [`Fields::velocity`];
+    /// read one cell at a time with [`Fields::ft_at`] / [`Fields::v_at`], whole with
+    /// [`Fields::current`])
     cur: Vec<[f64; 4]>,
     /// peak flow thickness [m]
     pub pft: Vec<f64>,
@@ -55,8 +62,6 @@ pub struct Fields {
     pub pta: Vec<f64>,
     /// detrained mass per cell, accumulated [kg]
     pub dm_det: Vec<f64>,
-    /// cell was ever covered by flow (mass > 0)
-    pub reached: Vec<bool>,
     /// cells that received mass in the last accumulation
     pub touched: Vec<usize>,
     /// the accumulation's before (reused buffer)
@@ -123,15 +128,12 @@ impl Fields {
             nrows: mesh.nrows,
             fm: z(),
             acc: vec![[0.0; 4]; n],
-            ft: z(),
-            v: [z(), z(), z()],
             cur: vec![[0.0; 4]; n],
             pft: z(),
             pfv: z(),
             ppr: z(),
             pta: z(),
             dm_det: z(),
-            reached: vec![false; n],
             touched: Vec::new(),
             prev_touched: Vec::new(),
             ta: z(),
@@ -144,22 +146,9 @@ impl Fields {
     /// Heap bytes held by the per-cell arrays (the list of touched cells included).
     pub fn heap_bytes(&self) -> usize {
         let f = std::mem::size_of::<f64>();
-        let vecs = [
-            &self.fm,
-            &self.ft,
-            &self.v[0],
-            &self.v[1],
-            &self.v[2],
-            &self.pft,
-            &self.pfv,
-            &self.ppr,
-            &self.pta,
-            &self.dm_det,
-            &self.ta,
-        ];
+        let vecs = [&self.fm, &self.pft, &self.pfv, &self.ppr, &self.pta, &self.dm_det, &self.ta];
         vecs.iter().map(|v| v.capacity() * f).sum::<usize>()
             + (self.acc.capacity() + self.cur.capacity()) * 4 * f
-            + self.reached.capacity()
             + (self.touched.capacity() + self.prev_touched.capacity()) * std::mem::size_of::<usize>()
     }
 
@@ -179,10 +168,6 @@ impl Fields {
             if self.acc[c][0] == 0.0 {
                 self.fm[c] = 0.0;
                 self.cur[c] = [0.0; 4];
-                self.ft[c] = 0.0;
-                for w in &mut self.v {
-                    w[c] = 0.0;
-                }
             }
         }
     }
@@ -349,11 +334,7 @@ impl Fields {
         let acc = SharedSlice::new(&mut self.acc);
         let ta = SharedSlice::new(&mut self.ta);
         let fm = SharedSlice::new(&mut self.fm);
-        let ftw = SharedSlice::new(&mut self.ft);
         let cur = SharedSlice::new(&mut self.cur);
-        let [v0, v1, v2] = &mut self.v;
-        let v = [SharedSlice::new(v0), SharedSlice::new(v1), SharedSlice::new(v2)];
-        let reached = SharedSlice::new(&mut self.reached);
         let pft = SharedSlice::new(&mut self.pft);
         let pfv = SharedSlice::new(&mut self.pfv);
         let ppr = SharedSlice::new(&mut self.ppr);
@@ -384,12 +365,7 @@ impl Fields {
             // and no other reader
             unsafe {
                 fm.write(c, m);
-                ftw.write(c, ft);
                 cur.write(c, [vx, vy, vz, ft]);
-                v[0].write(c, vx);
-                v[1].write(c, vy);
-                v[2].write(c, vz);
-                reached.write(c, true);
                 if ft > pft.get(c) {
                     pft.write(c, ft);
                 }
@@ -408,15 +384,60 @@ impl Fields {
 
     /// Last part: the flow thickness `h` at the particles (0 off the grid).
     pub fn particle_h(&self, mesh: &Mesh, p: &mut Particles) {
-        let nc = self.ncols;
-        let ft = &self.ft;
         let (x, y) = (&p.x, &p.y);
         p.h.par_iter_mut().with_min_len(8192).enumerate().for_each(|(k, h)| {
             *h = match mesh.stencil(x[k], y[k]) {
-                Some(s) => s.scalar(nc, ft),
+                Some(s) => self.ft_interp(&s),
                 None => 0.0,
             };
         });
+    }
+
+    /// Flow thickness of cell `c` [m].
+    #[inline]
+    pub fn ft_at(&self, c: usize) -> f64 {
+        self.cur[c][3]
+    }
+
+    /// Flow velocity of cell `c` [m/s].
+    #[inline]
+    pub fn v_at(&self, c: usize) -> [f64; 3] {
+        let [vx, vy, vz, _] = self.cur[c];
+        [vx, vy, vz]
+    }
+
+    /// The flow thickness at the four cells of a stencil (in the order of `Stencil::cells`).
+    #[inline]
+    pub fn ft_corners(&self, s: &lawine_terrain::Stencil) -> [f64; 4] {
+        s.cells(self.ncols).map(|c| self.cur[c][3])
+    }
+
+    /// Flow thickness interpolated at a stencil (the bits of `Stencil::scalar` of the
+    /// thickness raster).
+    #[inline]
+    pub fn ft_interp(&self, s: &lawine_terrain::Stencil) -> f64 {
+        s.interp4(self.ncols, &self.cur)[3]
+    }
+
+    /// The cell was ever covered by flow (it received mass: its peak thickness is positive).
+    #[inline]
+    pub fn reached_at(&self, c: usize) -> bool {
+        self.pft[c] > 0.0
+    }
+
+    /// [`Fields::reached_at`] of every cell.
+    pub fn reached(&self) -> Vec<bool> {
+        self.pft.iter().map(|&p| p > 0.0).collect()
+    }
+
+    /// The current flow thickness and velocity as whole rasters (a copy, for
+    /// outputs and analyses).
+    pub fn current(&self) -> CurrentFields {
+        let comp = |l: usize| self.cur.iter().map(|c| c[l]).collect::<Vec<f64>>();
+        CurrentFields {
+            ft: comp(3),
+            v: [comp(0), comp(1), comp(2)],
+        }
     }
 
     /// Velocity field interpolated at a stencil.
@@ -431,5 +452,67 @@ impl Fields {
     #[inline]
     pub fn velocity_thickness(&self, s: &lawine_terrain::Stencil) -> [f64; 4] {
         s.interp4(self.ncols, &self.cur)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use lawine_terrain::topo;
+
+    /// The current fields read per cell, as whole rasters and as the thickness
+    /// interpolated at a stencil agree with the scattered mass and momentum;
+    /// a cell counts as reached once it held mass, also after the flow left it.
+    #[test]
+    fn current_fields_and_reached_follow_the_scattered_mass() {
+        let mesh = Mesh::new(&topo::flat(60.0, 40.0, 5.0));
+        let rho = 200.0;
+        let mut p = Particles::default();
+        for (k, &(x, y, m)) in [(12.3, 7.1, 500.0), (13.0, 8.2, 300.0), (31.7, 22.4, 800.0)].iter().enumerate() {
+            p.push(x, y, 0.0, m, 1.0, k as u32);
+        }
+        p.ux.copy_from_slice(&[2.0, -1.0, 4.0]);
+        p.uy.copy_from_slice(&[0.5, 1.5, -3.0]);
+        let mut f = Fields::new(&mesh);
+        f.update(&mesh, &mut p, rho, None);
+        let cur = f.current();
+        let n = mesh.ncols * mesh.nrows;
+        let mut covered = 0;
+        for c in 0..n {
+            assert_eq!(cur.ft[c].to_bits(), f.ft_at(c).to_bits());
+            assert_eq!(f.reached_at(c), f.fm[c] > 0.0, "cell {c}");
+            if f.fm[c] > 0.0 {
+                covered += 1;
+                assert_eq!(f.ft_at(c).to_bits(), (f.fm[c] / (mesh.area[c] * rho)).to_bits());
+                let v = f.v_at(c);
+                assert!(
+                    (-1.0..=4.0).contains(&v[0]) && (-3.0..=1.5).contains(&v[1]) && v[2] == 0.0,
+                    "a mass-weighted mean of the velocities: {v:?}"
+                );
+                assert_eq!([cur.v[0][c], cur.v[1][c], cur.v[2][c]], v);
+            } else {
+                assert_eq!((f.ft_at(c), f.v_at(c)), (0.0, [0.0; 3]));
+            }
+        }
+        assert!(covered >= 8, "two separate stencils at least");
+        // the thickness interpolated at a particle is the bilinear mean of its four cells
+        let s = mesh.stencil(p.x[0], p.y[0]).unwrap();
+        let h4 = f.ft_corners(&s);
+        let hb = (0..4).map(|q| s.w[q] * h4[q]).sum::<f64>();
+        assert!((f.ft_interp(&s) - hb).abs() <= 1e-12 * hb && hb > 0.0);
+        // the flow moves on: the old cells are empty but stay reached
+        let before = f.reached();
+        for k in 0..3 {
+            p.x[k] += 15.0;
+        }
+        f.update(&mesh, &mut p, rho, None);
+        let mut left = 0;
+        for c in 0..n {
+            if before[c] && f.fm[c] == 0.0 {
+                left += 1;
+                assert!(f.reached_at(c) && f.ft_at(c) == 0.0 && f.v_at(c) == [0.0; 3]);
+            }
+        }
+        assert!(left > 0, "some cells were left by the flow");
     }
 }

@@ -636,7 +636,7 @@ impl Simulation {
             let (vmax, thmax) = (self.params.forest_v_max, self.params.forest_th_max);
             let f = &self.fields;
             for &c in &f.touched {
-                if rc[c] && (norm([f.v[0][c], f.v[1][c], f.v[2][c]]) > vmax || f.ft[c] > thmax) {
+                if rc[c] && (norm(f.v_at(c)) > vmax || f.ft_at(c) > thmax) {
                     rc[c] = false;
                 }
             }
@@ -1137,7 +1137,7 @@ impl Simulation {
         let mut released = false;
         let mut k = 0;
         while k < self.secondary.len() {
-            let hit = self.secondary_trigger[k].iter().any(|&c| self.fields.ft[c] > 0.0);
+            let hit = self.secondary_trigger[k].iter().any(|&c| self.fields.ft_at(c) > 0.0);
             if !hit {
                 k += 1;
                 continue;
@@ -1357,7 +1357,7 @@ impl<'a> PressureCtx<'a> {
                 pressure::sph::force_at(k, &self.pts, self.grid, &self.kn, self.opt, g3, self.nrm[k], u, self.rho, self.vmm)
             }
             PressureMethod::Grid => match self.mesh.stencil(self.pts.x[k], self.pts.y[k]) {
-                Some(s) => pressure::grid::force(self.pts.m[k], self.g, &s, self.mesh.ncols, self.mesh.csz, &self.fields.ft),
+                Some(s) => pressure::grid::force(self.pts.m[k], self.g, &s, self.mesh.csz, self.fields.ft_corners(&s)),
                 None => [0.0; 3],
             },
             PressureMethod::None => [0.0; 3],
@@ -1528,8 +1528,8 @@ fn force_post(ctx: &StepCtx, x: f64, y: f64, m: f64, h: f64, u: [f64; 3], nv: [f
                 ff += rho * area * p.c_res_h * um;
             }
         } else if rc[cell] {
-            let fv = norm([fields.v[0][cell], fields.v[1][cell], fields.v[2][cell]]);
-            let ftc = fields.ft[cell];
+            let fv = norm(fields.v_at(cell));
+            let ftc = fields.ft_at(cell);
             let destroyed = fv > p.forest_v_max || ftc > p.forest_th_max;
             if !destroyed {
                 if fv <= p.forest_v_min || ftc <= p.forest_th_min {
@@ -1633,7 +1633,7 @@ fn move_post(
     if !dams.is_empty() {
         let c0 = ((x / mesh.csz + 0.5) as usize).min(mesh.ncols - 1) + ((y / mesh.csz + 0.5) as usize).min(mesh.nrows - 1) * mesh.ncols;
         let ground = |xs: f64, ys: f64| mesh.valid_stencil(xs, ys).map(|s| (mesh.elevation(&s), mesh.normal(&s)));
-        let flow = |xs: f64, ys: f64| mesh.stencil(xs, ys).map(|s| s.scalar(mesh.ncols, &fields.ft)).unwrap_or(0.0);
+        let flow = |xs: f64, ys: f64| mesh.stencil(xs, ys).map(|s| fields.ft_interp(&s)).unwrap_or(0.0);
         let hit = dams
             .iter()
             .filter(|d| d.near[c0])

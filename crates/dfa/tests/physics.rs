@@ -47,7 +47,7 @@ fn isolated_particle_feels_no_sph_force_but_grid_pushes_it_to_its_cell_centre() 
     }
     // legacy grid: force towards (12.5, 12.5)
     let s = mesh.stencil(x0, y0).unwrap();
-    let f = pressure::grid::force(p.m[0], 9.81, &s, mesh.ncols, mesh.csz, &fields.ft);
+    let f = pressure::grid::force(p.m[0], 9.81, &s, mesh.csz, fields.ft_corners(&s));
     assert!(f[0] > 0.0 && f[1] < 0.0, "grid force {f:?} should point to the square centre");
     let to_centre = [12.5 - x0, 12.5 - y0];
     let cosang = (f[0] * to_centre[0] + f[1] * to_centre[1]) / ((f[0].hypot(f[1])) * to_centre[0].hypot(to_centre[1]));
@@ -57,7 +57,7 @@ fn isolated_particle_feels_no_sph_force_but_grid_pushes_it_to_its_cell_centre() 
     let mut pc = Particles::default();
     pc.push(12.5, 12.5, 1000.0, 1000.0, 1.0, 0);
     fields.update(&mesh, &mut pc, 200.0, None);
-    let f = pressure::grid::force(pc.m[0], 9.81, &s, mesh.ncols, mesh.csz, &fields.ft);
+    let f = pressure::grid::force(pc.m[0], 9.81, &s, mesh.csz, fields.ft_corners(&s));
     assert!(f[0].abs() < 1e-9 && f[1].abs() < 1e-9);
 }
 
@@ -210,7 +210,7 @@ fn particle_thickness_is_refreshed_for_readers_between_steps() {
     let expected = |sim: &Simulation| -> Vec<f64> {
         let (m, pp) = (&sim.mesh, &sim.particles);
         (0..pp.len())
-            .map(|k| m.stencil(pp.x[k], pp.y[k]).map_or(0.0, |s| s.scalar(m.ncols, &sim.fields.ft)))
+            .map(|k| m.stencil(pp.x[k], pp.y[k]).map_or(0.0, |s| sim.fields.ft_interp(&s)))
             .collect()
     };
     for _ in 0..20 {
@@ -423,7 +423,7 @@ fn secondary_release_triggers_only_when_the_flow_arrives() {
     let cells = area(250.0, 60.0);
     let mut first_flow = None;
     while sim.advance().is_none() {
-        if first_flow.is_none() && cells.iter().any(|&c| sim.fields.ft[c] > 0.0 && sim.secondary_events.is_empty()) {
+        if first_flow.is_none() && cells.iter().any(|&c| sim.fields.ft_at(c) > 0.0 && sim.secondary_events.is_empty()) {
             first_flow = Some(sim.t);
         }
     }

@@ -42,11 +42,12 @@ pub fn write_peak_files(
     let peak = dir.join("peakFiles");
     std::fs::create_dir_all(&peak).map_err(|cause| IoError::Write { path: peak.clone(), cause })?;
     let f = &r.fields;
+    let reached = f.reached();
     let mk = |v: &[f64], scale: f64| Raster {
         geom: geom.clone(),
         data: v
             .iter()
-            .zip(&f.reached)
+            .zip(&reached)
             .map(|(&x, &reached)| if reached { x * scale } else { f64::NAN })
             .collect(),
     };

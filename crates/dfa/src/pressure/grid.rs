@@ -8,11 +8,11 @@
 
 use lawine_terrain::Stencil;
 
-/// Force `-m g grad h` [N] (horizontal components; reprojected later).
+/// Force `-m g grad h` [N] (horizontal components; reprojected later) from the
+/// flow thickness `ft` at the four cells of the stencil `s` (in the order of `Stencil::cells`).
 #[inline]
-pub fn force(m: f64, g: f64, s: &Stencil, ncols: usize, csz: f64, ft: &[f64]) -> [f64; 3] {
-    let c = s.cells(ncols);
-    let (h00, h10, h01, h11) = (ft[c[0]], ft[c[1]], ft[c[2]], ft[c[3]]);
+pub fn force(m: f64, g: f64, s: &Stencil, csz: f64, ft: [f64; 4]) -> [f64; 3] {
+    let [h00, h10, h01, h11] = ft;
     // recover fractional position from the weights
     let fx = s.w[1] + s.w[3];
     let fy = s.w[2] + s.w[3];
