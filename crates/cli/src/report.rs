@@ -293,7 +293,8 @@ pub fn write_report(ctx: &Ctx, outs: &[SimOutput]) -> Result<PathBuf> {
                 .map(|(r, _)| r)
                 .filter(|r| r.geom.ncols == g.ncols && r.geom.nrows == g.nrows)
         };
-        let (ppr, pft, pfv) = (read("ppr"), read("pft"), read("pfv"));
+        // the three files read side by side
+        let (ppr, (pft, pfv)) = rayon::join(|| read("ppr"), || rayon::join(|| read("pft"), || read("pfv")));
         let area_1kpa = ppr
             .as_ref()
             .map(|r| r.data.iter().filter(|v| v.is_finite() && **v >= 1.0).count() as f64 * g.csz * g.csz)

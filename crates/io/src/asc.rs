@@ -209,8 +209,10 @@ pub fn read_asc(path: &Path) -> Result<(Raster<f64>, Crs), IoError> {
     // fast path: the lines parsed in parallel, in chunks kept in file order; any
     // problem (a bad token, a wrong count) and the serial pass below finds and
     // reports it exactly
+    // (a few chunks per thread: a DEM of a few hundred rows is parsed by all of them)
+    let chunk = (lines.len() / (4 * rayon::current_num_threads())).clamp(8, 512);
     let parts: Option<Vec<Vec<f64>>> = lines
-        .par_chunks(512)
+        .par_chunks(chunk)
         .map(|ch| {
             let mut v = Vec::new();
             for (_, line) in ch {

@@ -4,6 +4,7 @@ use crate::atomic::write_atomic;
 use crate::error::IoError;
 use lawine_dfa::SimResult;
 use lawine_terrain::{Crs, Raster};
+use rayon::prelude::*;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -63,10 +64,16 @@ pub fn write_peak_files(
             },
         ));
     }
-    for (res, raster) in list {
-        let p = peak.join(format!("{name}_{res}.{ext}"));
-        crate::write_raster(&p, &raster, crs)?;
-        out.push(p);
+    // the files formatted and written side by side (each atomically); the first error wins
+    let written: Vec<Result<PathBuf, IoError>> = list
+        .into_par_iter()
+        .map(|(res, raster)| {
+            let p = peak.join(format!("{name}_{res}.{ext}"));
+            crate::write_raster(&p, &raster, crs).map(|()| p)
+        })
+        .collect();
+    for w in written {
+        out.push(w?);
     }
     Ok(out)
 }
