@@ -100,16 +100,22 @@ fn scatter(
         let (lo, hi) = (&mut lo[b..b + 2], &mut hi[..2]);
         let [a0, a1] = lo else { unreachable!() };
         let [a2, a3] = hi else { unreachable!() };
+        // the corners that held no mass and receive some, appended without a branch per
+        // corner (each is written, the length moves on for the new ones only)
+        touched.reserve(4);
+        let spare = touched.spare_capacity_mut();
+        let mut fresh = 0;
         for (q, a) in [a0, a1, a2, a3].into_iter().enumerate() {
             let mw = m * s.w[q];
-            if a[0] == 0.0 && mw > 0.0 {
-                touched.push(c[q]);
-            }
+            spare[fresh].write(c[q]);
+            fresh += usize::from(a[0] == 0.0 && mw > 0.0);
             a[0] += mw;
             a[1] += mw * ux;
             a[2] += mw * uy;
             a[3] += mw * uz;
         }
+        // SAFETY: the first `fresh` (at most 4) spare slots were written above
+        unsafe { touched.set_len(touched.len() + fresh) };
         if let Some(tk) = travel_angle {
             // nearest cell
             let q = (0..4).max_by(|&a, &b| s.w[a].total_cmp(&s.w[b])).unwrap_or(0);
