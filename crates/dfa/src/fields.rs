@@ -8,6 +8,11 @@
 //! and bands two apart never share a mesh row. So all even bands scatter at
 //! once into disjoint slices of the grid, then all odd bands: each cell sums
 //! its contributions in an order fixed by the particle order alone.
+//!
+//! Which cells hold mass is not listed cell by cell: each band returns the
+//! box of cells its stencils reached, the boxes give a column span per mesh
+//! row, and the finishing scans those spans (and the last step's, to clear
+//! the cells the flow left) row by row.
 
 use crate::neighbours::{NeighbourGrid, SharedSlice};
 use crate::particles::{Particles, ScatterCols};
@@ -22,12 +27,34 @@ const BAND_ROWS: usize = 2;
 /// them faster than two can be started).
 const SCATTER_PAR_MIN: usize = 8192;
 
-/// Fewest touched cells per task when finishing (the finishing runs beside the
+/// Fewest mesh rows per task when finishing (the finishing runs beside the
 /// permutation of the particles, and rayon balances the two).
-const FINISH_MIN_LEN: usize = 2048;
+const FINISH_MIN_ROWS: usize = 48;
 
 /// A scatter band: its particles and the cells `[a, b)` their stencils reach.
 type Band = (std::ops::Range<usize>, (usize, usize));
+
+/// The cells a scatter reached: columns `[i0, i1)` of rows `[j0, j1)` (empty: `i0 >= i1`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct CellBox {
+    i0: usize,
+    i1: usize,
+    j0: usize,
+    j1: usize,
+}
+
+impl CellBox {
+    const EMPTY: CellBox = CellBox {
+        i0: usize::MAX,
+        i1: 0,
+        j0: usize::MAX,
+        j1: 0,
+    };
+}
+
+/// Columns `[lo, hi)` of one mesh row (empty: `lo >= hi`).
+type Span = (u32, u32);
+const NO_SPAN: Span = (u32::MAX, 0);
 
 /// The current flow thickness and velocity rasters ([`Fields::current`]).
 #[derive(Clone, Debug)]
@@ -62,21 +89,24 @@ pub struct Fields {
     pub pta: Vec<f64>,
     /// detrained mass per cell, accumulated [kg]
     pub dm_det: Vec<f64>,
-    /// cells that received mass in the last accumulation
-    pub touched: Vec<usize>,
-    /// the accumulation's before (reused buffer)
-    prev_touched: Vec<usize>,
+    /// per mesh row, the columns that can hold mass after the last accumulation
+    span: Vec<Span>,
+    /// the same one accumulation before (cells there may hold the fields of a flow that left)
+    prev_span: Vec<Span>,
+    /// the rows `[a, b)` where `span` / `prev_span` are not empty
+    rows: (usize, usize),
+    prev_rows: (usize, usize),
     ta: Vec<f64>,
     /// the last accumulation scattered travel angles into `ta`
     ta_used: bool,
     /// the scatter's bands (reused between steps)
     band_buf: Vec<Band>,
-    /// cells each band touched first (reused between steps)
-    band_touched: Vec<Vec<usize>>,
+    /// the cells each band reached (reused between steps)
+    band_box: Vec<CellBox>,
 }
 
 /// Add particles `range` (bilinear weights) into `acc` / `ta`, which hold the
-/// cells from `off` on; new cells are appended to `touched`. The caller
+/// cells from `off` on; returns the box of the cells reached. The caller
 /// guarantees that every stencil of the range lies inside the slices.
 fn scatter(
     mesh: &Mesh,
@@ -86,36 +116,33 @@ fn scatter(
     acc: &mut [[f64; 4]],
     ta: &mut [f64],
     travel_angle: Option<&[f64]>,
-    touched: &mut Vec<usize>,
-) {
+) -> CellBox {
     let nc = mesh.ncols;
+    let mut bx = CellBox::EMPTY;
     for k in range {
         let Some(s) = mesh.stencil(p.x[k], p.y[k]) else { continue };
         let c = s.cells(nc);
         let m = p.m[k];
         let (ux, uy, uz) = (p.ux[k], p.uy[k], p.uz[k]);
+        bx = CellBox {
+            i0: bx.i0.min(s.i0),
+            i1: bx.i1.max(s.i0 + 2),
+            j0: bx.j0.min(s.j0),
+            j1: bx.j1.max(s.j0 + 2),
+        };
         // the two rows of the stencil as slices of two cells (three bounds checks, not four)
         let b = c[0] - off;
         let (lo, hi) = acc.split_at_mut(b + nc);
         let (lo, hi) = (&mut lo[b..b + 2], &mut hi[..2]);
         let [a0, a1] = lo else { unreachable!() };
         let [a2, a3] = hi else { unreachable!() };
-        // the corners that held no mass and receive some, appended without a branch per
-        // corner (each is written, the length moves on for the new ones only)
-        touched.reserve(4);
-        let spare = touched.spare_capacity_mut();
-        let mut fresh = 0;
         for (q, a) in [a0, a1, a2, a3].into_iter().enumerate() {
             let mw = m * s.w[q];
-            spare[fresh].write(c[q]);
-            fresh += usize::from(a[0] == 0.0 && mw > 0.0);
             a[0] += mw;
             a[1] += mw * ux;
             a[2] += mw * uy;
             a[3] += mw * uz;
         }
-        // SAFETY: the first `fresh` (at most 4) spare slots were written above
-        unsafe { touched.set_len(touched.len() + fresh) };
         if let Some(tk) = travel_angle {
             // nearest cell
             let q = (0..4).max_by(|&a, &b| s.w[a].total_cmp(&s.w[b])).unwrap_or(0);
@@ -123,6 +150,7 @@ fn scatter(
             *t = t.max(tk[k]);
         }
     }
+    bx
 }
 
 impl Fields {
@@ -140,62 +168,61 @@ impl Fields {
             ppr: z(),
             pta: z(),
             dm_det: z(),
-            touched: Vec::new(),
-            prev_touched: Vec::new(),
+            span: vec![NO_SPAN; mesh.nrows],
+            prev_span: vec![NO_SPAN; mesh.nrows],
+            rows: (0, 0),
+            prev_rows: (0, 0),
             ta: z(),
             ta_used: false,
             band_buf: Vec::new(),
-            band_touched: Vec::new(),
+            band_box: Vec::new(),
         }
     }
 
-    /// Heap bytes held by the per-cell arrays (the list of touched cells included).
+    /// Heap bytes held by the per-cell and per-row arrays.
     pub fn heap_bytes(&self) -> usize {
         let f = std::mem::size_of::<f64>();
         let vecs = [&self.fm, &self.pft, &self.pfv, &self.ppr, &self.pta, &self.dm_det, &self.ta];
         vecs.iter().map(|v| v.capacity() * f).sum::<usize>()
             + (self.acc.capacity() + self.cur.capacity()) * 4 * f
-            + (self.touched.capacity() + self.prev_touched.capacity()) * std::mem::size_of::<usize>()
+            + (self.span.capacity() + self.prev_span.capacity()) * std::mem::size_of::<Span>()
     }
 
-    /// Start an accumulation: the last one's cells become `prev_touched`.
+    /// Start an accumulation: the last one's spans become `prev_span`.
     /// (`acc` and `ta` are zero everywhere: `finish` zeroes them after use.)
     fn begin_accumulation(&mut self) {
-        std::mem::swap(&mut self.touched, &mut self.prev_touched);
-        self.touched.clear();
+        std::mem::swap(&mut self.span, &mut self.prev_span);
+        std::mem::swap(&mut self.rows, &mut self.prev_rows);
+        let (a, b) = self.rows;
+        self.span[a..b].fill(NO_SPAN);
+        self.rows = (0, 0);
     }
 
-    /// Zero the current fields of the cells the last accumulation covered and
-    /// this one did not (after the scatter: `acc` tells which cells got mass);
-    /// the cells covered now are overwritten by `finish`. Serial: after a
-    /// step most of these cells are covered again, and a few writes are left.
-    fn zero_stale(&mut self) {
-        for &c in &self.prev_touched {
-            if self.acc[c][0] == 0.0 {
-                self.fm[c] = 0.0;
-                self.cur[c] = [0.0; 4];
-            }
+    /// Widen the row spans to the cells of `bx`.
+    fn add_box(&mut self, bx: CellBox) {
+        if bx.i0 >= bx.i1 || bx.j0 >= bx.j1 {
+            return;
         }
+        let (i0, i1) = (bx.i0 as u32, bx.i1 as u32);
+        for s in &mut self.span[bx.j0..bx.j1] {
+            *s = (s.0.min(i0), s.1.max(i1));
+        }
+        self.rows = if self.rows.0 >= self.rows.1 {
+            (bx.j0, bx.j1)
+        } else {
+            (self.rows.0.min(bx.j0), self.rows.1.max(bx.j1))
+        };
     }
 
     /// Scatter particles (bilinear) and update FT, V, peaks, and the
     /// particles' thickness `h`. Every particle must have a valid stencil.
-    /// Only the cells that receive mass are visited (and cleared next time).
+    /// Only the cells near the particles are visited (and cleared next time).
     /// Serial: for particles in any order.
     pub fn update(&mut self, mesh: &Mesh, p: &mut Particles, rho: f64, travel_angle: Option<&[f64]>) {
         self.begin_accumulation();
         self.ta_used = travel_angle.is_some();
-        scatter(
-            mesh,
-            p.scatter_cols(),
-            0..p.len(),
-            0,
-            &mut self.acc,
-            &mut self.ta,
-            travel_angle,
-            &mut self.touched,
-        );
-        self.zero_stale();
+        let bx = scatter(mesh, p.scatter_cols(), 0..p.len(), 0, &mut self.acc, &mut self.ta, travel_angle);
+        self.add_box(bx);
         self.finish_cells(mesh, rho);
         self.particle_h(mesh, p);
     }
@@ -212,23 +239,6 @@ impl Fields {
         self.begin_accumulation();
         let mut bands = std::mem::take(&mut self.band_buf);
         self.bands(mesh, p, grid, &mut bands);
-        self.band_buf = bands;
-    }
-
-    /// Size the scatter bands' lists of touched cells for particles sorted by
-    /// `grid` (before the time loop, so that the loop seldom has to grow them:
-    /// a band touches first about one cell per two to six particles; half a cell
-    /// per particle is reserved, 4 bytes per particle).
-    pub fn reserve_bands(&mut self, mesh: &Mesh, p: &Particles, grid: &NeighbourGrid) {
-        let mut bands = std::mem::take(&mut self.band_buf);
-        self.bands(mesh, p, grid, &mut bands);
-        if self.band_touched.len() < bands.len() {
-            self.band_touched.resize_with(bands.len(), Vec::new);
-        }
-        for (b, t) in bands.iter().zip(&mut self.band_touched) {
-            t.reserve(b.0.len() / 2 + 64);
-        }
-        bands.clear();
         self.band_buf = bands;
     }
 
@@ -249,43 +259,39 @@ impl Fields {
             })
         };
         if bands.len() < 3 || !disjoint(0) || !disjoint(1) {
-            scatter(mesh, p, 0..p.len(), 0, &mut self.acc, &mut self.ta, travel_angle, &mut self.touched);
+            let bx = scatter(mesh, p, 0..p.len(), 0, &mut self.acc, &mut self.ta, travel_angle);
+            self.add_box(bx);
         } else {
             let pr = p;
             let serial = p.len() < SCATTER_PAR_MIN;
-            if self.band_touched.len() < bands.len() {
-                self.band_touched.resize_with(bands.len(), Vec::new);
-            }
+            let mut boxes = std::mem::take(&mut self.band_box);
+            boxes.clear();
+            boxes.resize(bands.len(), CellBox::EMPTY);
             let acc = SharedSlice::new(&mut self.acc);
             let ta = SharedSlice::new(&mut self.ta);
             let with_ta = travel_angle.is_some();
             for par in 0..2 {
-                let job = |(b, t): (&Band, &mut Vec<usize>)| {
+                let job = |(b, bx): (&Band, &mut CellBox)| {
                     let (parts, (off, end)) = (b.0.clone(), b.1);
                     // SAFETY: the bands of one parity own disjoint cell ranges (checked above),
                     // and nothing else touches `acc` / `ta` while they scatter
                     let (a, tv) = unsafe { (acc.slice(off..end), if with_ta { ta.slice(off..end) } else { &mut [][..] }) };
-                    scatter(mesh, pr, parts, off, a, tv, travel_angle, t);
+                    *bx = scatter(mesh, pr, parts, off, a, tv, travel_angle);
                 };
                 if serial {
                     // the same bands in the same order, on this thread: the same sums
-                    bands.iter().zip(self.band_touched.iter_mut()).skip(par).step_by(2).for_each(job);
+                    bands.iter().zip(boxes.iter_mut()).skip(par).step_by(2).for_each(job);
                 } else {
                     // slices, not `skip`: rayon's `skip` spawns a heap-allocated job
-                    bands[par..]
-                        .par_iter()
-                        .zip(self.band_touched[par..bands.len()].par_iter_mut())
-                        .step_by(2)
-                        .for_each(job);
-                }
-                for t in self.band_touched[..bands.len()].iter_mut().skip(par).step_by(2) {
-                    self.touched.extend_from_slice(t);
-                    t.clear();
+                    bands[par..].par_iter().zip(boxes[par..].par_iter_mut()).step_by(2).for_each(job);
                 }
             }
+            for &bx in &boxes {
+                self.add_box(bx);
+            }
+            self.band_box = boxes;
         }
         self.band_buf = bands;
-        self.zero_stale();
     }
 
     /// Bands of `BAND_ROWS` grid rows: their particle ranges and the cell
@@ -323,19 +329,11 @@ impl Fields {
         }));
     }
 
-    /// Thickness, velocity and peaks in the touched cells (each cell on its
-    /// own, in parallel), and `h` at the particles.
-    /// Third part: thickness, velocity and peaks in the touched cells (each
-    /// cell on its own); touches no particle.
+    /// Third part: thickness, velocity and peaks in the cells that received
+    /// mass, and the current fields cleared in those the flow left (each cell
+    /// on its own, in parallel by rows of the spans); touches no particle.
     pub fn finish_cells(&mut self, mesh: &Mesh, rho: f64) {
-        debug_assert!(
-            {
-                let mut t = self.touched.clone();
-                t.sort_unstable();
-                t.windows(2).all(|w| w[0] < w[1])
-            },
-            "a touched cell twice"
-        );
+        let nc = self.ncols;
         let area = &mesh.area;
         let acc = SharedSlice::new(&mut self.acc);
         let ta = SharedSlice::new(&mut self.ta);
@@ -346,46 +344,80 @@ impl Fields {
         let ppr = SharedSlice::new(&mut self.ppr);
         let pta = SharedSlice::new(&mut self.pta);
         let ta_used = self.ta_used;
-        self.touched.par_iter().with_min_len(FINISH_MIN_LEN).for_each(|&c| {
-            // SAFETY: `touched` holds every cell once, so each index has one reader and writer;
-            // the accumulators are zeroed for the next accumulation (`ta` is zero where unused)
-            let [m, mx, my, mz] = unsafe { acc.get(c) };
-            unsafe { acc.write(c, [0.0; 4]) };
-            let tac = if ta_used {
-                // SAFETY: as for `acc`
+        let (span, prev) = (&self.span, &self.prev_span);
+        // the rows of both spans (a row's columns: the hull of its two spans)
+        let rows = match (self.rows, self.prev_rows) {
+            ((a, b), (c, d)) if a < b && c < d => a.min(c)..b.max(d),
+            ((a, b), _) if a < b => a..b,
+            (_, (c, d)) => c..d,
+        };
+        let row = |j: usize| {
+            let (lo, hi) = (span[j].0.min(prev[j].0) as usize, span[j].1.max(prev[j].1) as usize);
+            for c in j * nc + lo..j * nc + hi.max(lo) {
+                // SAFETY: every cell lies in one row and one column span: one reader and
+                // writer per index
+                let [m, mx, my, mz] = unsafe { acc.get(c) };
+                if m == 0.0 {
+                    // no mass now: clear the fields of a flow that left (mass came with weights > 0,
+                    // so the momentum sums are zero too)
+                    // SAFETY: as above
+                    unsafe {
+                        if fm.get(c) != 0.0 {
+                            fm.write(c, 0.0);
+                            cur.write(c, [0.0; 4]);
+                        }
+                    }
+                    continue;
+                }
+                // SAFETY: as above; the accumulators are zeroed for the next accumulation
+                // (`ta` is zero where unused)
+                unsafe { acc.write(c, [0.0; 4]) };
+                let tac = if ta_used {
+                    // SAFETY: as for `acc`
+                    unsafe {
+                        let t = ta.get(c);
+                        ta.write(c, 0.0);
+                        t
+                    }
+                } else {
+                    0.0
+                };
+                let ft = m / (area[c] * rho);
+                let vx = mx / m;
+                let vy = my / m;
+                let vz = mz / m;
+                let vm = (vx * vx + vy * vy + vz * vz).sqrt();
+                let pr = rho * vm * vm;
+                // SAFETY: as above
                 unsafe {
-                    let t = ta.get(c);
-                    ta.write(c, 0.0);
-                    t
-                }
-            } else {
-                0.0
-            };
-            let ft = m / (area[c] * rho);
-            let vx = mx / m;
-            let vy = my / m;
-            let vz = mz / m;
-            let vm = (vx * vx + vy * vy + vz * vz).sqrt();
-            let pr = rho * vm * vm;
-            // SAFETY: `touched` holds every cell once, so each index has one writer
-            // and no other reader
-            unsafe {
-                fm.write(c, m);
-                cur.write(c, [vx, vy, vz, ft]);
-                if ft > pft.get(c) {
-                    pft.write(c, ft);
-                }
-                if vm > pfv.get(c) {
-                    pfv.write(c, vm);
-                }
-                if pr > ppr.get(c) {
-                    ppr.write(c, pr);
-                }
-                if ta_used && tac > pta.get(c) {
-                    pta.write(c, tac);
+                    fm.write(c, m);
+                    cur.write(c, [vx, vy, vz, ft]);
+                    if ft > pft.get(c) {
+                        pft.write(c, ft);
+                    }
+                    if vm > pfv.get(c) {
+                        pfv.write(c, vm);
+                    }
+                    if pr > ppr.get(c) {
+                        ppr.write(c, pr);
+                    }
+                    if ta_used && tac > pta.get(c) {
+                        pta.write(c, tac);
+                    }
                 }
             }
-        });
+        };
+        rows.into_par_iter().with_min_len(FINISH_MIN_ROWS).for_each(row);
+    }
+
+    /// The cells that hold mass now (after [`Fields::finish_cells`]), row by row.
+    pub fn covered_cells(&self) -> impl Iterator<Item = usize> + '_ {
+        let nc = self.ncols;
+        let (a, b) = self.rows;
+        (a..b.max(a)).flat_map(move |j| {
+            let (lo, hi) = (self.span[j].0 as usize, self.span[j].1 as usize);
+            (j * nc + lo..j * nc + hi.max(lo)).filter(|&c| self.fm[c] > 0.0)
+        })
     }
 
     /// Last part: the flow thickness `h` at the particles (0 off the grid).

@@ -133,7 +133,7 @@ pub struct FieldPartTimes {
     pub scatter: f64,
     /// positions, masses and velocities permuted (beside the finishing)
     pub permute_hot: f64,
-    /// thickness, velocity and peaks of the touched cells
+    /// thickness, velocity and peaks of the cells with mass (and the cells the flow left cleared)
     pub finish: f64,
 }
 
@@ -413,7 +413,6 @@ impl Simulation {
             .sum();
         sim.nppk0 = sim.particles.len() as f64 * std::f64::consts::PI * rk * rk / a_tot.max(1e-12);
         sim.sort_and_update_fields();
-        sim.fields.reserve_bands(&sim.mesh, &sim.particles, &sim.grid);
         Ok(sim)
     }
 
@@ -635,7 +634,7 @@ impl Simulation {
         if let Some(rc) = self.res_cells.as_mut().filter(|_| self.params.detrainment) {
             let (vmax, thmax) = (self.params.forest_v_max, self.params.forest_th_max);
             let f = &self.fields;
-            for &c in &f.touched {
+            for c in f.covered_cells() {
                 if rc[c] && (norm(f.v_at(c)) > vmax || f.ft_at(c) > thmax) {
                     rc[c] = false;
                 }
