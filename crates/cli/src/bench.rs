@@ -26,7 +26,9 @@ pub struct BenchRow {
     pub peak_heap_bytes: usize,
     /// heap of the simulation's per-cell arrays (mesh, fields, grids) [bytes]
     pub raster_bytes: usize,
-    /// (peak heap - rasters) / largest particle count [bytes]
+    /// heap of the per-step logs (mass, kinetic energy) [bytes]
+    pub log_bytes: usize,
+    /// (peak heap - rasters - logs) / largest particle count [bytes]
     pub bytes_per_particle: f64,
     /// heap allocations per time step in the loop (the engine aims at none)
     pub allocs_per_step: f64,
@@ -35,8 +37,8 @@ pub struct BenchRow {
 
 /// Time one run; the scenario is built by `make` inside the heap measurement.
 /// Memory per particle is the peak heap of the time loop less the per-cell
-/// arrays (mesh, fields, grids, release raster), over the largest particle
-/// count: everything else the loop holds counts as particle memory.
+/// arrays (mesh, fields, grids, release raster) and the per-step logs, over the
+/// largest particle count: everything else the loop holds counts as particle memory.
 fn time_sim(case: &str, make: impl FnOnce() -> Scenario + Send, steps: Option<usize>, threads: usize) -> Result<BenchRow> {
     let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build()?;
     pool.install(|| {
@@ -66,6 +68,7 @@ fn time_sim(case: &str, make: impl FnOnce() -> Scenario + Send, steps: Option<us
         // a mesh shared with a scenario built before the measurement is not in its heap
         let mesh_outside = std::sync::Arc::strong_count(&sim.mesh) > 1;
         let raster = sim.raster_bytes() - if mesh_outside { sim.mesh.heap_bytes() } else { 0 };
+        let logs = sim.log_bytes();
         Ok(BenchRow {
             case: case.to_string(),
             threads,
@@ -77,7 +80,8 @@ fn time_sim(case: &str, make: impl FnOnce() -> Scenario + Send, steps: Option<us
             init_peak_heap_bytes: init_peak,
             peak_heap_bytes: peak,
             raster_bytes: raster,
-            bytes_per_particle: peak.saturating_sub(raster) as f64 / max_particles.max(1) as f64,
+            log_bytes: logs,
+            bytes_per_particle: peak.saturating_sub(raster + logs) as f64 / max_particles.max(1) as f64,
             allocs_per_step: allocs as f64 / n.max(1) as f64,
             stages: sim.times,
         })
@@ -115,7 +119,7 @@ fn print_row(r: &BenchRow) {
     let s = &r.stages;
     let tot = (s.forces + s.mass_exchange + s.pressure + s.position + s.apply + s.fields).max(1e-12);
     println!(
-        "{:<22} threads {} particles {:>8} steps {:>5} wall {:>8.3} s  {:>6.3} us/particle-step  {:>4.0} B/particle (+{:.1} MB rasters, init peak {:.1} MB) {:.1} allocs/step  [forces {:.0}% pressure {:.0}% position {:.0}% apply {:.0}% fields {:.0}% mass {:.0}%]",
+        "{:<22} threads {} particles {:>8} steps {:>5} wall {:>8.3} s  {:>6.3} us/particle-step  {:>4.0} B/particle (+{:.1} MB rasters, +{:.0} kB logs, init peak {:.1} MB) {:.1} allocs/step  [forces {:.0}% pressure {:.0}% position {:.0}% apply {:.0}% fields {:.0}% mass {:.0}%]",
         r.case,
         r.threads,
         r.particles,
@@ -124,6 +128,7 @@ fn print_row(r: &BenchRow) {
         r.us_per_particle_step,
         r.bytes_per_particle,
         r.raster_bytes as f64 / 1e6,
+        r.log_bytes as f64 / 1e3,
         r.init_peak_heap_bytes as f64 / 1e6,
         r.allocs_per_step,
         100.0 * s.forces / tot,

@@ -202,6 +202,15 @@ impl NeighbourGrid {
         self.hist = hist;
     }
 
+    /// [`NeighbourGrid::sort`] with the caller's buffer for the cell keys (the
+    /// solver lends a permutation buffer, free at that moment): the grid then
+    /// holds no per-particle array of its own.
+    pub fn sort_with(&mut self, x: &[f64], y: &[f64], perm: &mut Vec<u32>, keys: &mut Vec<u32>) {
+        std::mem::swap(&mut self.keys, keys);
+        self.sort(x, y, perm);
+        std::mem::swap(&mut self.keys, keys);
+    }
+
     /// [`NeighbourGrid::sort`] on one thread (small runs), the same result with
     /// fewer passes over the window's cells: the cell coordinates of the
     /// window pass are kept (as `u32` bits in `keys` and `perm`), the counts

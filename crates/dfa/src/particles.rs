@@ -243,6 +243,13 @@ pub struct PermuteScratch {
     u: [Vec<u32>; 2],
 }
 
+impl PermuteScratch {
+    /// A `u32` buffer that holds nothing between permutations (the sort's keys).
+    pub fn free_u32(&mut self) -> &mut Vec<u32> {
+        &mut self.u[0]
+    }
+}
+
 /// A `[f64; 3]` array permuted through three scalar buffers (copied back).
 type Vec3Through<'a> = (&'a mut Vec<[f64; 3]>, [&'a mut Vec<f64>; 3]);
 

@@ -406,6 +406,16 @@ impl Simulation {
             params: p,
         };
         sim.particles.shrink_to_fit();
+        // the logs for the steps up to t_end at the initial time step, so that the loop does not
+        // grow them (a shorter time step, CFL, grows them later)
+        let steps = (sim.params.t_end / sim.dt).ceil();
+        let steps = if steps.is_finite() && steps > 0.0 {
+            (steps as usize).saturating_add(2).min(1 << 20)
+        } else {
+            0
+        };
+        sim.mass_log.reserve_exact(steps);
+        sim.ke_log.reserve_exact(steps);
         sim.mass_initial = sim.particles.total_mass();
         sim.n_particles_start = sim.particles.len();
         let a_tot: f64 = (0..sim.particles.len())
@@ -434,6 +444,11 @@ impl Simulation {
     /// Heap bytes of the per-cell arrays (mesh, fields, neighbour-grid cells,
     /// friction, entrainment and resistance rasters): what does not grow with
     /// the number of particles. `lawine bench` subtracts it from the peak heap.
+    /// Heap bytes of the per-step logs (mass and kinetic energy).
+    pub fn log_bytes(&self) -> usize {
+        self.mass_log.capacity() * std::mem::size_of::<MassRecord>() + self.ke_log.capacity() * std::mem::size_of::<f64>()
+    }
+
     pub fn raster_bytes(&self) -> usize {
         let f = std::mem::size_of::<f64>();
         self.mesh.heap_bytes()
@@ -498,7 +513,7 @@ impl Simulation {
         let ((t_sort, t_cold), t_scatter) = rayon::join(
             || {
                 let t = Instant::now();
-                grid.sort(cols.x, cols.y, perm);
+                grid.sort_with(cols.x, cols.y, perm, scratch.free_u32());
                 let t_sort = since(t);
                 let t = Instant::now();
                 cold.permute(perm, scratch);
