@@ -112,6 +112,11 @@ impl NeighbourGrid {
     /// (the chunk histograms combined in chunk order). A stable counting sort has
     /// one result, so the permutation does not depend on the number of chunks.
     pub fn sort(&mut self, x: &[f64], y: &[f64], perm: &mut Vec<u32>) {
+        self.sort_chunks(x, y, perm, rayon::current_num_threads());
+    }
+
+    /// [`NeighbourGrid::sort`] in at most `max_chunks` chunks (1: the serial sort).
+    fn sort_chunks(&mut self, x: &[f64], y: &[f64], perm: &mut Vec<u32>, max_chunks: usize) {
         let n = x.len();
         perm.clear();
         if n == 0 {
@@ -124,7 +129,7 @@ impl NeighbourGrid {
         let nch = if n < 2 * SORT_MIN_CHUNK {
             1
         } else {
-            rayon::current_num_threads().clamp(1, n / SORT_MIN_CHUNK)
+            max_chunks.clamp(1, n / SORT_MIN_CHUNK)
         };
         let ch = n.div_ceil(nch);
         let rk = self.inv_rk;
@@ -203,11 +208,13 @@ impl NeighbourGrid {
     }
 
     /// [`NeighbourGrid::sort`] with the caller's buffer for the cell keys (the
-    /// solver lends a permutation buffer, free at that moment): the grid then
-    /// holds no per-particle array of its own.
-    pub fn sort_with(&mut self, x: &[f64], y: &[f64], perm: &mut Vec<u32>, keys: &mut Vec<u32>) {
+    /// solver lends a permutation buffer, free at that moment: the grid then
+    /// holds no per-particle array of its own), in at most `max_chunks` chunks
+    /// (the solver sorts beside the scatter and leaves it the other threads; the
+    /// result is the same for any number).
+    pub fn sort_with(&mut self, x: &[f64], y: &[f64], perm: &mut Vec<u32>, keys: &mut Vec<u32>, max_chunks: usize) {
         std::mem::swap(&mut self.keys, keys);
-        self.sort(x, y, perm);
+        self.sort_chunks(x, y, perm, max_chunks);
         std::mem::swap(&mut self.keys, keys);
     }
 

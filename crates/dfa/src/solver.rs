@@ -513,7 +513,8 @@ impl Simulation {
         let ((t_sort, t_cold), t_scatter) = rayon::join(
             || {
                 let t = Instant::now();
-                grid.sort_with(cols.x, cols.y, perm, scratch.free_u32());
+                // half the threads: the scatter runs beside it (two threads: the serial sort)
+                grid.sort_with(cols.x, cols.y, perm, scratch.free_u32(), rayon::current_num_threads() / 2);
                 let t_sort = since(t);
                 let t = Instant::now();
                 cold.permute(perm, scratch);
