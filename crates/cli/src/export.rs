@@ -175,7 +175,7 @@ pub fn write_particles_csv(path: &Path, p: &Particles, xll: f64, yll: f64) -> Re
                 w,
                 "{},{},{:.3},{:.3},{:.3},{:.4},{:.4},{:.4},{:.4},{:.4},{:.5},{:.2},{:.2}",
                 p.id[k],
-                p.parent[k],
+                p.parent(k),
                 p.x[k] + xll,
                 p.y[k] + yll,
                 p.z[k],

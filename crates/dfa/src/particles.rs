@@ -17,10 +17,12 @@ pub struct Particles {
     pub m: Vec<f64>,
     /// flow thickness at the particle [m]
     pub h: Vec<f64>,
+    /// unique particle ids (the key of the per-id tables below)
     pub id: Vec<u32>,
-    pub parent: Vec<u32>,
-    /// elevation at release (for the travel angle) [m]
-    pub z0: Vec<f64>,
+    /// per id: the id of the particle it split from (its own id if none) [`Particles::parent`]
+    parent_of: Vec<u32>,
+    /// per id: elevation at release (for the travel angle) [m] [`Particles::z0`]
+    z0_of: Vec<f64>,
     /// travelled horizontal distance [m]
     pub s_xy: Vec<f64>,
     /// travelled 3-D distance [m]
@@ -53,11 +55,9 @@ impl ScatterCols<'_> {
 /// which the solver interpolates again after the sort instead of permuting it.
 pub struct ColdCols<'a> {
     z: &'a mut Vec<f64>,
-    z0: &'a mut Vec<f64>,
     s_xy: &'a mut Vec<f64>,
     l_xyz: &'a mut Vec<f64>,
     id: &'a mut Vec<u32>,
-    parent: &'a mut Vec<u32>,
 }
 
 impl ColdCols<'_> {
@@ -65,16 +65,16 @@ impl ColdCols<'_> {
     pub fn permute(&mut self, perm: &[u32], scratch: &mut PermuteScratch) {
         let PermuteScratch { f, u } = scratch;
         let [a, b, c] = f;
-        let [ua, ub] = u;
+        let [ua] = u;
+        // the release elevation and the parent are kept per id: not moved
         gather_region(
             perm,
-            [&mut *self.z, &mut *self.z0, &mut *self.s_xy],
+            [&mut *self.z, &mut *self.s_xy, &mut *self.l_xyz],
             [&mut *a, &mut *b, &mut *c],
-            [],
-            [],
+            [&mut *self.id],
+            [ua],
             None,
         );
-        gather_region(perm, [&mut *self.l_xyz], [a], [&mut *self.id, &mut *self.parent], [ua, ub], None);
     }
 }
 
@@ -88,7 +88,6 @@ macro_rules! each_f64 {
         $f(&mut $s.uz);
         $f(&mut $s.m);
         $f(&mut $s.h);
-        $f(&mut $s.z0);
         $f(&mut $s.s_xy);
         $f(&mut $s.l_xyz);
     };
@@ -112,23 +111,11 @@ impl Particles {
             uz,
             m,
             id,
-            parent,
-            z0,
             s_xy,
             l_xyz,
             ..
         } = self;
-        (
-            ScatterCols { x, y, m, ux, uy, uz },
-            ColdCols {
-                z,
-                z0,
-                s_xy,
-                l_xyz,
-                id,
-                parent,
-            },
-        )
+        (ScatterCols { x, y, m, ux, uy, uz }, ColdCols { z, s_xy, l_xyz, id })
     }
 
     /// The arrays the field scatter reads.
@@ -151,7 +138,8 @@ impl Particles {
         let apply = |v: &mut Vec<f64>| v.shrink_to_fit();
         each_f64!(self, apply);
         self.id.shrink_to_fit();
-        self.parent.shrink_to_fit();
+        self.parent_of.shrink_to_fit();
+        self.z0_of.shrink_to_fit();
     }
 
     /// Append one particle at rest.
@@ -165,10 +153,35 @@ impl Particles {
         self.m.push(m);
         self.h.push(h);
         self.id.push(id);
-        self.parent.push(id);
-        self.z0.push(z);
+        let i = id as usize;
+        if self.z0_of.len() <= i {
+            self.z0_of.resize(i + 1, f64::NAN);
+            self.parent_of.resize(i + 1, u32::MAX);
+        }
+        debug_assert!(self.parent_of[i] == u32::MAX, "particle id {id} given twice");
+        self.parent_of[i] = id;
+        self.z0_of[i] = z;
         self.s_xy.push(0.0);
         self.l_xyz.push(0.0);
+    }
+
+    /// Elevation at release of particle `k` (of the particle it split from) [m].
+    #[inline]
+    pub fn z0(&self, k: usize) -> f64 {
+        self.z0_of[self.id[k] as usize]
+    }
+
+    /// Id of the particle `k` split from (its own id if it did not).
+    #[inline]
+    pub fn parent(&self, k: usize) -> u32 {
+        self.parent_of[self.id[k] as usize]
+    }
+
+    /// Particle `k` (just added by a split of `from`) inherits its parent id and release elevation.
+    pub fn split_from(&mut self, k: usize, from: usize) {
+        let (i, f) = (self.id[k] as usize, self.id[from] as usize);
+        self.parent_of[i] = self.id[from];
+        self.z0_of[i] = self.z0_of[f];
     }
 
     /// Reorder: new[k] = old[perm[k]], for every array and, when given, the
@@ -210,7 +223,6 @@ impl Particles {
         let apply = |v: &mut Vec<f64>| retain_by(v, keep);
         each_f64!(self, apply);
         retain_by(&mut self.id, keep);
-        retain_by(&mut self.parent, keep);
     }
 }
 
@@ -240,7 +252,7 @@ const PERMUTE_PAR_MIN: usize = 8192;
 #[derive(Clone, Debug, Default)]
 pub struct PermuteScratch {
     f: [Vec<f64>; 3],
-    u: [Vec<u32>; 2],
+    u: [Vec<u32>; 1],
 }
 
 impl PermuteScratch {
@@ -383,7 +395,9 @@ mod tests {
                 p.uz[k] = 8.0 * v;
                 p.s_xy[k] = 9.0 * v;
                 p.l_xyz[k] = 10.0 * v;
-                p.parent[k] = (n - k) as u32;
+                if k % 2 == 1 {
+                    p.split_from(k, k - 1);
+                }
             }
             // a permutation with long and short cycles
             let perm: Vec<u32> = (0..n).map(|k| ((k * 7 + 3) % n) as u32).collect();
@@ -396,10 +410,33 @@ mod tests {
                     let o = perm[k] as usize;
                     let v = o as f64;
                     assert_eq!(
-                        [q.x[k], q.y[k], q.z[k], q.ux[k], q.uy[k], q.uz[k], q.m[k], q.z0[k], q.s_xy[k], q.l_xyz[k]],
-                        [v, 2.0 * v, 3.0 * v, 6.0 * v, 7.0 * v, 8.0 * v, 4.0 * v, 3.0 * v, 9.0 * v, 10.0 * v]
+                        [
+                            q.x[k],
+                            q.y[k],
+                            q.z[k],
+                            q.ux[k],
+                            q.uy[k],
+                            q.uz[k],
+                            q.m[k],
+                            q.z0(k),
+                            q.s_xy[k],
+                            q.l_xyz[k]
+                        ],
+                        [
+                            v,
+                            2.0 * v,
+                            3.0 * v,
+                            6.0 * v,
+                            7.0 * v,
+                            8.0 * v,
+                            4.0 * v,
+                            3.0 * (o - o % 2) as f64,
+                            9.0 * v,
+                            10.0 * v
+                        ]
                     );
-                    assert_eq!((q.id[k], q.parent[k]), (o as u32, (n - o) as u32));
+                    // an odd particle o split from o - 1: its parent and release elevation
+                    assert_eq!((q.id[k], q.parent(k)), (o as u32, (o - o % 2) as u32));
                     assert_eq!(nrm[k], [v, -v, 0.5]);
                     assert_eq!(q.h[k], 5.0 * v);
                 }

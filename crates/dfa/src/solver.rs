@@ -493,7 +493,7 @@ impl Simulation {
                 .with_min_len(MIN_LEN)
                 .map(|k| {
                     if pp.s_xy[k] > 0.0 {
-                        ((pp.z0[k] - pp.z[k]) / pp.s_xy[k]).atan().to_degrees()
+                        ((pp.z0(k) - pp.z[k]) / pp.s_xy[k]).atan().to_degrees()
                     } else {
                         0.0
                     }
@@ -1136,8 +1136,7 @@ impl Simulation {
                 pp.push(x, y, z, mnew, hk, id);
                 let j = pp.len() - 1;
                 (pp.ux[j], pp.uy[j], pp.uz[j]) = (u[0], u[1], u[2]);
-                pp.parent[j] = pp.id[k];
-                pp.z0[j] = pp.z0[k];
+                pp.split_from(j, k);
                 pp.s_xy[j] = pp.s_xy[k];
                 pp.l_xyz[j] = pp.l_xyz[k];
             }
@@ -1226,8 +1225,7 @@ impl Simulation {
             pp.ux[j] = u[0];
             pp.uy[j] = u[1];
             pp.uz[j] = u[2];
-            pp.parent[j] = pp.id[k];
-            pp.z0[j] = pp.z0[k];
+            pp.split_from(j, k);
             pp.s_xy[j] = pp.s_xy[k];
             pp.l_xyz[j] = pp.l_xyz[k];
         }
