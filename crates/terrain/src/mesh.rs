@@ -5,6 +5,7 @@
 //! in com1DFA. `x_world = x + geom.xll`.
 
 use crate::raster::{GridGeom, Raster};
+use rayon::prelude::*;
 
 /// Bilinear stencil of a point: lower-left corner cell (`i0`, `j0`) of the
 /// square of four cell centres that contains the point, and the weights
@@ -120,7 +121,9 @@ impl Mesh {
         let nz = vec![1.0; n];
         let mut area = vec![csz * csz; n];
         let out: Vec<bool> = z.iter().map(|v| !v.is_finite()).collect();
-        for j in 0..nr {
+        // row by row in parallel (every cell on its own: the same values on any thread count)
+        type Row<'a> = (usize, ((&'a mut [f64], &'a mut [f64]), &'a mut [f64]));
+        let row = |(j, ((nx, ny), area)): Row| {
             for i in 0..nc {
                 let mut sx = 0.0;
                 let mut sy = 0.0;
@@ -140,16 +143,23 @@ impl Mesh {
                         cnt += 1.0;
                     }
                 }
-                let k = j * nc + i;
                 if cnt > 0.0 {
-                    nx[k] = -sx / cnt;
-                    ny[k] = -sy / cnt;
+                    nx[i] = -sx / cnt;
+                    ny[i] = -sy / cnt;
                 }
-                let norm = (nx[k] * nx[k] + ny[k] * ny[k] + 1.0).sqrt();
-                area[k] = csz * csz * norm;
+                let norm = (nx[i] * nx[i] + ny[i] * ny[i] + 1.0).sqrt();
+                area[i] = csz * csz * norm;
             }
-        }
-        let zn = (0..n).map(|c| [z[c], nx[c], ny[c], if out[c] { 1.0 } else { 0.0 }]).collect();
+        };
+        nx.par_chunks_mut(nc.max(1))
+            .zip(ny.par_chunks_mut(nc.max(1)))
+            .zip(area.par_chunks_mut(nc.max(1)))
+            .enumerate()
+            .for_each(row);
+        let zn = (0..n)
+            .into_par_iter()
+            .map(|c| [z[c], nx[c], ny[c], if out[c] { 1.0 } else { 0.0 }])
+            .collect();
         let mut m = Mesh {
             ncols: nc,
             nrows: nr,
@@ -167,16 +177,19 @@ impl Mesh {
             sq_n: vec![],
         };
         let mut sq_n = vec![[0.0, 0.0, 1.0]; n];
-        for j in 0..nr.saturating_sub(1) {
-            for i in 0..nc.saturating_sub(1) {
-                let q = Stencil {
-                    i0: i,
-                    j0: j,
-                    w: [0.25; 4],
-                };
-                sq_n[j * nc + i] = m.normal(&q);
-            }
-        }
+        sq_n.par_chunks_mut(nc.max(1))
+            .enumerate()
+            .take(nr.saturating_sub(1))
+            .for_each(|(j, r)| {
+                for (i, v) in r.iter_mut().enumerate().take(nc.saturating_sub(1)) {
+                    let q = Stencil {
+                        i0: i,
+                        j0: j,
+                        w: [0.25; 4],
+                    };
+                    *v = m.normal(&q);
+                }
+            });
         m.sq_n = sq_n;
         m
     }

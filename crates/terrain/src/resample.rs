@@ -1,6 +1,7 @@
 //! Bilinear resampling onto a new grid (model.md §1).
 
 use crate::raster::{GridGeom, Raster};
+use rayon::prelude::*;
 
 /// Bilinear resampling of `src` at the cell centres of `dst`. A target cell
 /// whose four source neighbours include nodata gets NaN; target centres
@@ -9,8 +10,9 @@ use crate::raster::{GridGeom, Raster};
 pub fn bilinear(src: &Raster<f64>, dst: &GridGeom) -> Raster<f64> {
     let g = &src.geom;
     let mut out = Raster::filled(dst.clone(), f64::NAN);
-    for j in 0..dst.nrows {
-        for i in 0..dst.ncols {
+    // row by row in parallel (every cell on its own)
+    out.data.par_chunks_mut(dst.ncols.max(1)).enumerate().for_each(|(j, row)| {
+        for (i, o) in row.iter_mut().enumerate() {
             let (x, y) = dst.centre(i, j);
             let lx = ((x - g.xll) / g.csz).clamp(0.0, (g.ncols - 1) as f64);
             let ly = ((y - g.yll) / g.csz).clamp(0.0, (g.nrows - 1) as f64);
@@ -23,9 +25,9 @@ pub fn bilinear(src: &Raster<f64>, dst: &GridGeom) -> Raster<f64> {
                 + src.get(i1, j0) * dx * (1.0 - dy)
                 + src.get(i0, j1) * (1.0 - dx) * dy
                 + src.get(i1, j1) * dx * dy;
-            out.set(i, j, v);
+            *o = v;
         }
-    }
+    });
     out
 }
 
