@@ -221,10 +221,9 @@ impl NeighbourGrid {
     /// [`NeighbourGrid::sort`] on one thread (small runs), the same result with
     /// fewer passes over the window's cells: the cell coordinates of the
     /// window pass are kept (as `u32` bits in `keys` and `perm`), the counts
-    /// go into `start[c + 1]`, an inclusive scan turns them into cell ends,
+    /// go into `start[c]`, an inclusive scan turns them into cell ends, and
     /// the particles are placed from the last one down (which keeps them in
-    /// order within a cell), leaving each cell's start one slot up, and one
-    /// shift puts the starts in place.
+    /// order within a cell), leaving each cell's start in place.
     fn sort_serial(&mut self, x: &[f64], y: &[f64], perm: &mut Vec<u32>) {
         let n = x.len();
         let rk = self.inv_rk;
@@ -243,7 +242,7 @@ impl NeighbourGrid {
         self.ni = (imax - imin + 1) as usize;
         self.nj = (jmax - jmin + 1) as usize;
         let (ni, nc) = (self.ni, self.ni * self.nj);
-        // keys (cells in the window) and counts in start[c + 1]
+        // keys (cells in the window) and counts in start[c]
         self.start.clear();
         self.start.resize(nc + 1, 0);
         let (i0, j0) = (imin as u32, jmin as u32);
@@ -251,22 +250,21 @@ impl NeighbourGrid {
             // the offsets are the coordinates' differences, also in wrapping u32 arithmetic
             let c = (kj.wrapping_sub(j0) as usize) * ni + ki.wrapping_sub(i0) as usize;
             *ki = c as u32;
-            self.start[c + 1] += 1;
+            self.start[c] += 1;
         }
-        // inclusive scan: start[c + 1] = end of cell c
+        // inclusive scan: start[c] = end of cell c
         let mut run = 0u32;
-        for s in &mut self.start[1..] {
+        for s in &mut self.start[..nc] {
             run += *s;
             *s = run;
         }
-        // from the last particle down: each takes the last free slot of its cell
+        // from the last particle down: each takes the last free slot of its cell, which
+        // leaves start[c] at the start of cell c; the end of the last cell is n
         for (k, &c) in self.keys.iter().enumerate().rev() {
-            let e = &mut self.start[c as usize + 1];
+            let e = &mut self.start[c as usize];
             *e -= 1;
             perm[*e as usize] = k as u32;
         }
-        // start[c + 1] is now the start of cell c: shift down, the end of the last cell is n
-        self.start.copy_within(1..nc + 1, 0);
         self.start[nc] = n as u32;
     }
 
