@@ -444,11 +444,6 @@ impl Simulation {
     /// Heap bytes of the per-cell arrays (mesh, fields, neighbour-grid cells,
     /// friction, entrainment and resistance rasters): what does not grow with
     /// the number of particles. `lawine bench` subtracts it from the peak heap.
-    /// Heap bytes of the per-step logs (mass and kinetic energy).
-    pub fn log_bytes(&self) -> usize {
-        self.mass_log.capacity() * std::mem::size_of::<MassRecord>() + self.ke_log.capacity() * std::mem::size_of::<f64>()
-    }
-
     pub fn raster_bytes(&self) -> usize {
         let f = std::mem::size_of::<f64>();
         self.mesh.heap_bytes()
@@ -468,6 +463,12 @@ impl Simulation {
                 .map(|c| c.capacity() * std::mem::size_of::<usize>())
                 .sum::<usize>()
             + self.dams.iter().map(|d| d.near.capacity()).sum::<usize>()
+    }
+
+    /// Heap bytes of the per-step logs (mass and kinetic energy): they grow with
+    /// the steps, not the particles (`lawine bench` reports them apart).
+    pub fn log_bytes(&self) -> usize {
+        self.mass_log.capacity() * std::mem::size_of::<MassRecord>() + self.ke_log.capacity() * std::mem::size_of::<f64>()
     }
 
     pub fn mass_lost(&self) -> f64 {
