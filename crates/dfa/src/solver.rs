@@ -740,11 +740,11 @@ impl Simulation {
         let pc = with_pressure.then(|| PressureCtx::new(&self.params, x, y, z, m, &self.mesh, &self.fields, &self.grid, nrm, self.rk));
         let mout = crate::neighbours::SharedSlice::new(&mut self.mout);
         (
-            ux.par_chunks_mut(POS_CHUNK),
-            uy.par_chunks_mut(POS_CHUNK),
-            uz.par_chunks_mut(POS_CHUNK),
-            h.par_chunks_mut(POS_CHUNK),
-            self.fout.par_chunks_mut(POS_CHUNK),
+            ux.par_chunks_mut(FORCE_CHUNK),
+            uy.par_chunks_mut(FORCE_CHUNK),
+            uz.par_chunks_mut(FORCE_CHUNK),
+            h.par_chunks_mut(FORCE_CHUNK),
+            self.fout.par_chunks_mut(FORCE_CHUNK),
         )
             .into_par_iter()
             .enumerate()
@@ -757,7 +757,7 @@ impl Simulation {
                 for b0 in (0..ux.len()).step_by(FORCE_BLOCK) {
                     let b1 = (b0 + FORCE_BLOCK).min(ux.len());
                     for j in b0..b1 {
-                        let k = ci * POS_CHUNK + j;
+                        let k = ci * FORCE_CHUNK + j;
                         let mut u = [ux[j], uy[j], uz[j]];
                         let pre = force_pre(&ctx, x[k], y[k], z[k], m[k], &mut h[j], &mut u, nrm[k]);
                         (ux[j], uy[j], uz[j]) = (u[0], u[1], u[2]);
@@ -780,13 +780,13 @@ impl Simulation {
                         ne[q] = if raw[q] {
                             [rx[q], ry[q], rz[q]]
                         } else if on[q] {
-                            nrm[j + ci * POS_CHUNK]
+                            nrm[j + ci * FORCE_CHUNK]
                         } else {
                             [0.0; 3]
                         };
                     }
                     for j in b0..b1 {
-                        let (q, k) = (j - b0, ci * POS_CHUNK + j);
+                        let (q, k) = (j - b0, ci * FORCE_CHUNK + j);
                         let (o, mo, g) = if on[q] {
                             force_post(&ctx, x[k], y[k], m[k], end[q].0, [ux[j], uy[j], uz[j]], nrm[k], ne[q])
                         } else {
@@ -801,7 +801,7 @@ impl Simulation {
                     }
                     if let Some(pc) = &pc {
                         for j in b0..b1 {
-                            let k = ci * POS_CHUNK + j;
+                            let k = ci * FORCE_CHUNK + j;
                             let fs = pc.at(k, [ux[j], uy[j], uz[j]], g3[j - b0]);
                             for c in 0..3 {
                                 fo[j].f[c] += fs[c];
@@ -1299,6 +1299,11 @@ impl Simulation {
 const MIN_LEN: usize = 256;
 /// Particles per chunk of the position update (its sums are per chunk).
 const POS_CHUNK: usize = 1024;
+
+/// Particles per task of the forces stage: smaller than `POS_CHUNK` (its results do not
+/// depend on the chunks, no sums), so that two threads share a few thousand particles evenly
+/// (avaKot's 3 420 particles were 2 048 : 1 372 in chunks of 1024).
+const FORCE_CHUNK: usize = 256;
 
 /// Particles per block of the phased per-particle stages (see [`force_pre`]).
 const FORCE_BLOCK: usize = 32;
