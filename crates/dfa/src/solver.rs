@@ -872,17 +872,19 @@ impl Simulation {
         } = &mut self.particles;
         let m = &*m;
         let mut chunks = std::mem::take(&mut self.chunk_sums);
+        // chunks of a size set by the particle count alone (the sums are per chunk)
+        let pc = pos_chunk(n);
         (
-            x.par_chunks_mut(POS_CHUNK),
-            y.par_chunks_mut(POS_CHUNK),
-            z.par_chunks_mut(POS_CHUNK),
-            ux.par_chunks_mut(POS_CHUNK),
-            uy.par_chunks_mut(POS_CHUNK),
-            uz.par_chunks_mut(POS_CHUNK),
-            s_xy.par_chunks_mut(POS_CHUNK),
-            l_xyz.par_chunks_mut(POS_CHUNK),
-            self.nrm.par_chunks_mut(POS_CHUNK),
-            self.keep.par_chunks_mut(POS_CHUNK),
+            x.par_chunks_mut(pc),
+            y.par_chunks_mut(pc),
+            z.par_chunks_mut(pc),
+            ux.par_chunks_mut(pc),
+            uy.par_chunks_mut(pc),
+            uz.par_chunks_mut(pc),
+            s_xy.par_chunks_mut(pc),
+            l_xyz.par_chunks_mut(pc),
+            self.nrm.par_chunks_mut(pc),
+            self.keep.par_chunks_mut(pc),
         )
             .into_par_iter()
             .enumerate()
@@ -897,7 +899,7 @@ impl Simulation {
                 for b0 in (0..x.len()).step_by(FORCE_BLOCK) {
                     let b1 = (b0 + FORCE_BLOCK).min(x.len());
                     for j in b0..b1 {
-                        let (q, k) = (j - b0, ci * POS_CHUNK + j);
+                        let (q, k) = (j - b0, ci * pc + j);
                         mv[q] = move_pre(&ctx, &fo[k], [ux[j], uy[j], uz[j]], m[k], x[j], y[j], z[j])
                             .filter(|mv| ctx.mesh.valid_stencil_at(&mv.sn));
                         if let Some(mv) = &mv[q] {
@@ -915,7 +917,7 @@ impl Simulation {
                     }
                     let (ut, umag) = tangential_block(&un, [&nx, &ny, &nz], ctx.p.vel_mag_min);
                     for j in b0..b1 {
-                        let (q, k) = (j - b0, ci * POS_CHUNK + j);
+                        let (q, k) = (j - b0, ci * pc + j);
                         let (nn, utq) = ([nx[q], ny[q], nz[q]], [ut[0][q], ut[1][q], ut[2][q]]);
                         let moved = mv[q]
                             .as_ref()
@@ -1297,10 +1299,21 @@ impl Simulation {
 
 /// Fewest particles per rayon task in the per-particle stages.
 const MIN_LEN: usize = 256;
-/// Particles per chunk of the position update (its sums are per chunk).
-const POS_CHUNK: usize = 1024;
+/// Particles per chunk of the position update for `n` particles: its sums are per chunk,
+/// so the size depends on `n` alone, never on the threads; a few thousand particles are cut
+/// finer so that two threads share them evenly (avaKot's 3 420: 14 chunks of 256, not
+/// 2 048 : 1 372 in chunks of 1024), larger runs keep 1024 (fewer tasks moving between threads).
+fn pos_chunk(n: usize) -> usize {
+    if n < 8 * 512 {
+        256
+    } else if n < 8 * 1024 {
+        512
+    } else {
+        1024
+    }
+}
 
-/// Particles per task of the forces stage: smaller than `POS_CHUNK` (its results do not
+/// Particles per task of the forces stage: smaller than `pos_chunk` (its results do not
 /// depend on the chunks, no sums), so that two threads share a few thousand particles evenly
 /// (avaKot's 3 420 particles were 2 048 : 1 372 in chunks of 1024).
 const FORCE_CHUNK: usize = 256;
