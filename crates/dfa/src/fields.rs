@@ -106,9 +106,12 @@ pub struct Fields {
 }
 
 /// Add particles `range` (bilinear weights) into `acc` / `ta`, which hold the
-/// cells from `off` on; returns the box of the cells reached. The caller
-/// guarantees that every stencil of the range lies inside the slices.
-fn scatter(
+/// cells from `off` on; returns the box of the cells reached. With `ROWS`
+/// (`rows`: the whole grid's row spans, `off` 0: particles in any order) also
+/// widens the span of every row a stencil reaches. The caller guarantees that every
+/// stencil of the range lies inside the slices.
+#[allow(clippy::too_many_arguments)]
+fn scatter<const ROWS: bool>(
     mesh: &Mesh,
     p: ScatterCols,
     range: std::ops::Range<usize>,
@@ -116,6 +119,7 @@ fn scatter(
     acc: &mut [[f64; 4]],
     ta: &mut [f64],
     travel_angle: Option<&[f64]>,
+    rows: &mut [Span],
 ) -> CellBox {
     let nc = mesh.ncols;
     let mut bx = CellBox::EMPTY;
@@ -130,6 +134,12 @@ fn scatter(
             j0: bx.j0.min(s.j0),
             j1: bx.j1.max(s.j0 + 2),
         };
+        if ROWS {
+            let (i0, i1) = (s.i0 as u32, s.i0 as u32 + 2);
+            for sp in &mut rows[s.j0..s.j0 + 2] {
+                *sp = (sp.0.min(i0), sp.1.max(i1));
+            }
+        }
         // the two rows of the stencil as slices of two cells (three bounds checks, not four)
         let b = c[0] - off;
         let (lo, hi) = acc.split_at_mut(b + nc);
@@ -207,6 +217,14 @@ impl Fields {
         for s in &mut self.span[bx.j0..bx.j1] {
             *s = (s.0.min(i0), s.1.max(i1));
         }
+        self.add_rows(bx);
+    }
+
+    /// Widen the range of rows with a span to the rows of `bx`.
+    fn add_rows(&mut self, bx: CellBox) {
+        if bx.j0 >= bx.j1 {
+            return;
+        }
         self.rows = if self.rows.0 >= self.rows.1 {
             (bx.j0, bx.j1)
         } else {
@@ -221,8 +239,18 @@ impl Fields {
     pub fn update(&mut self, mesh: &Mesh, p: &mut Particles, rho: f64, travel_angle: Option<&[f64]>) {
         self.begin_accumulation();
         self.ta_used = travel_angle.is_some();
-        let bx = scatter(mesh, p.scatter_cols(), 0..p.len(), 0, &mut self.acc, &mut self.ta, travel_angle);
-        self.add_box(bx);
+        // particles in any order: the spans row by row (a box of all of them could be most of the grid)
+        let bx = scatter::<true>(
+            mesh,
+            p.scatter_cols(),
+            0..p.len(),
+            0,
+            &mut self.acc,
+            &mut self.ta,
+            travel_angle,
+            &mut self.span,
+        );
+        self.add_rows(bx);
         self.finish_cells(mesh, rho);
         self.particle_h(mesh, p);
     }
@@ -259,8 +287,9 @@ impl Fields {
             })
         };
         if bands.len() < 3 || !disjoint(0) || !disjoint(1) {
-            let bx = scatter(mesh, p, 0..p.len(), 0, &mut self.acc, &mut self.ta, travel_angle);
-            self.add_box(bx);
+            // one serial scatter: the spans row by row, as in `update`
+            let bx = scatter::<true>(mesh, p, 0..p.len(), 0, &mut self.acc, &mut self.ta, travel_angle, &mut self.span);
+            self.add_rows(bx);
         } else {
             let pr = p;
             let serial = p.len() < SCATTER_PAR_MIN;
@@ -276,7 +305,7 @@ impl Fields {
                     // SAFETY: the bands of one parity own disjoint cell ranges (checked above),
                     // and nothing else touches `acc` / `ta` while they scatter
                     let (a, tv) = unsafe { (acc.slice(off..end), if with_ta { ta.slice(off..end) } else { &mut [][..] }) };
-                    *bx = scatter(mesh, pr, parts, off, a, tv, travel_angle);
+                    *bx = scatter::<false>(mesh, pr, parts, off, a, tv, travel_angle, &mut []);
                 };
                 if serial {
                     // the same bands in the same order, on this thread: the same sums
