@@ -188,8 +188,8 @@ impl Particles {
     /// per-particle array `nrm` (the solver's normal cache; the solver runs
     /// the parts itself, without `h`: [`Particles::split_for_scatter`]). The arrays are
     /// gathered in parallel passes over chunks of `perm`, three arrays
-    /// per pass into the three buffers of `scratch` (32 bytes per particle
-    /// with the id buffers, not a second copy of the store); a plain copy,
+    /// per pass into the three buffers of `scratch` (28 bytes per particle
+    /// with the id buffer, not a second copy of the store); a plain copy,
     /// so the result does not depend on the thread count. Serial when there
     /// are too few particles to be worth waking another thread.
     pub fn permute(&mut self, perm: &[u32], scratch: &mut PermuteScratch, nrm: Option<&mut Vec<[f64; 3]>>) {
