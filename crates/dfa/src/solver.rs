@@ -767,11 +767,17 @@ impl Simulation {
                     // the end-point normals: interpolated one by one, normalised all at once
                     let (mut rx, mut ry, mut rz) = ([0.0; FORCE_BLOCK], [0.0; FORCE_BLOCK], [1.0; FORCE_BLOCK]);
                     let mut raw = [false; FORCE_BLOCK];
-                    for j in b0..b1 {
-                        let (_, xe, ye, ze) = end[j - b0];
-                        if let Some(r) = on[j - b0].then(|| end_normal_raw(&ctx, xe, ye, ze)).flatten() {
-                            (rx[j - b0], ry[j - b0], rz[j - b0]) = (r[0], r[1], r[2]);
-                            raw[j - b0] = true;
+                    let (mut xe, mut ye, mut ze) = ([0.0; FORCE_BLOCK], [0.0; FORCE_BLOCK], [0.0; FORCE_BLOCK]);
+                    for q in 0..b1 - b0 {
+                        (_, xe[q], ye[q], ze[q]) = end[q];
+                    }
+                    let mut pe = [None; FORCE_BLOCK];
+                    ctx.mesh
+                        .project_samos_block(&xe, &ye, &ze, b1 - b0, ctx.p.reprojection_iterations, &mut pe);
+                    for q in 0..b1 - b0 {
+                        if let Some(r) = on[q].then(|| end_normal_raw(&ctx, pe[q])).flatten() {
+                            (rx[q], ry[q], rz[q]) = (r[0], r[1], r[2]);
+                            raw[q] = true;
                         }
                     }
                     normalize_block(&mut rx, &mut ry, &mut rz);
@@ -894,13 +900,23 @@ impl Simulation {
                 // velocity, position on the terrain and normal before normalisation;
                 // the normals normalised at once; the rest
                 let mut mv: [Option<Moving>; FORCE_BLOCK] = [None; FORCE_BLOCK];
+                let mut pre = [None; FORCE_BLOCK];
+                let (mut xt, mut yt, mut zt) = ([0.0; FORCE_BLOCK], [0.0; FORCE_BLOCK], [0.0; FORCE_BLOCK]);
+                let mut pr = [None; FORCE_BLOCK];
                 let mut zp = [0.0; FORCE_BLOCK];
                 let (mut nx, mut ny, mut nz) = ([0.0; FORCE_BLOCK], [0.0; FORCE_BLOCK], [1.0; FORCE_BLOCK]);
                 for b0 in (0..x.len()).step_by(FORCE_BLOCK) {
                     let b1 = (b0 + FORCE_BLOCK).min(x.len());
                     for j in b0..b1 {
                         let (q, k) = (j - b0, ci * pc + j);
-                        mv[q] = move_pre(&ctx, &fo[k], [ux[j], uy[j], uz[j]], m[k], x[j], y[j], z[j])
+                        pre[q] = move_pre(&ctx, &fo[k], [ux[j], uy[j], uz[j]], m[k], x[j], y[j], z[j]);
+                        (xt[q], yt[q], zt[q]) = pre[q].map_or((0.0, 0.0, 0.0), |p| (p.1, p.2, p.3));
+                    }
+                    ctx.mesh
+                        .project_samos_block(&xt, &yt, &zt, b1 - b0, ctx.p.reprojection_iterations, &mut pr);
+                    for q in 0..b1 - b0 {
+                        mv[q] = pre[q]
+                            .and_then(|(un, ..)| pr[q].map(|(xn, yn, sn)| Moving { xn, yn, sn, un }))
                             .filter(|mv| ctx.mesh.valid_stencil_at(&mv.sn));
                         if let Some(mv) = &mv[q] {
                             zp[q] = ctx.mesh.elevation(&mv.sn);
@@ -1474,10 +1490,12 @@ fn force_pre(ctx: &StepCtx, x: f64, y: f64, z: f64, m: f64, h: &mut f64, u: &mut
 /// Phase 2 of the forces (see [`force_pre`]): the normal at the estimated
 /// end point before normalisation (`Mesh::normal_raw`), or `None` where the
 /// point leaves the grid or the DEM (the normal at the position is used then).
+/// `proj`: the end point projected onto the terrain (`Mesh::project_samos_block`
+/// of the block's end points).
 #[inline]
-fn end_normal_raw(ctx: &StepCtx, xe: f64, ye: f64, ze: f64) -> Option<[f64; 3]> {
+fn end_normal_raw(ctx: &StepCtx, proj: Option<(f64, f64, Stencil)>) -> Option<[f64; 3]> {
     let mesh = ctx.mesh;
-    match mesh.project_samos(xe, ye, ze, ctx.p.reprojection_iterations) {
+    match proj {
         Some((_, _, se)) if mesh.valid_stencil_at(&se) => Some(mesh.normal_raw(&se)),
         _ => None,
     }
@@ -1582,12 +1600,13 @@ fn force_post(ctx: &StepCtx, x: f64, y: f64, m: f64, h: f64, u: [f64; 3], nv: [f
 /// Step 8 (§4.8) for one particle of mass `m` at (x, y, z) with forces `o`
 /// (the lateral pressure force included), in phases over blocks of particles
 /// like the forces (see [`force_pre`]): [`move_pre`], the new velocity and
-/// the position projected onto the terrain (`None` when it leaves the grid);
+/// the new position before the projection (`None` for a massless particle);
+/// the positions projected onto the terrain (`Mesh::project_samos_block`);
 /// the normals there and the velocities in the tangent planes
 /// ([`normalize_block`], [`tangential_block`]); [`move_post`].
 #[inline]
-fn move_pre(ctx: &StepCtx, o: &ForceOut, u: [f64; 3], m: f64, x: f64, y: f64, z: f64) -> Option<Moving> {
-    let (p, mesh, dt) = (ctx.p, ctx.mesh, ctx.dt);
+fn move_pre(ctx: &StepCtx, o: &ForceOut, u: [f64; 3], m: f64, x: f64, y: f64, z: f64) -> Option<([f64; 3], f64, f64, f64)> {
+    let (p, dt) = (ctx.p, ctx.dt);
     if m <= 0.0 {
         return None;
     }
@@ -1623,8 +1642,7 @@ fn move_pre(ctx: &StepCtx, o: &ForceOut, u: [f64; 3], m: f64, x: f64, y: f64, z:
     } else {
         (x + dt_stop * un[0], y + dt_stop * un[1], z + dt_stop * un[2])
     };
-    let (xn, yn, sn) = mesh.project_samos(xn, yn, zn, p.reprojection_iterations)?;
-    Some(Moving { xn, yn, sn, un })
+    Some((un, xn, yn, zn))
 }
 
 /// A particle between the two phases of the position update.

@@ -300,6 +300,72 @@ impl Mesh {
         Some((xn, yn, s))
     }
 
+    /// The stencil of `stencil(x, y)` without a branch: `(inside, s)`, where `s` is that
+    /// stencil when `inside` and the stencil of (0, 0) otherwise (the same arithmetic,
+    /// so the same bits). Needs a grid of at least 2 x 2 cells.
+    #[inline(always)]
+    fn stencil_or_origin(&self, x: f64, y: f64) -> (bool, Stencil) {
+        let lx = x * self.inv_csz;
+        let ly = y * self.inv_csz;
+        let (lxm, lym) = ((self.ncols as i64 as f64) - 1.0, (self.nrows as i64 as f64) - 1.0);
+        // `&` not `&&`: no branch (NaN compares false)
+        let inside = (lx >= 0.0) & (ly >= 0.0) & (lx < lxm) & (ly < lym);
+        let (lx, ly) = if inside { (lx, ly) } else { (0.0, 0.0) };
+        // SAFETY: 0 <= lx, ly < n - 1 < 2^53 (or 0), as in `stencil`
+        let (ti, tj): (i64, i64) = unsafe { (lx.to_int_unchecked(), ly.to_int_unchecked()) };
+        let dx = lx - ti as f64;
+        let dy = ly - tj as f64;
+        (
+            inside,
+            Stencil {
+                i0: ti as usize,
+                j0: tj as usize,
+                w: [(1.0 - dx) * (1.0 - dy), dx * (1.0 - dy), (1.0 - dx) * dy, dx * dy],
+            },
+        )
+    }
+
+    /// [`Mesh::project_samos`] of the points `(x, y, z)[..n]` at once, the same results
+    /// bit for bit: the first iteration of every point runs without a branch, so the
+    /// dependent chains (stencil, elevation, move, stencil) of consecutive points overlap;
+    /// a point that does not end in its starting square (or leaves the grid) is redone by
+    /// `project_samos` (a few percent of the points).
+    pub fn project_samos_block<const B: usize>(
+        &self,
+        x: &[f64; B],
+        y: &[f64; B],
+        z: &[f64; B],
+        n: usize,
+        iterations: usize,
+        out: &mut [Option<(f64, f64, Stencil)>; B],
+    ) {
+        let n = n.min(B);
+        if iterations == 0 || self.ncols < 2 || self.nrows < 2 {
+            for l in 0..n {
+                out[l] = self.project_samos(x[l], y[l], z[l], iterations);
+            }
+            return;
+        }
+        let mut ok = [false; B];
+        for l in 0..n {
+            let (in0, s) = self.stencil_or_origin(x[l], y[l]);
+            let zt = self.elevation(&s);
+            let nv = self.square_normal(&s);
+            let d = (zt - z[l]) * nv[2];
+            let (xn, yn) = (x[l] + d * nv[0], y[l] + d * nv[1]);
+            let (in1, t) = self.stencil_or_origin(xn, yn);
+            ok[l] = in0 & in1 & (t.i0 == s.i0) & (t.j0 == s.j0);
+            // written in place (a copy of a stencil kept aside would be read back wider
+            // than it was written: a stalled store forwarding)
+            out[l] = Some((xn, yn, t));
+        }
+        for l in 0..n {
+            if !ok[l] {
+                out[l] = self.project_samos(x[l], y[l], z[l], iterations);
+            }
+        }
+    }
+
     /// Local coordinates of a world point.
     #[inline]
     pub fn to_local(&self, xw: f64, yw: f64) -> (f64, f64) {
@@ -411,5 +477,58 @@ mod tests {
         let n = normalize([0.6, 0.0, 1.0]);
         assert!((x - (40.0 - 3.0 * n[2] * n[0])).abs() < 1e-9, "x = {x}");
         assert!((y - 40.0).abs() < 1e-12);
+    }
+
+    /// The block projection gives the bits of `project_samos` point by point: on a rough
+    /// surface (points that leave their square and iterate), off the grid, at NaN, with
+    /// 0, 1 and 5 iterations, and for a partial block.
+    #[test]
+    fn block_projection_matches_the_scalar_one() {
+        let mut dem = plane(23, 17, 5.0, -0.6, 0.3);
+        for (k, v) in dem.data.iter_mut().enumerate() {
+            *v += 4.0 * (k as f64 * 0.61).sin();
+        }
+        let m = Mesh::new(&dem);
+        let mut st = 11u64;
+        let mut r = || {
+            st = st.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (st >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let (mut moved, mut off) = (0, 0);
+        for round in 0..200 {
+            let (mut x, mut y, mut z) = ([0.0; 32], [0.0; 32], [0.0; 32]);
+            for l in 0..32 {
+                x[l] = -10.0 + 130.0 * r();
+                y[l] = -10.0 + 100.0 * r();
+                z[l] = 60.0 + 40.0 * r();
+            }
+            x[round % 32] = f64::NAN;
+            let n = if round % 7 == 0 { 13 } else { 32 };
+            for its in [0, 1, 5] {
+                let mut out = [None; 32];
+                m.project_samos_block(&x, &y, &z, n, its, &mut out);
+                for l in 0..32 {
+                    if l >= n {
+                        assert!(out[l].is_none(), "lanes past n are left alone");
+                        continue;
+                    }
+                    let want = m.project_samos(x[l], y[l], z[l], its);
+                    let bits =
+                        |o: Option<(f64, f64, Stencil)>| o.map(|(a, b, s)| (a.to_bits(), b.to_bits(), s.i0, s.j0, s.w.map(f64::to_bits)));
+                    assert_eq!(bits(out[l]), bits(want), "point {l} of round {round}, {its} iterations");
+                    if its == 5 {
+                        match (want, m.stencil(x[l], y[l])) {
+                            (Some((_, _, s)), Some(s0)) if (s.i0, s.j0) != (s0.i0, s0.j0) => moved += 1,
+                            (None, _) => off += 1,
+                            _ => {}
+                        }
+                    }
+                }
+            }
+        }
+        assert!(
+            moved > 50 && off > 200,
+            "both fallbacks are exercised: {moved} moved, {off} off the grid"
+        );
     }
 }
