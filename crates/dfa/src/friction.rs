@@ -69,8 +69,29 @@ impl Friction {
     /// `u` [m/s], thickness `h` [m]; `mu_xi` are the cell's spatial values.
     #[inline]
     pub fn tau(&self, rho: f64, g: f64, sigma_b: f64, u: f64, h: f64, mu_xi: (f64, f64)) -> f64 {
+        self.tau_with(rho, g, sigma_b, u, self.thickness_term(h), mu_xi)
+    }
+
+    /// The part of the law that depends on the thickness `h` alone (SamosAT: the square of
+    /// `ln(max(h/R, 1))/kappa + B`; the other laws: 0), for [`Friction::tau_with`]: the
+    /// forces compute it for a block of particles at once (the logarithm is a call, a long
+    /// chain in the middle of each particle's friction otherwise).
+    #[inline]
+    pub fn thickness_term(&self, h: f64) -> f64 {
         match *self {
-            Friction::SamosAT(c) => samosat_tau(&c, rho, sigma_b, u, h),
+            Friction::SamosAT(c) => {
+                let div = (h / c.r).max(1.0).ln() / c.kappa + c.b;
+                div * div
+            }
+            _ => 0.0,
+        }
+    }
+
+    /// [`Friction::tau`] with its thickness term `th = thickness_term(h)` given (the same bits).
+    #[inline]
+    pub fn tau_with(&self, rho: f64, g: f64, sigma_b: f64, u: f64, th: f64, mu_xi: (f64, f64)) -> f64 {
+        match *self {
+            Friction::SamosAT(c) => samosat_tau_with(&c, rho, sigma_b, u, th),
             Friction::Coulomb { mu } => mu * sigma_b,
             Friction::Voellmy { mu, xi } => mu * sigma_b + rho * g * u * u / xi,
             Friction::VoellmyMinShear { mu, xi, tau0 } => mu * sigma_b + rho * g * u * u / xi + tau0,
@@ -84,9 +105,14 @@ impl Friction {
 /// `Rs = rho u^2 / (sigma + 0.001)`.
 #[inline]
 pub fn samosat_tau(c: &SamosCoeffs, rho: f64, sigma_b: f64, u: f64, h: f64) -> f64 {
+    Friction::SamosAT(*c).tau(rho, 0.0, sigma_b, u, h, (0.0, 1.0))
+}
+
+/// [`samosat_tau`] with `div2 = (ln(max(h/R,1))/kappa + B)^2` given.
+#[inline]
+fn samosat_tau_with(c: &SamosCoeffs, rho: f64, sigma_b: f64, u: f64, div2: f64) -> f64 {
     let rs = rho * u * u / (sigma_b + 0.001);
-    let div = (h / c.r).max(1.0).ln() / c.kappa + c.b;
-    c.tau0 + sigma_b * c.mu * (1.0 + c.rs0 / (c.rs0 + rs)) + rho * u * u / (div * div)
+    c.tau0 + sigma_b * c.mu * (1.0 + c.rs0 / (c.rs0 + rs)) + rho * u * u / div2
 }
 
 #[cfg(test)]

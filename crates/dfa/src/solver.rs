@@ -749,20 +749,50 @@ impl Simulation {
             .into_par_iter()
             .enumerate()
             .for_each(|(ci, (ux, uy, uz, h, fo))| {
-                // the phases of the forces (`force_pre`), one block of particles at a time
+                // the phases of the forces (`force_pre_block`), one block of particles at a time
                 let mut end = [(0.0, 0.0, 0.0, 0.0); FORCE_BLOCK];
                 let mut on = [false; FORCE_BLOCK];
                 let mut ne = [[0.0; 3]; FORCE_BLOCK];
                 let mut g3 = [0.0; FORCE_BLOCK];
                 for b0 in (0..ux.len()).step_by(FORCE_BLOCK) {
                     let b1 = (b0 + FORCE_BLOCK).min(ux.len());
-                    for j in b0..b1 {
-                        let k = ci * FORCE_CHUNK + j;
-                        let mut u = [ux[j], uy[j], uz[j]];
-                        let pre = force_pre(&ctx, x[k], y[k], z[k], m[k], &mut h[j], &mut u, nrm[k]);
-                        (ux[j], uy[j], uz[j]) = (u[0], u[1], u[2]);
-                        on[j - b0] = pre.is_some();
-                        end[j - b0] = pre.unwrap_or_default();
+                    let nb = b1 - b0;
+                    let mut vb = [[0.0; FORCE_BLOCK]; 4];
+                    for q in 0..nb {
+                        let k = ci * FORCE_CHUNK + b0 + q;
+                        let v = ctx.mesh.stencil(x[k], y[k]).map(|s| {
+                            debug_assert!(nrm[k] == ctx.mesh.normal(&s), "stale normal cache");
+                            ctx.fields.velocity_thickness(&s)
+                        });
+                        on[q] = v.is_some();
+                        let v = v.unwrap_or_default();
+                        for c in 0..4 {
+                            vb[c][q] = v[c];
+                        }
+                        h[b0 + q] = v[3];
+                    }
+                    let k0 = ci * FORCE_CHUNK + b0;
+                    let (mut u, hu) = force_pre_block(
+                        &ctx,
+                        &vb,
+                        [&ux[b0..b1], &uy[b0..b1], &uz[b0..b1]],
+                        &m[k0..k0 + nb],
+                        &nrm[k0..k0 + nb],
+                    );
+                    for q in 0..nb {
+                        let k = k0 + q;
+                        if !on[q] {
+                            u[0][q] = 0.0;
+                            u[1][q] = 0.0;
+                            u[2][q] = 0.0;
+                        }
+                        (ux[b0 + q], uy[b0 + q], uz[b0 + q]) = (u[0][q], u[1][q], u[2][q]);
+                        end[q] = if on[q] {
+                            let dt = ctx.dt;
+                            (hu[q], x[k] + dt * u[0][q], y[k] + dt * u[1][q], z[k] + dt * u[2][q])
+                        } else {
+                            Default::default()
+                        };
                     }
                     // the end-point normals: interpolated one by one, normalised all at once
                     let (mut rx, mut ry, mut rz) = ([0.0; FORCE_BLOCK], [0.0; FORCE_BLOCK], [1.0; FORCE_BLOCK]);
@@ -791,10 +821,15 @@ impl Simulation {
                             [0.0; 3]
                         };
                     }
+                    // the friction's thickness term (a logarithm for SamosAT), all at once
+                    let mut th = [0.0; FORCE_BLOCK];
+                    for q in 0..b1 - b0 {
+                        th[q] = ctx.friction.thickness_term(end[q].0);
+                    }
                     for j in b0..b1 {
                         let (q, k) = (j - b0, ci * FORCE_CHUNK + j);
                         let (o, mo, g) = if on[q] {
-                            force_post(&ctx, x[k], y[k], m[k], end[q].0, [ux[j], uy[j], uz[j]], nrm[k], ne[q])
+                            force_post(&ctx, x[k], y[k], m[k], end[q].0, th[q], [ux[j], uy[j], uz[j]], nrm[k], ne[q])
                         } else {
                             (ForceOut::default(), MassOut::default(), 0.0)
                         };
@@ -896,7 +931,7 @@ impl Simulation {
             .enumerate()
             .map(|(ci, (x, y, z, ux, uy, uz, sxy, lxyz, nrm, keep))| {
                 let mut s = StepSums::default();
-                // in three phases over blocks of particles (see `force_pre`): the new
+                // in three phases over blocks of particles (see `force_pre_block`): the new
                 // velocity, position on the terrain and normal before normalisation;
                 // the normals normalised at once; the rest
                 let mut mv: [Option<Moving>; FORCE_BLOCK] = [None; FORCE_BLOCK];
@@ -1334,7 +1369,7 @@ fn pos_chunk(n: usize) -> usize {
 /// (avaKot's 3 420 particles were 2 048 : 1 372 in chunks of 1024).
 const FORCE_CHUNK: usize = 256;
 
-/// Particles per block of the phased per-particle stages (see [`force_pre`]).
+/// Particles per block of the phased per-particle stages (see [`force_pre_block`]).
 const FORCE_BLOCK: usize = 32;
 
 /// What the per-particle stages of one step read.
@@ -1442,52 +1477,67 @@ struct Moved {
     umag: f64,
 }
 
-/// Steps 1-6 (§4.1-4.6) for a particle run in three phases, [`force_pre`],
+/// Steps 1-6 (§4.1-4.6) for a particle run in phases, [`force_pre_block`],
 /// [`end_normal_raw`] and [`force_post`], which the forces stage runs over blocks
 /// of particles one phase at a time: each phase is one long chain of
 /// dependent divisions, square roots and loads, and shorter loop bodies let
-/// the processor overlap the chains of consecutive particles. The
-/// arithmetic is the same as in one pass.
+/// the processor overlap the chains of consecutive particles (or, without
+/// branches, compute several particles per vector). The arithmetic is the same
+/// as in one pass.
 ///
-/// Phase 1: the flow thickness at the particle into `h` (the fields
-/// interpolated at its stencil, 0 off the grid: what `Fields::particle_h`
-/// gives) and the artificial viscosity (§4.1) applied to `u`; returns the
-/// thickness used (at least `dep_min`) and the estimated end point of the
-/// step, or `None` (and `u = 0`) off the grid.
-#[allow(clippy::too_many_arguments)]
+/// Phase 1 (after the fields `vb = [vx, vy, vz, h]` were interpolated at the
+/// block's particles, `on` where the particle is on the grid): the thickness used
+/// (at least `dep_min`) and the velocity `u` after the artificial viscosity (§4.1),
+/// lane by lane without a branch (the lanes off the grid are computed too and left
+/// to the caller, which sets their velocity to 0). The caller then takes the estimated
+/// end point of the step `x + dt u`.
 #[inline]
-fn force_pre(ctx: &StepCtx, x: f64, y: f64, z: f64, m: f64, h: &mut f64, u: &mut [f64; 3], nv: [f64; 3]) -> Option<(f64, f64, f64, f64)> {
-    let (p, mesh, fields, dt) = (ctx.p, ctx.mesh, ctx.fields, ctx.dt);
+fn force_pre_block(
+    ctx: &StepCtx,
+    vb: &[[f64; FORCE_BLOCK]; 4],
+    u: [&[f64]; 3],
+    m: &[f64],
+    nv: &[[f64; 3]],
+) -> ([[f64; FORCE_BLOCK]; 3], [f64; FORCE_BLOCK]) {
+    let (p, dt) = (ctx.p, ctx.dt);
     let rho = p.rho;
-    let Some(s) = mesh.stencil(x, y) else {
-        *u = [0.0; 3];
-        *h = 0.0;
-        return None;
-    };
-    debug_assert!(nv == mesh.normal(&s), "stale normal cache");
-    // velocity and thickness of the fields at the particle in one interpolation
-    let [vx, vy, vz, hs] = fields.velocity_thickness(&s);
-    *h = hs;
-    let h = hs.max(p.dep_min);
-    if p.visc_option == 1 {
-        // artificial viscosity (§4.1)
-        let mut vb = [vx, vy, vz];
-        let vn = dot(vb, nv);
+    let nb = m.len();
+    debug_assert!(nb <= FORCE_BLOCK && u.iter().all(|c| c.len() == nb) && nv.len() == nb);
+    let mut uo = [[0.0; FORCE_BLOCK]; 3];
+    let mut hu = [0.0; FORCE_BLOCK];
+    let mut mm = [1.0; FORCE_BLOCK];
+    let mut n = [[0.0; FORCE_BLOCK]; 3];
+    for q in 0..nb {
         for c in 0..3 {
-            vb[c] -= vn * nv[c];
+            uo[c][q] = u[c][q];
+            n[c][q] = nv[q][c];
         }
-        let dv = norm([vb[0] - u[0], vb[1] - u[1], vb[2] - u[2]]);
-        let alat = 2.0 * (m * h / rho).sqrt();
-        let cd = p.subgrid_mixing_factor * 0.5 * rho * dv * alat * dt / m;
-        for c in 0..3 {
-            u[c] = (u[c] + cd * vb[c]) / (1.0 + cd);
+        mm[q] = m[q];
+        hu[q] = vb[3][q].max(p.dep_min);
+    }
+    if p.visc_option == 1 {
+        // artificial viscosity (§4.1): the same expressions as one particle at a time
+        let f0 = p.subgrid_mixing_factor * 0.5 * rho;
+        for q in 0..FORCE_BLOCK {
+            let nq = [n[0][q], n[1][q], n[2][q]];
+            let mut w = [vb[0][q], vb[1][q], vb[2][q]];
+            let vn = w[0] * nq[0] + w[1] * nq[1] + w[2] * nq[2];
+            for c in 0..3 {
+                w[c] -= vn * nq[c];
+            }
+            let d = [w[0] - uo[0][q], w[1] - uo[1][q], w[2] - uo[2][q]];
+            let dv = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+            let alat = 2.0 * (mm[q] * hu[q] / rho).sqrt();
+            let cd = f0 * dv * alat * dt / mm[q];
+            for c in 0..3 {
+                uo[c][q] = (uo[c][q] + cd * w[c]) / (1.0 + cd);
+            }
         }
     }
-    // the end point of the step for the curvature (§4.2)
-    Some((h, x + dt * u[0], y + dt * u[1], z + dt * u[2]))
+    (uo, hu)
 }
 
-/// Phase 2 of the forces (see [`force_pre`]): the normal at the estimated
+/// Phase 2 of the forces (see [`force_pre_block`]): the normal at the estimated
 /// end point before normalisation (`Mesh::normal_raw`), or `None` where the
 /// point leaves the grid or the DEM (the normal at the position is used then).
 /// `proj`: the end point projected onto the terrain (`Mesh::project_samos_block`
@@ -1516,12 +1566,12 @@ fn normalize_block(x: &mut [f64; FORCE_BLOCK], y: &mut [f64; FORCE_BLOCK], z: &m
     }
 }
 
-/// Phase 3 of the forces (see [`force_pre`]): curvature, gravity, friction, entrainment and
+/// Phase 3 of the forces (see [`force_pre_block`]): curvature, gravity, friction, entrainment and
 /// resistance from the velocity `u` after the viscosity and the normals at
 /// the position (`nv`) and at the end point (`ne`).
 #[allow(clippy::too_many_arguments)]
 #[inline]
-fn force_post(ctx: &StepCtx, x: f64, y: f64, m: f64, h: f64, u: [f64; 3], nv: [f64; 3], ne: [f64; 3]) -> (ForceOut, MassOut, f64) {
+fn force_post(ctx: &StepCtx, x: f64, y: f64, m: f64, h: f64, th: f64, u: [f64; 3], nv: [f64; 3], ne: [f64; 3]) -> (ForceOut, MassOut, f64) {
     let (p, mesh, fields, dt) = (ctx.p, ctx.mesh, ctx.fields, ctx.dt);
     let (g, rho) = (p.grav_acc, p.rho);
     let na = normalize([nv[0] + ne[0], nv[1] + ne[1], nv[2] + ne[2]]);
@@ -1547,7 +1597,8 @@ fn force_post(ctx: &StepCtx, x: f64, y: f64, m: f64, h: f64, u: [f64; 3], nv: [f
             Some((mu, xi)) => (mu[cell], xi[cell]),
             None => (0.0, 1.0),
         };
-        ctx.friction.tau(rho, g, sigma, um, h, mx)
+        debug_assert!(th.to_bits() == ctx.friction.thickness_term(h).to_bits());
+        ctx.friction.tau_with(rho, g, sigma, um, th, mx)
     };
     let area = m / (h * rho);
     let mut ff = if p.explicit_friction == 1 {
@@ -1599,7 +1650,7 @@ fn force_post(ctx: &StepCtx, x: f64, y: f64, m: f64, h: f64, u: [f64; 3], nv: [f
 
 /// Step 8 (§4.8) for one particle of mass `m` at (x, y, z) with forces `o`
 /// (the lateral pressure force included), in phases over blocks of particles
-/// like the forces (see [`force_pre`]): [`move_pre`], the new velocity and
+/// like the forces (see [`force_pre_block`]): [`move_pre`], the new velocity and
 /// the new position before the projection (`None` for a massless particle);
 /// the positions projected onto the terrain (`Mesh::project_samos_block`);
 /// the normals there and the velocities in the tangent planes
