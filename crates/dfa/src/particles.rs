@@ -260,6 +260,21 @@ impl PermuteScratch {
     pub fn free_u32(&mut self) -> &mut Vec<u32> {
         &mut self.u[0]
     }
+
+    /// Four `f32` arrays of `n` elements in two of the `f64` buffers, which hold nothing
+    /// between permutations (the solver keeps the single-precision copies of the SPH points
+    /// there, `pressure::sph::SphPoints32`: no memory of their own).
+    pub fn free_f32x4(&mut self, n: usize) -> [&mut [f32]; 4] {
+        let [a, b, _] = &mut self.f;
+        for v in [&mut *a, &mut *b] {
+            if v.len() < n {
+                v.resize(n, 0.0);
+            }
+        }
+        let (a0, a1) = bytemuck::cast_slice_mut::<f64, f32>(&mut a[..n]).split_at_mut(n);
+        let (b0, b1) = bytemuck::cast_slice_mut::<f64, f32>(&mut b[..n]).split_at_mut(n);
+        [a0, a1, b0, b1]
+    }
 }
 
 /// A `[f64; 3]` array permuted through three scalar buffers (copied back).

@@ -737,7 +737,10 @@ impl Simulation {
         } = &mut self.particles;
         let (x, y, z, m) = (&x[..], &y[..], &z[..], &m[..]);
         let nrm = &self.nrm[..];
-        let pc = with_pressure.then(|| PressureCtx::new(&self.params, x, y, z, m, &self.mesh, &self.fields, &self.grid, nrm, self.rk));
+        let pc = with_pressure.then(|| {
+            let p32 = sph_copies(&self.params, x, y, z, m, &self.grid, &mut self.scratch);
+            PressureCtx::new(&self.params, x, y, z, m, p32, &self.mesh, &self.fields, &self.grid, nrm, self.rk)
+        });
         let mout = crate::neighbours::SharedSlice::new(&mut self.mout);
         (
             ux.par_chunks_mut(FORCE_CHUNK),
@@ -856,12 +859,14 @@ impl Simulation {
     /// Step 7: the lateral pressure force per particle, added to `fout.f`.
     fn stage_pressure(&mut self) {
         let pp = &self.particles;
+        let p32 = sph_copies(&self.params, &pp.x, &pp.y, &pp.z, &pp.m, &self.grid, &mut self.scratch);
         let pc = PressureCtx::new(
             &self.params,
             &pp.x,
             &pp.y,
             &pp.z,
             &pp.m,
+            p32,
             &self.mesh,
             &self.fields,
             &self.grid,
@@ -1384,10 +1389,35 @@ struct StepCtx<'a> {
     dt: f64,
 }
 
+/// The single-precision copies of the sorted positions and masses that the SPH sum of
+/// options 1 and 2 reads, made in the permutation's free buffers (empty otherwise).
+fn sph_copies<'a>(
+    p: &Params,
+    x: &[f64],
+    y: &[f64],
+    z: &[f64],
+    m: &[f64],
+    grid: &NeighbourGrid,
+    scratch: &'a mut crate::particles::PermuteScratch,
+) -> pressure::sph::SphPoints32<'a> {
+    use pressure::sph::SphPoints32;
+    if !(matches!(p.pressure_method, PressureMethod::Sph) && matches!(p.sph_option, 1 | 2)) {
+        return SphPoints32 {
+            x: &[],
+            y: &[],
+            z: &[],
+            m: &[],
+        };
+    }
+    SphPoints32::fill(x, y, z, m, SphPoints32::origin(grid, z), scratch.free_f32x4(x.len()))
+}
+
 /// What the lateral pressure force of one particle reads (step 7).
 struct PressureCtx<'a> {
     method: PressureMethod,
     pts: pressure::sph::SphPoints<'a>,
+    /// single-precision copies of `pts` (empty unless the SPH sum of options 1 and 2 reads them)
+    p32: pressure::sph::SphPoints32<'a>,
     kn: pressure::sph::Kernel,
     grid: &'a NeighbourGrid,
     mesh: &'a Mesh,
@@ -1406,6 +1436,7 @@ impl<'a> PressureCtx<'a> {
         y: &'a [f64],
         z: &'a [f64],
         m: &'a [f64],
+        p32: pressure::sph::SphPoints32<'a>,
         mesh: &'a Mesh,
         fields: &'a Fields,
         grid: &'a NeighbourGrid,
@@ -1419,6 +1450,7 @@ impl<'a> PressureCtx<'a> {
                 p.pressure_method
             },
             pts: pressure::sph::SphPoints { x, y, z, m },
+            p32,
             kn: pressure::sph::Kernel::new(rk, p.min_r_kern),
             grid,
             mesh,
@@ -1437,7 +1469,19 @@ impl<'a> PressureCtx<'a> {
         match self.method {
             PressureMethod::Sph => {
                 let g3 = if self.opt == 1 { self.g } else { g3 };
-                pressure::sph::force_at(k, &self.pts, self.grid, &self.kn, self.opt, g3, self.nrm[k], u, self.rho, self.vmm)
+                pressure::sph::force_at(
+                    k,
+                    &self.pts,
+                    &self.p32,
+                    self.grid,
+                    &self.kn,
+                    self.opt,
+                    g3,
+                    self.nrm[k],
+                    u,
+                    self.rho,
+                    self.vmm,
+                )
             }
             PressureMethod::Grid => match self.mesh.stencil(self.pts.x[k], self.pts.y[k]) {
                 Some(s) => pressure::grid::force(self.pts.m[k], self.g, &s, self.mesh.csz, self.fields.ft_corners(&s)),

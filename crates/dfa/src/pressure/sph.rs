@@ -2,11 +2,12 @@
 //! `W(r) = 10/(pi r_k^5) (r_k - r)^3`, `dW/dr = -30/(pi r_k^5) (r_k - r)^2`
 //! (model.md §4.7). Particles must be sorted by the neighbour grid.
 //!
-//! The neighbour sum of options 1 and 2 runs over contiguous slices of the
-//! sorted arrays in groups of [`LANES`] candidates with one partial sum per
-//! lane (LLVM turns a group into one AVX2 vector); the lanes are added in a
-//! fixed order at the end, so the result depends only on the particle order,
-//! never on the thread count.
+//! The neighbour sum of options 1 and 2 runs over contiguous slices of
+//! single-precision copies of the sorted positions (relative to an origin near
+//! the flow) and masses ([`SphPoints32`]) in groups of [`LANES`] candidates with
+//! one partial sum per lane (one AVX2 vector per group); the lanes are added in
+//! f64 in a fixed order at the end, so the result depends only on the particle
+//! order, never on the thread count.
 
 use crate::neighbours::NeighbourGrid;
 use lawine_terrain::{cross, normalize};
@@ -35,6 +36,68 @@ pub struct SphPoints<'a> {
     pub m: &'a [f64],
 }
 
+/// The sorted particles' positions relative to an origin near the flow, and their
+/// masses, in single precision: what the neighbour sum of options 1 and 2 reads
+/// (half the bytes of the f64 arrays, no conversions in the sum). Relative to an
+/// origin inside the neighbour window the positions keep ~0.1 mm on a flow a few
+/// kilometres wide (f32 has 24 bits), against kernel radii of metres; the
+/// difference of two nearby f32 positions is exact.
+#[derive(Clone, Copy)]
+pub struct SphPoints32<'a> {
+    pub x: &'a [f32],
+    pub y: &'a [f32],
+    pub z: &'a [f32],
+    pub m: &'a [f32],
+}
+
+impl<'a> SphPoints32<'a> {
+    /// The origin of [`SphPoints32::fill`] for the current order: the middle of
+    /// the neighbour window, and the elevation of the first particle.
+    pub fn origin(grid: &NeighbourGrid, z: &[f64]) -> [f64; 3] {
+        [
+            (grid.i0 as f64 + (grid.ni / 2) as f64) * grid.rk,
+            (grid.j0 as f64 + (grid.nj / 2) as f64) * grid.rk,
+            z.first().copied().unwrap_or(0.0),
+        ]
+    }
+
+    /// `(x - origin, y - origin, z - origin, m)` in single precision into `out`
+    /// (each at least `x.len()` long), in parallel chunks: a map, so the result
+    /// does not depend on the threads.
+    pub fn fill(x: &[f64], y: &[f64], z: &[f64], m: &[f64], origin: [f64; 3], out: [&'a mut [f32]; 4]) -> Self {
+        use rayon::prelude::*;
+        let n = x.len();
+        assert!(y.len() == n && z.len() == n && m.len() == n && out.iter().all(|o| o.len() >= n));
+        let [ox, oy, oz, om] = out;
+        let (ox, oy, oz, om) = (&mut ox[..n], &mut oy[..n], &mut oz[..n], &mut om[..n]);
+        const CH: usize = 2048;
+        (
+            ox.par_chunks_mut(CH),
+            oy.par_chunks_mut(CH),
+            oz.par_chunks_mut(CH),
+            om.par_chunks_mut(CH),
+        )
+            .into_par_iter()
+            .enumerate()
+            .for_each(|(c, (ox, oy, oz, om))| {
+                let r = c * CH..c * CH + ox.len();
+                let (x, y, z, m) = (&x[r.clone()], &y[r.clone()], &z[r.clone()], &m[r]);
+                for q in 0..ox.len() {
+                    ox[q] = (x[q] - origin[0]) as f32;
+                    oy[q] = (y[q] - origin[1]) as f32;
+                    oz[q] = (z[q] - origin[2]) as f32;
+                    om[q] = m[q] as f32;
+                }
+            });
+        SphPoints32 {
+            x: ox,
+            y: oy,
+            z: oz,
+            m: om,
+        }
+    }
+}
+
 /// Kernel constants of one run.
 #[derive(Clone, Copy, Debug)]
 pub struct Kernel {
@@ -58,14 +121,12 @@ impl Kernel {
     }
 }
 
-/// Candidates per group: the kernel factor of a group is computed in one
-/// AVX2 vector of eight f32, its products with the distances are added into
-/// eight f64 partial sums (two vectors of four).
+/// Candidates per group: one AVX2 vector of eight f32.
 const LANES: usize = 8;
 /// Partial sums per lane of the three components.
-type Acc = [[f64; LANES]; 3];
+type Acc = [[f32; LANES]; 3];
 
-/// Kernel constants in single precision (the kernel factor of a pair).
+/// Kernel constants in single precision.
 #[derive(Clone, Copy)]
 struct Kernel32 {
     rk: f32,
@@ -85,46 +146,33 @@ impl Kernel32 {
     }
 }
 
-/// One group of [`LANES`] candidates: adds `m_l dW/dr / r (x_l - x_k)` to
-/// the lane sums. The distances `x_l - x_k` are f64; the kernel factor
-/// `c = m_l dW/dr / r` is computed in f32 from the distances rounded to f32
-/// (IEEE sqrt and division: the same bits on every CPU; relative error
-/// ~1e-7, far below the SPH estimate's own) and added as `f64(c) (x_l - x_k)`.
-/// The particle itself (and any coincident one) has zero distances and adds
+/// One group of [`LANES`] candidates: adds `m_l dW/dr / r (x_l - x_k)` to the
+/// lane sums, all in f32 (IEEE sub, mul, div, sqrt, max: the same bits on every
+/// CPU). The particle itself (and any coincident one) has zero distances and adds
 /// nothing; a candidate outside r_k adds zero.
 #[cfg_attr(all(target_arch = "x86_64", target_feature = "avx2"), allow(dead_code))]
 #[inline(always)]
 fn group<const THREE_D: bool>(
-    xq: [f64; LANES],
-    yq: [f64; LANES],
-    zq: [f64; LANES],
-    mq: [f64; LANES],
-    pk: [f64; 3],
+    xq: [f32; LANES],
+    yq: [f32; LANES],
+    zq: [f32; LANES],
+    mq: [f32; LANES],
+    pk: [f32; 3],
     kn: &Kernel32,
     mut acc: Acc,
 ) -> Acc {
-    let mut dx = [0.0; LANES];
-    let mut dy = [0.0; LANES];
-    let mut dz = [0.0; LANES];
-    let mut c = [0.0f32; LANES];
     for l in 0..LANES {
-        dx[l] = xq[l] - pk[0];
-        dy[l] = yq[l] - pk[1];
-        dz[l] = if THREE_D { zq[l] - pk[2] } else { 0.0 };
-    }
-    for l in 0..LANES {
-        let (fx, fy, fz) = (dx[l] as f32, dy[l] as f32, dz[l] as f32);
-        let d2 = fx * fx + fy * fy + fz * fz;
+        let dx = xq[l] - pk[0];
+        let dy = yq[l] - pk[1];
+        let dz = if THREE_D { zq[l] - pk[2] } else { 0.0 };
+        let d2 = dx * dx + dy * dy + dz * dz;
         let d = d2.sqrt().max(kn.rmin);
         let hr = kn.rk - d;
-        c[l] = if d2 < kn.rk2 { (mq[l] as f32) * kn.dfac * hr * hr / d } else { 0.0 };
-    }
-    for l in 0..LANES {
-        let cl = c[l] as f64;
-        acc[0][l] += cl * dx[l];
-        acc[1][l] += cl * dy[l];
+        let c = if d2 < kn.rk2 { mq[l] * kn.dfac * hr * hr / d } else { 0.0 };
+        acc[0][l] += c * dx;
+        acc[1][l] += c * dy;
         if THREE_D {
-            acc[2][l] += cl * dz[l];
+            acc[2][l] += c * dz;
         }
     }
     acc
@@ -134,12 +182,12 @@ fn group<const THREE_D: bool>(
 /// last, partial group is padded with massless points beyond r_k.
 #[cfg_attr(all(target_arch = "x86_64", target_feature = "avx2"), allow(dead_code))]
 #[inline(always)]
-fn band<const THREE_D: bool>(pts: &SphPoints, r: std::ops::Range<usize>, pk: [f64; 3], kn: &Kernel32, mut acc: Acc) -> Acc {
+fn band<const THREE_D: bool>(pts: &SphPoints32, r: std::ops::Range<usize>, pk: [f32; 3], kn: &Kernel32, mut acc: Acc) -> Acc {
     // contiguous slices of the sorted arrays: no bounds checks in the loop
     let (xs, ys, zs, ms) = (&pts.x[r.clone()], &pts.y[r.clone()], &pts.z[r.clone()], &pts.m[r]);
     let n = xs.len();
     let n8 = n - n % LANES;
-    let arr = |v: &[f64]| -> [f64; LANES] { v.try_into().expect("a group has LANES candidates") };
+    let arr = |v: &[f32]| -> [f32; LANES] { v.try_into().expect("a group has LANES candidates") };
     let mut q = 0;
     while q < n8 {
         let e = q + LANES;
@@ -147,7 +195,7 @@ fn band<const THREE_D: bool>(pts: &SphPoints, r: std::ops::Range<usize>, pk: [f6
         q = e;
     }
     if n8 < n {
-        let far = pk[0] + 2.0 * (kn.rk as f64);
+        let far = pk[0] + 2.0 * kn.rk;
         let (mut xq, mut yq, mut zq, mut mq) = ([far; LANES], [pk[1]; LANES], [pk[2]; LANES], [0.0; LANES]);
         for l in 0..n - n8 {
             (xq[l], yq[l], zq[l], mq[l]) = (xs[n8 + l], ys[n8 + l], zs[n8 + l], ms[n8 + l]);
@@ -158,90 +206,61 @@ fn band<const THREE_D: bool>(pts: &SphPoints, r: std::ops::Range<usize>, pk: [f6
 }
 
 /// AVX2 version of [`group`] and [`band`]: the same operations lane by lane
-/// (IEEE add, mul, div, sqrt, max, conversions; no FMA), so it gives the
-/// same bits as the portable code.
+/// (no FMA), so it gives the same bits as the portable code.
 #[cfg(all(target_arch = "x86_64", target_feature = "avx2"))]
 mod avx2 {
-    use super::{Kernel32, SphPoints, LANES};
+    use super::{Kernel32, SphPoints32, LANES};
     use std::arch::x86_64::*;
 
-    /// Partial sums: lanes 0-3 and 4-7 of the three components.
-    pub type VAcc = [[__m256d; 3]; 2];
+    /// Partial sums of the three components.
+    pub type VAcc = [__m256; 3];
 
-    /// Four f64 from `v[o..o + 4]`, the lanes of `mask` only (the others 0).
+    /// Eight f32 from `v[o..o + 8]`, the lanes of `mask` only (the others 0).
     ///
     /// # Safety
-    /// `o + 4 <= v.len()`, or with a mask, every enabled lane lies inside `v`.
+    /// `o + 8 <= v.len()`, or with a mask, every enabled lane lies inside `v`.
     #[inline(always)]
-    unsafe fn load4(v: &[f64], o: usize, mask: Option<__m256i>) -> __m256d {
-        debug_assert!(mask.is_some() || o + 4 <= v.len());
+    unsafe fn load8(v: &[f32], o: usize, mask: Option<__m256i>) -> __m256 {
+        debug_assert!(mask.is_some() || o + 8 <= v.len());
         // SAFETY: by the caller's contract; unaligned (masked) loads
         unsafe {
             match mask {
-                None => _mm256_loadu_pd(v.as_ptr().add(o)),
-                Some(m) => _mm256_maskload_pd(v.as_ptr().add(o), m),
+                None => _mm256_loadu_ps(v.as_ptr().add(o)),
+                Some(m) => _mm256_maskload_ps(v.as_ptr().add(o), m),
             }
         }
     }
 
-    /// One group of eight candidates from offset `o`; with `mask` (lanes 0-3,
-    /// lanes 4-7) only the enabled lanes take part, the others add an exact zero.
-    #[allow(clippy::too_many_arguments)]
+    /// One group of eight candidates from offset `o`; with `mask` only the
+    /// enabled lanes take part, the others add an exact zero.
     #[inline(always)]
-    fn group<const THREE_D: bool>(
-        xs: &[f64],
-        ys: &[f64],
-        zs: &[f64],
-        ms: &[f64],
-        o: usize,
-        mask: Option<(__m256i, __m256i)>,
-        pk: [__m256d; 3],
-        kn: [__m256; 4],
-        acc: &mut VAcc,
-    ) {
-        let [rk, rk2, rmin, dfac] = kn;
-        let (ma, mb) = (mask.map(|m| m.0), mask.map(|m| m.1));
+    fn group<const THREE_D: bool>(p: &SphPoints32, o: usize, mask: Option<__m256i>, c: &Consts, acc: &mut VAcc) {
+        let [rk, rk2, rmin, dfac] = c.kn;
         // SAFETY: AVX2 is enabled for this build (cfg above); the caller passes `o + 8 <= len`
-        // (all four slices have the same length) or masks that enable only lanes inside them
+        // (all four slices have the same length) or a mask that enables only lanes inside them
         unsafe {
-            let half = |o: usize, m: Option<__m256i>| {
-                let dx = _mm256_sub_pd(load4(xs, o, m), pk[0]);
-                let dy = _mm256_sub_pd(load4(ys, o, m), pk[1]);
-                let dz = if THREE_D {
-                    _mm256_sub_pd(load4(zs, o, m), pk[2])
-                } else {
-                    _mm256_setzero_pd()
-                };
-                (dx, dy, dz, load4(ms, o, m))
+            let dx = _mm256_sub_ps(load8(p.x, o, mask), c.pk[0]);
+            let dy = _mm256_sub_ps(load8(p.y, o, mask), c.pk[1]);
+            let dz = if THREE_D {
+                _mm256_sub_ps(load8(p.z, o, mask), c.pk[2])
+            } else {
+                _mm256_setzero_ps()
             };
-            let (dxa, dya, dza, mma) = half(o, ma);
-            let (dxb, dyb, dzb, mmb) = half(o + 4, mb);
-            let f32x8 = |a: __m256d, b: __m256d| _mm256_set_m128(_mm256_cvtpd_ps(b), _mm256_cvtpd_ps(a));
-            let (fx, fy, fz, fm) = (f32x8(dxa, dxb), f32x8(dya, dyb), f32x8(dza, dzb), f32x8(mma, mmb));
-            let d2 = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(fx, fx), _mm256_mul_ps(fy, fy)), _mm256_mul_ps(fz, fz));
+            let fm = load8(p.m, o, mask);
+            let d2 = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(dx, dx), _mm256_mul_ps(dy, dy)), _mm256_mul_ps(dz, dz));
             // max(sqrt(d2), rmin): sqrt(d2) is never NaN for finite positions
             let d = _mm256_max_ps(_mm256_sqrt_ps(d2), rmin);
             let hr = _mm256_sub_ps(rk, d);
-            let c = _mm256_div_ps(_mm256_mul_ps(_mm256_mul_ps(_mm256_mul_ps(fm, dfac), hr), hr), d);
+            let k = _mm256_div_ps(_mm256_mul_ps(_mm256_mul_ps(_mm256_mul_ps(fm, dfac), hr), hr), d);
             let mut inside = _mm256_cmp_ps::<_CMP_LT_OQ>(d2, rk2);
-            if let Some((a, b)) = mask {
-                // the f64 lane masks as one f32 lane mask (each 64-bit lane is all ones or zeros)
-                let a32 = _mm256_castsi256_ps(_mm256_permutevar8x32_epi32(a, _mm256_setr_epi32(0, 2, 4, 6, 0, 2, 4, 6)));
-                let b32 = _mm256_castsi256_ps(_mm256_permutevar8x32_epi32(b, _mm256_setr_epi32(0, 2, 4, 6, 0, 2, 4, 6)));
-                let lanes = _mm256_blend_ps::<0b1111_0000>(a32, b32);
-                inside = _mm256_and_ps(inside, lanes);
+            if let Some(m) = mask {
+                inside = _mm256_and_ps(inside, _mm256_castsi256_ps(m));
             }
-            let c = _mm256_and_ps(c, inside);
-            let ca = _mm256_cvtps_pd(_mm256_castps256_ps128(c));
-            let cb = _mm256_cvtps_pd(_mm256_extractf128_ps::<1>(c));
-            let [a, b] = acc;
-            a[0] = _mm256_add_pd(a[0], _mm256_mul_pd(ca, dxa));
-            a[1] = _mm256_add_pd(a[1], _mm256_mul_pd(ca, dya));
-            b[0] = _mm256_add_pd(b[0], _mm256_mul_pd(cb, dxb));
-            b[1] = _mm256_add_pd(b[1], _mm256_mul_pd(cb, dyb));
+            let k = _mm256_and_ps(k, inside);
+            acc[0] = _mm256_add_ps(acc[0], _mm256_mul_ps(k, dx));
+            acc[1] = _mm256_add_ps(acc[1], _mm256_mul_ps(k, dy));
             if THREE_D {
-                a[2] = _mm256_add_pd(a[2], _mm256_mul_pd(ca, dza));
-                b[2] = _mm256_add_pd(b[2], _mm256_mul_pd(cb, dzb));
+                acc[2] = _mm256_add_ps(acc[2], _mm256_mul_ps(k, dz));
             }
         }
     }
@@ -249,16 +268,16 @@ mod avx2 {
     /// The broadcast constants of one particle's sum.
     #[derive(Clone, Copy)]
     pub struct Consts {
-        pk: [__m256d; 3],
+        pk: [__m256; 3],
         kn: [__m256; 4],
     }
 
     #[inline(always)]
-    pub fn consts(pk3: [f64; 3], kn: &Kernel32) -> Consts {
+    pub fn consts(pk: [f32; 3], kn: &Kernel32) -> Consts {
         // SAFETY: AVX2 is enabled for this build; broadcasts only
         unsafe {
             Consts {
-                pk: [_mm256_set1_pd(pk3[0]), _mm256_set1_pd(pk3[1]), _mm256_set1_pd(pk3[2])],
+                pk: [_mm256_set1_ps(pk[0]), _mm256_set1_ps(pk[1]), _mm256_set1_ps(pk[2])],
                 kn: [
                     _mm256_set1_ps(kn.rk),
                     _mm256_set1_ps(kn.rk2),
@@ -270,8 +289,8 @@ mod avx2 {
     }
 
     /// Lane masks of a last group of `rem` candidates (lanes `< rem` on).
-    const TAIL: [[i64; LANES]; LANES] = {
-        let mut t = [[0i64; LANES]; LANES];
+    const TAIL: [[i32; LANES]; LANES] = {
+        let mut t = [[0i32; LANES]; LANES];
         let mut r = 0;
         while r < LANES {
             let mut l = 0;
@@ -285,72 +304,80 @@ mod avx2 {
     };
 
     #[inline(always)]
-    pub fn band<const THREE_D: bool>(pts: &SphPoints, r: std::ops::Range<usize>, c: &Consts, acc: &mut VAcc) {
-        let (xs, ys, zs, ms) = (&pts.x[r.clone()], &pts.y[r.clone()], &pts.z[r.clone()], &pts.m[r]);
+    pub fn band<const THREE_D: bool>(pts: &SphPoints32, r: std::ops::Range<usize>, c: &Consts, acc: &mut VAcc) {
+        let p = SphPoints32 {
+            x: &pts.x[r.clone()],
+            y: &pts.y[r.clone()],
+            z: &pts.z[r.clone()],
+            m: &pts.m[r],
+        };
         // `group` reads the four slices at the same offsets
-        assert!(ys.len() == xs.len() && zs.len() == xs.len() && ms.len() == xs.len());
-        let n = xs.len();
+        assert!(p.y.len() == p.x.len() && p.z.len() == p.x.len() && p.m.len() == p.x.len());
+        let n = p.x.len();
         let n8 = n - n % LANES;
         let mut q = 0;
         while q < n8 {
-            group::<THREE_D>(xs, ys, zs, ms, q, None, c.pk, c.kn, acc);
+            group::<THREE_D>(&p, q, None, c, acc);
             q += LANES;
         }
         if n8 < n {
             // the last 1-7 candidates by masked loads (masked-off lanes read nothing and add 0)
-            let t = &TAIL[n - n8];
-            // SAFETY: AVX2 is enabled; `t` holds 8 i64; the masks enable only the lanes n8..n,
-            // inside the slices
-            let mask = unsafe {
-                (
-                    _mm256_loadu_si256(t.as_ptr() as *const __m256i),
-                    _mm256_loadu_si256(t.as_ptr().add(4) as *const __m256i),
-                )
-            };
-            group::<THREE_D>(xs, ys, zs, ms, n8, Some(mask), c.pk, c.kn, acc);
+            // SAFETY: AVX2 is enabled; a row of `TAIL` holds 8 i32; the mask enables only the
+            // lanes n8..n, inside the slices
+            let mask = unsafe { _mm256_loadu_si256(TAIL[n - n8].as_ptr() as *const __m256i) };
+            group::<THREE_D>(&p, n8, Some(mask), c, acc);
         }
     }
 
     #[inline(always)]
     pub fn zero() -> VAcc {
         // SAFETY: AVX2 is enabled for this build
-        unsafe { [[_mm256_setzero_pd(); 3]; 2] }
+        unsafe { [_mm256_setzero_ps(); 3] }
     }
 
     #[inline(always)]
-    pub fn lanes(acc: &VAcc) -> [[f64; LANES]; 3] {
+    pub fn lanes(acc: &VAcc) -> [[f32; LANES]; 3] {
         let mut out = [[0.0; LANES]; 3];
         for c in 0..3 {
-            // SAFETY: `out[c]` holds 8 f64; unaligned stores of 4 each
-            unsafe {
-                _mm256_storeu_pd(out[c].as_mut_ptr(), acc[0][c]);
-                _mm256_storeu_pd(out[c].as_mut_ptr().add(4), acc[1][c]);
-            }
+            // SAFETY: `out[c]` holds 8 f32; an unaligned store
+            unsafe { _mm256_storeu_ps(out[c].as_mut_ptr(), acc[c]) };
         }
         out
     }
 }
 
 /// `sum_l m_l dW/dr(r_kl) (x_l - x_k) / r_kl` (= -rho grad h) over the
-/// neighbours of particle `k`, options 1 (horizontal) and 2 (3-D distances).
+/// neighbours of particle `k`, options 1 (horizontal) and 2 (3-D distances);
+/// `pts`: the f64 positions (they give the neighbour cells), `p32` their
+/// single-precision copies (the sum).
 #[inline]
-fn gradient_sum_xy<const THREE_D: bool>(k: usize, pts: &SphPoints, grid: &NeighbourGrid, kn: &Kernel) -> [f64; 3] {
-    let pk = [pts.x[k], pts.y[k], pts.z[k]];
+fn gradient_sum_xy<const THREE_D: bool>(k: usize, pts: &SphPoints, p32: &SphPoints32, grid: &NeighbourGrid, kn: &Kernel) -> [f64; 3] {
+    let pk = [p32.x[k], p32.y[k], p32.z[k]];
     let k32 = Kernel32::of(kn);
+    let (xk, yk) = (pts.x[k], pts.y[k]);
     #[cfg(all(target_arch = "x86_64", target_feature = "avx2"))]
     let acc = {
         let mut v = avx2::zero();
         let c = avx2::consts(pk, &k32);
-        grid.for_each_near(pk[0], pk[1], |r| avx2::band::<THREE_D>(pts, r, &c, &mut v));
+        grid.for_each_near(xk, yk, |r| avx2::band::<THREE_D>(p32, r, &c, &mut v));
         avx2::lanes(&v)
     };
     #[cfg(not(all(target_arch = "x86_64", target_feature = "avx2")))]
     let acc = {
         let mut a: Acc = [[0.0; LANES]; 3];
-        grid.for_each_near(pk[0], pk[1], |r| a = band::<THREE_D>(pts, r, pk, &k32, a));
+        grid.for_each_near(xk, yk, |r| a = band::<THREE_D>(p32, r, pk, &k32, a));
         a
     };
-    let lanes = |a: [f64; LANES]| ((a[0] + a[1]) + (a[2] + a[3])) + ((a[4] + a[5]) + (a[6] + a[7]));
+    lane_sums(&acc)
+}
+
+/// The lanes of the partial sums added in f64 in a fixed order.
+#[inline]
+fn lane_sums(acc: &Acc) -> [f64; 3] {
+    let lanes = |a: [f32; LANES]| {
+        let a = a.map(f64::from);
+        ((a[0] + a[1]) + (a[2] + a[3])) + ((a[4] + a[5]) + (a[6] + a[7]))
+    };
     [lanes(acc[0]), lanes(acc[1]), lanes(acc[2])]
 }
 
@@ -409,6 +436,7 @@ fn gradient_sum_tangent(
 pub fn force_at(
     k: usize,
     pts: &SphPoints,
+    p32: &SphPoints32,
     grid: &NeighbourGrid,
     kn: &Kernel,
     option: u8,
@@ -419,8 +447,8 @@ pub fn force_at(
     vel_mag_min: f64,
 ) -> [f64; 3] {
     let s = match option {
-        1 => gradient_sum_xy::<false>(k, pts, grid, kn),
-        2 => gradient_sum_xy::<true>(k, pts, grid, kn),
+        1 => gradient_sum_xy::<false>(k, pts, p32, grid, kn),
+        2 => gradient_sum_xy::<true>(k, pts, p32, grid, kn),
         3 => gradient_sum_tangent(k, pts, grid, kn, n, u, vel_mag_min),
         _ => [0.0; 3],
     };
@@ -429,7 +457,9 @@ pub fn force_at(
 }
 
 /// Force on particle `k` [N]: `F = -m_k g_3 grad h_k` with
-/// `grad h_k = (1/rho) sum_l m_l dW/dr(r_kl) (x_k - x_l)/r_kl`.
+/// `grad h_k = (1/rho) sum_l m_l dW/dr(r_kl) (x_k - x_l)/r_kl`. Makes the
+/// single-precision copies of all particles on every call (for tests; the solver
+/// keeps them per step and calls [`force_at`]).
 #[allow(clippy::too_many_arguments)]
 #[inline]
 pub fn force(k: usize, inp: &SphInput, grid: &NeighbourGrid, option: u8, rk: f64, min_r_kern: f64, rho: f64, vel_mag_min: f64) -> [f64; 3] {
@@ -440,9 +470,16 @@ pub fn force(k: usize, inp: &SphInput, grid: &NeighbourGrid, option: u8, rk: f64
         m: inp.m,
     };
     let u = [inp.ux[k], inp.uy[k], inp.uz[k]];
+    let n = inp.x.len();
+    let mut b = vec![0.0f32; 4 * n];
+    let (b0, r) = b.split_at_mut(n);
+    let (b1, r) = r.split_at_mut(n);
+    let (b2, b3) = r.split_at_mut(n);
+    let p32 = SphPoints32::fill(inp.x, inp.y, inp.z, inp.m, SphPoints32::origin(grid, inp.z), [b0, b1, b2, b3]);
     force_at(
         k,
         &pts,
+        &p32,
         grid,
         &Kernel::new(rk, min_r_kern),
         option,
@@ -477,25 +514,40 @@ mod tests {
 
     /// The vector sum equals the portable one bit for bit (every band length
     /// 0..40, so every remainder of a group), and both agree with the f64
-    /// formula to single precision.
+    /// formula on the same coordinates to single precision; the copies hold the
+    /// positions relative to the origin (here ~520 m from the points) rounded once.
     #[test]
     fn band_sums_are_the_same_bits_on_every_path_and_close_to_f64() {
         let (x, y, z, m) = points(40);
-        let pts = SphPoints {
-            x: &x,
-            y: &y,
-            z: &z,
-            m: &m,
-        };
+        let org = [2503.0, -1201.0, 1500.0];
+        let off = [517.25, -211.5, 37.75];
+        let w = |v: &[f64], c: usize| v.iter().map(|a| a + org[c] + off[c]).collect::<Vec<_>>();
+        let (xw, yw, zw) = (w(&x, 0), w(&y, 1), w(&z, 2));
+        let mut b = vec![0.0f32; 160];
+        let (b0, r) = b.split_at_mut(40);
+        let (b1, r) = r.split_at_mut(40);
+        let (b2, b3) = r.split_at_mut(40);
+        let p32 = SphPoints32::fill(&xw, &yw, &zw, &m, org, [b0, b1, b2, b3]);
         let kn = Kernel::new(5.0, 0.001);
         let k32 = Kernel32::of(&kn);
         let pk = [0.3, -0.2, 1.0];
+        let pk32 = [(pk[0] + off[0]) as f32, (pk[1] + off[1]) as f32, (pk[2] + off[2]) as f32];
+        // the copies are the positions relative to the origin, rounded once (half an ulp of ~520 m)
+        for l in 0..40 {
+            let err = [
+                p32.x[l] as f64 - (x[l] + off[0]),
+                p32.y[l] as f64 - (y[l] + off[1]),
+                p32.z[l] as f64 - (z[l] + off[2]),
+            ];
+            assert!(err.iter().all(|e| e.abs() <= 3.1e-5), "point {l}: {err:?}");
+            assert_eq!(p32.m[l], m[l] as f32);
+        }
         for n in 0..=40 {
-            let portable = band::<true>(&pts, 0..n, pk, &k32, [[0.0; LANES]; 3]);
+            let portable = band::<true>(&p32, 0..n, pk32, &k32, [[0.0; LANES]; 3]);
             #[cfg(all(target_arch = "x86_64", target_feature = "avx2"))]
             {
                 let mut v = avx2::zero();
-                avx2::band::<true>(&pts, 0..n, &avx2::consts(pk, &k32), &mut v);
+                avx2::band::<true>(&p32, 0..n, &avx2::consts(pk32, &k32), &mut v);
                 let vec = avx2::lanes(&v);
                 for c in 0..3 {
                     for l in 0..LANES {
@@ -503,11 +555,15 @@ mod tests {
                     }
                 }
             }
-            // reference in f64
+            // reference in f64 from the same (rounded) coordinates: the f32 arithmetic
             let mut exact = [0.0f64; 3];
             let mut scale = 0.0f64;
             for l in 0..n {
-                let d3 = [x[l] - pk[0], y[l] - pk[1], z[l] - pk[2]];
+                let d3 = [
+                    p32.x[l] as f64 - pk32[0] as f64,
+                    p32.y[l] as f64 - pk32[1] as f64,
+                    p32.z[l] as f64 - pk32[2] as f64,
+                ];
                 let d2 = d3[0] * d3[0] + d3[1] * d3[1] + d3[2] * d3[2];
                 if d2 < 25.0 {
                     let d = d2.sqrt().max(0.005);
@@ -518,10 +574,11 @@ mod tests {
                     scale += (c * d).abs();
                 }
             }
+            let got = lane_sums(&portable);
             for q in 0..3 {
-                let got: f64 = portable[q].iter().sum();
+                let got = got[q];
                 assert!(
-                    (got - exact[q]).abs() <= 1e-6 * scale.max(1e-30),
+                    (got - exact[q]).abs() <= 1e-5 * scale.max(1e-30),
                     "n {n} comp {q}: {got} vs {}",
                     exact[q]
                 );
