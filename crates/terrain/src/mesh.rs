@@ -310,7 +310,9 @@ impl Mesh {
         let (lxm, lym) = ((self.ncols as i64 as f64) - 1.0, (self.nrows as i64 as f64) - 1.0);
         // `&` not `&&`: no branch (NaN compares false)
         let inside = (lx >= 0.0) & (ly >= 0.0) & (lx < lxm) & (ly < lym);
-        let (lx, ly) = if inside { (lx, ly) } else { (0.0, 0.0) };
+        // (lx, ly) or (0, 0) by a bit mask (a `select` here compiles to a branch)
+        let keep = (inside as u64).wrapping_neg();
+        let (lx, ly) = (f64::from_bits(lx.to_bits() & keep), f64::from_bits(ly.to_bits() & keep));
         // SAFETY: 0 <= lx, ly < n - 1 < 2^53 (or 0), as in `stencil`
         let (ti, tj): (i64, i64) = unsafe { (lx.to_int_unchecked(), ly.to_int_unchecked()) };
         let dx = lx - ti as f64;
@@ -347,10 +349,21 @@ impl Mesh {
             return;
         }
         let mut ok = [false; B];
+        let nc = self.ncols;
+        // the stencils below lie inside the grid: the loads need no bounds checks
+        assert!(self.zn.len() == nc * self.nrows && self.sq_n.len() == nc * self.nrows);
         for l in 0..n {
             let (in0, s) = self.stencil_or_origin(x[l], y[l]);
-            let zt = self.elevation(&s);
-            let nv = self.square_normal(&s);
+            let k = s.j0 * nc + s.i0;
+            // SAFETY: i0 <= ncols - 2 and j0 <= nrows - 2 (`stencil_or_origin`), so
+            // k + ncols + 1 < ncols * nrows, the length of both arrays (asserted above)
+            let (zc, nv) = unsafe {
+                let z = |q: usize| self.zn.get_unchecked(q)[0];
+                ([z(k), z(k + 1), z(k + nc), z(k + nc + 1)], *self.sq_n.get_unchecked(k))
+            };
+            // `elevation` (the same expression)
+            let zt = zc[0] * s.w[0] + zc[1] * s.w[1] + zc[2] * s.w[2] + zc[3] * s.w[3];
+            debug_assert!(zt.to_bits() == self.elevation(&s).to_bits() && nv == self.square_normal(&s));
             let d = (zt - z[l]) * nv[2];
             let (xn, yn) = (x[l] + d * nv[0], y[l] + d * nv[1]);
             let (in1, t) = self.stencil_or_origin(xn, yn);
