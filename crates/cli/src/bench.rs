@@ -119,7 +119,7 @@ fn print_row(r: &BenchRow) {
     let s = &r.stages;
     let tot = (s.forces + s.mass_exchange + s.pressure + s.position + s.apply + s.fields).max(1e-12);
     println!(
-        "{:<22} threads {} particles {:>8} steps {:>5} wall {:>8.3} s  {:>6.3} us/particle-step  {:>4.0} B/particle (+{:.1} MB rasters, +{:.0} kB logs, init peak {:.1} MB) {:.1} allocs/step  [forces {:.0}% pressure {:.0}% position {:.0}% apply {:.0}% fields {:.0}% mass {:.0}%]",
+        "{:<22} threads {} particles {:>8} steps {:>5} wall {:>8.3} s  {:>6.3} us/particle-step  {:>4.0} B/particle (+{:.1} MB rasters, +{:.0} kB logs, init peak {:.1} MB) {:.1} allocs/step  [{} {:.0}% pressure {:.0}% position {:.0}% apply {:.0}% fields {:.0}% mass {:.0}%]",
         r.case,
         r.threads,
         r.particles,
@@ -131,6 +131,8 @@ fn print_row(r: &BenchRow) {
         r.log_bytes as f64 / 1e3,
         r.init_peak_heap_bytes as f64 / 1e6,
         r.allocs_per_step,
+        // one pass (no mass exchange): forces, pressure and position together
+        if s.position == 0.0 && s.pressure == 0.0 { "forces+position" } else { "forces" },
         100.0 * s.forces / tot,
         100.0 * s.pressure / tot,
         100.0 * s.position / tot,

@@ -32,9 +32,9 @@ fn bench_reports_heap_per_particle_within_budget() {
         // the heap is counted: the rasters alone are megabytes
         assert!(raster > 1e6 && peak > raster && init > raster, "{r}");
         // the particle store is 84 B (plus 12 B per id for the release elevation and parent);
-        // the solver's per-particle buffers bring it to ~190 B, and a second copy of the store
-        // or of the forces would push it past 300 B
-        assert!((150.0..300.0).contains(&bpp), "bytes per particle {bpp}: {r}");
+        // the solver's per-particle buffers bring it to ~155 B (the one-pass step keeps no
+        // forces per particle), and a second copy of the store would push it past 300 B
+        assert!((120.0..300.0).contains(&bpp), "bytes per particle {bpp}: {r}");
         assert!(f(r, "us_per_particle_step") > 0.0);
         // no allocation in the time loop once its buffers have grown (the per-band buffers
         // of the scatter still grow while the avalanche spreads over more rows: a few per

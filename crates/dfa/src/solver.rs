@@ -103,7 +103,9 @@ pub enum StopReason {
 /// Wall time spent in each stage of the time step, summed over the run [s].
 #[derive(Clone, Copy, Debug, Default, Serialize)]
 pub struct StageTimes {
-    /// viscosity, curvature, gravity, friction (§4.1-4.4)
+    /// viscosity, curvature, gravity, friction (§4.1-4.4); in the one-pass step (no mass
+    /// exchange, `Simulation::stage_move`) also the lateral pressure and the position update
+    /// (§4.7-4.8), whose own times then stay 0
     pub forces: f64,
     /// entrainment and detrainment (§4.5-4.6)
     pub mass_exchange: f64,
@@ -597,20 +599,28 @@ impl Simulation {
         let mut times = self.times;
         // 1-4: viscosity, curvature, gravity, friction coefficient; and 7, the
         // lateral pressure, in the same pass when no mass changes in between
-        let fused = self.ent_mass.is_none() && self.res_cells.is_none();
-        self.stage_forces(dt, fused);
-        lap(&mut times.forces);
-        // 5-6: entrainment (limited by the cell's snow) and detrainment
-        let (step_ent, step_det) = self.apply_mass_exchange();
-        lap(&mut times.mass_exchange);
-        // 7: lateral pressure
-        if !fused {
-            self.stage_pressure();
-        }
-        lap(&mut times.pressure);
-        // 8: velocity and position update, in place
-        let sums = self.stage_position(dt);
-        lap(&mut times.position);
+        let (sums, step_ent, step_det) = if self.one_pass() {
+            // 1-8 in one pass: no mass changes, the pressure reads copies of the positions
+            let sums = self.stage_move(dt);
+            lap(&mut times.forces);
+            (sums, 0.0, 0.0)
+        } else {
+            let fused = self.ent_mass.is_none() && self.res_cells.is_none();
+            self.stage_forces(dt, fused);
+            lap(&mut times.forces);
+            // 5-6: entrainment (limited by the cell's snow) and detrainment
+            let (step_ent, step_det) = self.apply_mass_exchange();
+            lap(&mut times.mass_exchange);
+            // 7: lateral pressure
+            if !fused {
+                self.stage_pressure();
+            }
+            lap(&mut times.pressure);
+            // 8: velocity and position update, in place
+            let sums = self.stage_position(dt);
+            lap(&mut times.position);
+            (sums, step_ent, step_det)
+        };
         // remove particles that left the DEM
         if sums.removed {
             self.particles.retain(&self.keep);
@@ -706,6 +716,15 @@ impl Simulation {
         self.nrm_valid = true;
     }
 
+    /// Whether the whole step's particle work runs in one pass ([`Simulation::stage_move`]):
+    /// no mass changes between the forces and the pressure (no entrainment or resistance), and
+    /// no pressure that reads the other particles' positions as they move (sphOption 3 reads
+    /// the f64 arrays; options 1 and 2 read the copies made before the pass).
+    fn one_pass(&self) -> bool {
+        let p = &self.params;
+        self.ent_mass.is_none() && self.res_cells.is_none() && !(matches!(p.pressure_method, PressureMethod::Sph) && p.sph_option == 3)
+    }
+
     /// Steps 1-6 per particle (§4.1-4.6) into `fout` (and `mout` with mass
     /// exchange); the velocity after the artificial viscosity replaces the
     /// particle's (no other particle reads it before the position update).
@@ -715,6 +734,13 @@ impl Simulation {
     /// of the neighbours.
     fn stage_forces(&mut self, dt: f64, with_pressure: bool) {
         self.ensure_normals();
+        let n = self.particles.len();
+        let exchange = self.ent_mass.is_some() || self.res_cells.is_some();
+        self.fout.resize(n, ForceOut::default());
+        self.mout.clear();
+        if exchange {
+            self.mout.resize(n, MassOut::default());
+        }
         let ctx = StepCtx {
             p: &self.params,
             mesh: &self.mesh,
@@ -725,13 +751,6 @@ impl Simulation {
             res_cells: self.res_cells.as_deref(),
             dt,
         };
-        let n = self.particles.len();
-        let exchange = self.ent_mass.is_some() || self.res_cells.is_some();
-        self.fout.resize(n, ForceOut::default());
-        self.mout.clear();
-        if exchange {
-            self.mout.resize(n, MassOut::default());
-        }
         let Particles {
             x, y, z, ux, uy, uz, m, h, ..
         } = &mut self.particles;
@@ -739,7 +758,8 @@ impl Simulation {
         let nrm = &self.nrm[..];
         let pc = with_pressure.then(|| {
             let p32 = sph_copies(&self.params, x, y, z, m, &self.grid, &mut self.scratch);
-            PressureCtx::new(&self.params, x, y, z, m, p32, &self.mesh, &self.fields, &self.grid, nrm, self.rk)
+            let all = pressure::sph::SphPoints { x, y, z, m };
+            PressureCtx::new(&self.params, Some(all), p32, &self.mesh, &self.fields, &self.grid, self.rk)
         });
         let mout = crate::neighbours::SharedSlice::new(&mut self.mout);
         (
@@ -752,106 +772,32 @@ impl Simulation {
             .into_par_iter()
             .enumerate()
             .for_each(|(ci, (ux, uy, uz, h, fo))| {
-                // the phases of the forces (`force_pre_block`), one block of particles at a time
-                let mut end = [(0.0, 0.0, 0.0, 0.0); FORCE_BLOCK];
-                let mut on = [false; FORCE_BLOCK];
-                let mut ne = [[0.0; 3]; FORCE_BLOCK];
-                let mut g3 = [0.0; FORCE_BLOCK];
                 for b0 in (0..ux.len()).step_by(FORCE_BLOCK) {
                     let b1 = (b0 + FORCE_BLOCK).min(ux.len());
-                    let nb = b1 - b0;
-                    let mut vb = [[0.0; FORCE_BLOCK]; 4];
-                    for q in 0..nb {
-                        let k = ci * FORCE_CHUNK + b0 + q;
-                        let v = ctx.mesh.stencil(x[k], y[k]).map(|s| {
-                            debug_assert!(nrm[k] == ctx.mesh.normal(&s), "stale normal cache");
-                            ctx.fields.velocity_thickness(&s)
-                        });
-                        on[q] = v.is_some();
-                        let v = v.unwrap_or_default();
-                        for c in 0..4 {
-                            vb[c][q] = v[c];
-                        }
-                        h[b0 + q] = v[3];
-                    }
-                    let k0 = ci * FORCE_CHUNK + b0;
-                    let (mut u, hu) = force_pre_block(
+                    let (k0, r) = (ci * FORCE_CHUNK + b0, b0..b1);
+                    let g = k0..k0 + (b1 - b0);
+                    let blk = ForceBlock {
+                        k0,
+                        x: &x[g.clone()],
+                        y: &y[g.clone()],
+                        z: &z[g.clone()],
+                        m: &m[g.clone()],
+                        nrm: &nrm[g],
+                    };
+                    let mo = |q: usize, o: MassOut| {
+                        // SAFETY: index k0 + q belongs to this chunk only
+                        unsafe { mout.write(k0 + q, o) }
+                    };
+                    let (ux, uy, uz) = (&mut ux[r.clone()], &mut uy[r.clone()], &mut uz[r.clone()]);
+                    forces_block(
                         &ctx,
-                        &vb,
-                        [&ux[b0..b1], &uy[b0..b1], &uz[b0..b1]],
-                        &m[k0..k0 + nb],
-                        &nrm[k0..k0 + nb],
+                        pc.as_ref(),
+                        &blk,
+                        [ux, uy, uz],
+                        &mut h[r.clone()],
+                        &mut fo[r],
+                        exchange.then_some(&mo),
                     );
-                    for q in 0..nb {
-                        let k = k0 + q;
-                        if !on[q] {
-                            u[0][q] = 0.0;
-                            u[1][q] = 0.0;
-                            u[2][q] = 0.0;
-                        }
-                        (ux[b0 + q], uy[b0 + q], uz[b0 + q]) = (u[0][q], u[1][q], u[2][q]);
-                        end[q] = if on[q] {
-                            let dt = ctx.dt;
-                            (hu[q], x[k] + dt * u[0][q], y[k] + dt * u[1][q], z[k] + dt * u[2][q])
-                        } else {
-                            Default::default()
-                        };
-                    }
-                    // the end-point normals: interpolated one by one, normalised all at once
-                    let (mut rx, mut ry, mut rz) = ([0.0; FORCE_BLOCK], [0.0; FORCE_BLOCK], [1.0; FORCE_BLOCK]);
-                    let mut raw = [false; FORCE_BLOCK];
-                    let (mut xe, mut ye, mut ze) = ([0.0; FORCE_BLOCK], [0.0; FORCE_BLOCK], [0.0; FORCE_BLOCK]);
-                    for q in 0..b1 - b0 {
-                        (_, xe[q], ye[q], ze[q]) = end[q];
-                    }
-                    let mut pe = [None; FORCE_BLOCK];
-                    ctx.mesh
-                        .project_samos_block(&xe, &ye, &ze, b1 - b0, ctx.p.reprojection_iterations, &mut pe);
-                    for q in 0..b1 - b0 {
-                        if let Some(r) = on[q].then(|| end_normal_raw(&ctx, pe[q])).flatten() {
-                            (rx[q], ry[q], rz[q]) = (r[0], r[1], r[2]);
-                            raw[q] = true;
-                        }
-                    }
-                    normalize_block(&mut rx, &mut ry, &mut rz);
-                    for j in b0..b1 {
-                        let q = j - b0;
-                        ne[q] = if raw[q] {
-                            [rx[q], ry[q], rz[q]]
-                        } else if on[q] {
-                            nrm[j + ci * FORCE_CHUNK]
-                        } else {
-                            [0.0; 3]
-                        };
-                    }
-                    // the friction's thickness term (a logarithm for SamosAT), all at once
-                    let mut th = [0.0; FORCE_BLOCK];
-                    for q in 0..b1 - b0 {
-                        th[q] = ctx.friction.thickness_term(end[q].0);
-                    }
-                    for j in b0..b1 {
-                        let (q, k) = (j - b0, ci * FORCE_CHUNK + j);
-                        let (o, mo, g) = if on[q] {
-                            force_post(&ctx, x[k], y[k], m[k], end[q].0, th[q], [ux[j], uy[j], uz[j]], nrm[k], ne[q])
-                        } else {
-                            (ForceOut::default(), MassOut::default(), 0.0)
-                        };
-                        fo[j] = o;
-                        g3[q] = g;
-                        if exchange {
-                            // SAFETY: index k belongs to this chunk only
-                            unsafe { mout.write(k, mo) };
-                        }
-                    }
-                    if let Some(pc) = &pc {
-                        for j in b0..b1 {
-                            let k = ci * FORCE_CHUNK + j;
-                            let fs = pc.at(k, [ux[j], uy[j], uz[j]], g3[j - b0]);
-                            for c in 0..3 {
-                                fo[j].f[c] += fs[c];
-                            }
-                        }
-                    }
                 }
             });
     }
@@ -860,24 +806,19 @@ impl Simulation {
     fn stage_pressure(&mut self) {
         let pp = &self.particles;
         let p32 = sph_copies(&self.params, &pp.x, &pp.y, &pp.z, &pp.m, &self.grid, &mut self.scratch);
-        let pc = PressureCtx::new(
-            &self.params,
-            &pp.x,
-            &pp.y,
-            &pp.z,
-            &pp.m,
-            p32,
-            &self.mesh,
-            &self.fields,
-            &self.grid,
-            &self.nrm,
-            self.rk,
-        );
+        let all = pressure::sph::SphPoints {
+            x: &pp.x,
+            y: &pp.y,
+            z: &pp.z,
+            m: &pp.m,
+        };
+        let pc = PressureCtx::new(&self.params, Some(all), p32, &self.mesh, &self.fields, &self.grid, self.rk);
+        let (x, y, m, nrm) = (&pp.x, &pp.y, &pp.m, &self.nrm);
         let (ux, uy, uz) = (&pp.ux, &pp.uy, &pp.uz);
         // the pressure stage runs on its own only with mass exchange, so `mout` holds g3
         let mout = &self.mout;
         self.fout.par_iter_mut().enumerate().with_min_len(MIN_LEN).for_each(|(k, fo)| {
-            let fs = pc.at(k, [ux[k], uy[k], uz[k]], mout[k].g3);
+            let fs = pc.at(k, [x[k], y[k], m[k]], nrm[k], [ux[k], uy[k], uz[k]], mout[k].g3);
             for c in 0..3 {
                 fo.f[c] += fs[c];
             }
@@ -936,77 +877,117 @@ impl Simulation {
             .enumerate()
             .map(|(ci, (x, y, z, ux, uy, uz, sxy, lxyz, nrm, keep))| {
                 let mut s = StepSums::default();
-                // in three phases over blocks of particles (see `force_pre_block`): the new
-                // velocity, position on the terrain and normal before normalisation;
-                // the normals normalised at once; the rest
-                let mut mv: [Option<Moving>; FORCE_BLOCK] = [None; FORCE_BLOCK];
-                let mut pre = [None; FORCE_BLOCK];
-                let (mut xt, mut yt, mut zt) = ([0.0; FORCE_BLOCK], [0.0; FORCE_BLOCK], [0.0; FORCE_BLOCK]);
-                let mut pr = [None; FORCE_BLOCK];
-                let mut zp = [0.0; FORCE_BLOCK];
-                let (mut nx, mut ny, mut nz) = ([0.0; FORCE_BLOCK], [0.0; FORCE_BLOCK], [1.0; FORCE_BLOCK]);
                 for b0 in (0..x.len()).step_by(FORCE_BLOCK) {
                     let b1 = (b0 + FORCE_BLOCK).min(x.len());
-                    for j in b0..b1 {
-                        let (q, k) = (j - b0, ci * pc + j);
-                        pre[q] = move_pre(&ctx, &fo[k], [ux[j], uy[j], uz[j]], m[k], x[j], y[j], z[j]);
-                        (xt[q], yt[q], zt[q]) = pre[q].map_or((0.0, 0.0, 0.0), |p| (p.1, p.2, p.3));
-                    }
-                    ctx.mesh
-                        .project_samos_block(&xt, &yt, &zt, b1 - b0, ctx.p.reprojection_iterations, &mut pr);
-                    for q in 0..b1 - b0 {
-                        mv[q] = pre[q]
-                            .and_then(|(un, ..)| pr[q].map(|(xn, yn, sn)| Moving { xn, yn, sn, un }))
-                            .filter(|mv| ctx.mesh.valid_stencil_at(&mv.sn));
-                        if let Some(mv) = &mv[q] {
-                            zp[q] = ctx.mesh.elevation(&mv.sn);
-                            [nx[q], ny[q], nz[q]] = ctx.mesh.normal_raw(&mv.sn);
-                        }
-                    }
-                    normalize_block(&mut nx, &mut ny, &mut nz);
-                    // the velocities in the tangent planes, also at once
-                    let mut un = [[0.0; FORCE_BLOCK]; 3];
-                    for (q, mv) in mv[..b1 - b0].iter().enumerate() {
-                        if let Some(mv) = mv {
-                            (un[0][q], un[1][q], un[2][q]) = (mv.un[0], mv.un[1], mv.un[2]);
-                        }
-                    }
-                    let (ut, umag) = tangential_block(&un, [&nx, &ny, &nz], ctx.p.vel_mag_min);
-                    for j in b0..b1 {
-                        let (q, k) = (j - b0, ci * pc + j);
-                        let (nn, utq) = ([nx[q], ny[q], nz[q]], [ut[0][q], ut[1][q], ut[2][q]]);
-                        let moved = mv[q]
-                            .as_ref()
-                            .and_then(|mv| move_post(&ctx, dams, mv, zp[q], nn, utq, umag[q], x[j], y[j], z[j]));
-                        let Some(mv) = moved else {
-                            keep[j] = false;
-                            s.removed = true;
-                            s.lost += m[k];
-                            continue;
-                        };
-                        (x[j], y[j], z[j]) = (mv.x, mv.y, mv.z);
-                        (ux[j], uy[j], uz[j]) = (mv.u[0], mv.u[1], mv.u[2]);
-                        sxy[j] += mv.ds;
-                        lxyz[j] += mv.dl;
-                        nrm[j] = mv.n;
-                        s.ke += 0.5 * m[k] * mv.umag * mv.umag;
-                        if mv.umag > ctx.p.u_flowing_threshold {
-                            s.flowing += m[k];
-                        }
-                        s.umax = s.umax.max(norm(mv.u));
-                    }
+                    let (k0, r) = (ci * pc + b0, b0..b1);
+                    let st = MoveBlock {
+                        x: &mut x[r.clone()],
+                        y: &mut y[r.clone()],
+                        z: &mut z[r.clone()],
+                        u: [&mut ux[r.clone()], &mut uy[r.clone()], &mut uz[r.clone()]],
+                        sxy: &mut sxy[r.clone()],
+                        lxyz: &mut lxyz[r.clone()],
+                        nrm: &mut nrm[r.clone()],
+                        keep: &mut keep[r],
+                    };
+                    position_block(&ctx, dams, &fo[k0..k0 + (b1 - b0)], &m[k0..k0 + (b1 - b0)], st, &mut s);
                 }
                 s
             })
             .collect_into_vec(&mut chunks);
-        let mut tot = StepSums::default();
-        for c in &chunks {
-            tot.ke += c.ke;
-            tot.flowing += c.flowing;
-            tot.lost += c.lost;
-            tot.umax = tot.umax.max(c.umax);
-            tot.removed |= c.removed;
-        }
+        let tot = StepSums::total(&chunks);
+        self.chunk_sums = chunks;
+        tot
+    }
+
+    /// Steps 1-8 in one pass over the particles (when [`Simulation::one_pass`]): each block of
+    /// particles gets its forces, the lateral pressure (from the single-precision copies of
+    /// the positions and masses made before the pass, so a neighbour that already moved is
+    /// seen where it was) and its new velocity and position, while its arrays are in the
+    /// cache; the forces never leave the block (no `fout`). The same arithmetic as
+    /// [`Simulation::stage_forces`] and [`Simulation::stage_position`] one after the other;
+    /// the sums per chunk of [`FORCE_CHUNK`] particles, added in chunk order.
+    fn stage_move(&mut self, dt: f64) -> StepSums {
+        self.ensure_normals();
+        let n = self.particles.len();
+        self.keep.clear();
+        self.keep.resize(n, true);
+        self.mout.clear();
+        let ctx = StepCtx {
+            p: &self.params,
+            mesh: &self.mesh,
+            fields: &self.fields,
+            friction: self.friction,
+            mu_xi: self.mu_xi.as_ref(),
+            ent_mass: None,
+            res_cells: None,
+            dt,
+        };
+        let dams = &self.dams;
+        let Particles {
+            x,
+            y,
+            z,
+            ux,
+            uy,
+            uz,
+            m,
+            h,
+            s_xy,
+            l_xyz,
+            ..
+        } = &mut self.particles;
+        let m = &*m;
+        let p32 = sph_copies(&self.params, x, y, z, m, &self.grid, &mut self.scratch);
+        let pc = PressureCtx::new(&self.params, None, p32, &self.mesh, &self.fields, &self.grid, self.rk);
+        let mut chunks = std::mem::take(&mut self.chunk_sums);
+        let ch = FORCE_CHUNK;
+        (
+            (x.par_chunks_mut(ch), y.par_chunks_mut(ch), z.par_chunks_mut(ch)),
+            (ux.par_chunks_mut(ch), uy.par_chunks_mut(ch), uz.par_chunks_mut(ch)),
+            h.par_chunks_mut(ch),
+            s_xy.par_chunks_mut(ch),
+            l_xyz.par_chunks_mut(ch),
+            self.nrm.par_chunks_mut(ch),
+            self.keep.par_chunks_mut(ch),
+        )
+            .into_par_iter()
+            .enumerate()
+            .map(|(ci, ((x, y, z), (ux, uy, uz), h, sxy, lxyz, nrm, keep))| {
+                let mut s = StepSums::default();
+                let mut fo = [ForceOut::default(); FORCE_BLOCK];
+                for b0 in (0..x.len()).step_by(FORCE_BLOCK) {
+                    let b1 = (b0 + FORCE_BLOCK).min(x.len());
+                    let (k0, r, nb) = (ci * ch + b0, b0..b1, b1 - b0);
+                    let mb = &m[k0..k0 + nb];
+                    {
+                        let blk = ForceBlock {
+                            k0,
+                            x: &x[r.clone()],
+                            y: &y[r.clone()],
+                            z: &z[r.clone()],
+                            m: mb,
+                            nrm: &nrm[r.clone()],
+                        };
+                        let (ux, uy, uz) = (&mut ux[r.clone()], &mut uy[r.clone()], &mut uz[r.clone()]);
+                        forces_block::<fn(usize, MassOut)>(&ctx, Some(&pc), &blk, [ux, uy, uz], &mut h[r.clone()], &mut fo[..nb], None);
+                    }
+                    let st = MoveBlock {
+                        x: &mut x[r.clone()],
+                        y: &mut y[r.clone()],
+                        z: &mut z[r.clone()],
+                        u: [&mut ux[r.clone()], &mut uy[r.clone()], &mut uz[r.clone()]],
+                        sxy: &mut sxy[r.clone()],
+                        lxyz: &mut lxyz[r.clone()],
+                        nrm: &mut nrm[r.clone()],
+                        keep: &mut keep[r],
+                    };
+                    position_block(&ctx, dams, &fo[..nb], mb, st, &mut s);
+                }
+                s
+            })
+            .collect_into_vec(&mut chunks);
+        let tot = StepSums::total(&chunks);
         self.chunk_sums = chunks;
         tot
     }
@@ -1415,14 +1396,16 @@ fn sph_copies<'a>(
 /// What the lateral pressure force of one particle reads (step 7).
 struct PressureCtx<'a> {
     method: PressureMethod,
-    pts: pressure::sph::SphPoints<'a>,
-    /// single-precision copies of `pts` (empty unless the SPH sum of options 1 and 2 reads them)
+    /// the f64 positions and masses of all particles (only sphOption 3 reads its neighbours
+    /// there; `None` in the one-pass step, where they move meanwhile)
+    pts: Option<pressure::sph::SphPoints<'a>>,
+    /// single-precision copies of the positions and masses (empty unless the SPH sum of
+    /// options 1 and 2 reads them)
     p32: pressure::sph::SphPoints32<'a>,
     kn: pressure::sph::Kernel,
     grid: &'a NeighbourGrid,
     mesh: &'a Mesh,
     fields: &'a Fields,
-    nrm: &'a [[f64; 3]],
     g: f64,
     rho: f64,
     vmm: f64,
@@ -1432,15 +1415,11 @@ struct PressureCtx<'a> {
 impl<'a> PressureCtx<'a> {
     fn new(
         p: &Params,
-        x: &'a [f64],
-        y: &'a [f64],
-        z: &'a [f64],
-        m: &'a [f64],
+        pts: Option<pressure::sph::SphPoints<'a>>,
         p32: pressure::sph::SphPoints32<'a>,
         mesh: &'a Mesh,
         fields: &'a Fields,
         grid: &'a NeighbourGrid,
-        nrm: &'a [[f64; 3]],
         rk: f64,
     ) -> Self {
         PressureCtx {
@@ -1449,13 +1428,12 @@ impl<'a> PressureCtx<'a> {
             } else {
                 p.pressure_method
             },
-            pts: pressure::sph::SphPoints { x, y, z, m },
+            pts,
             p32,
             kn: pressure::sph::Kernel::new(rk, p.min_r_kern),
             grid,
             mesh,
             fields,
-            nrm,
             g: p.grav_acc,
             rho: p.rho,
             vmm: p.vel_mag_min,
@@ -1463,32 +1441,231 @@ impl<'a> PressureCtx<'a> {
         }
     }
 
-    /// The lateral pressure force on particle `k` with velocity `u` (after the viscosity) and normal acceleration `g3`.
+    /// The lateral pressure force on particle `k` at `own = [x, y, m]` with unit normal `n`,
+    /// velocity `u` (after the viscosity) and normal acceleration `g3`.
     #[inline]
-    fn at(&self, k: usize, u: [f64; 3], g3: f64) -> [f64; 3] {
+    fn at(&self, k: usize, own: [f64; 3], n: [f64; 3], u: [f64; 3], g3: f64) -> [f64; 3] {
         match self.method {
             PressureMethod::Sph => {
                 let g3 = if self.opt == 1 { self.g } else { g3 };
                 pressure::sph::force_at(
                     k,
-                    &self.pts,
+                    own,
+                    self.pts.as_ref(),
                     &self.p32,
                     self.grid,
                     &self.kn,
                     self.opt,
                     g3,
-                    self.nrm[k],
+                    n,
                     u,
                     self.rho,
                     self.vmm,
                 )
             }
-            PressureMethod::Grid => match self.mesh.stencil(self.pts.x[k], self.pts.y[k]) {
-                Some(s) => pressure::grid::force(self.pts.m[k], self.g, &s, self.mesh.csz, self.fields.ft_corners(&s)),
+            PressureMethod::Grid => match self.mesh.stencil(own[0], own[1]) {
+                Some(s) => pressure::grid::force(own[2], self.g, &s, self.mesh.csz, self.fields.ft_corners(&s)),
                 None => [0.0; 3],
             },
             PressureMethod::None => [0.0; 3],
         }
+    }
+}
+
+/// One block (at most [`FORCE_BLOCK`]) of particles as the forces read them; `k0`: the index
+/// of its first particle (in the SPH copies and `mout`).
+struct ForceBlock<'a> {
+    k0: usize,
+    x: &'a [f64],
+    y: &'a [f64],
+    z: &'a [f64],
+    m: &'a [f64],
+    nrm: &'a [[f64; 3]],
+}
+
+/// Steps 1-6 (and 7 with `pc`) for one block of particles, one phase at a time (see
+/// [`force_pre_block`]): the thickness at each particle into `h`, the velocity after the
+/// viscosity into `u`, the forces into `fo`; with mass exchange `mout(q, ..)` takes the
+/// demand of the block's particle `q`.
+#[inline]
+fn forces_block<F: Fn(usize, MassOut)>(
+    ctx: &StepCtx,
+    pc: Option<&PressureCtx>,
+    b: &ForceBlock,
+    u: [&mut [f64]; 3],
+    h: &mut [f64],
+    fo: &mut [ForceOut],
+    mout: Option<&F>,
+) {
+    let nb = b.x.len();
+    debug_assert!(nb <= FORCE_BLOCK && h.len() == nb && fo.len() == nb && u.iter().all(|c| c.len() == nb));
+    let [ux, uy, uz] = u;
+    let (x, y, z, m, nrm) = (b.x, b.y, b.z, b.m, b.nrm);
+    let mut on = [false; FORCE_BLOCK];
+    let mut vb = [[0.0; FORCE_BLOCK]; 4];
+    for q in 0..nb {
+        let v = ctx.mesh.stencil(x[q], y[q]).map(|s| {
+            debug_assert!(nrm[q] == ctx.mesh.normal(&s), "stale normal cache");
+            ctx.fields.velocity_thickness(&s)
+        });
+        on[q] = v.is_some();
+        let v = v.unwrap_or_default();
+        for c in 0..4 {
+            vb[c][q] = v[c];
+        }
+        h[q] = v[3];
+    }
+    let (mut uv, hu) = force_pre_block(ctx, &vb, [&*ux, &*uy, &*uz], m, nrm);
+    let mut end = [(0.0, 0.0, 0.0, 0.0); FORCE_BLOCK];
+    for q in 0..nb {
+        if !on[q] {
+            uv[0][q] = 0.0;
+            uv[1][q] = 0.0;
+            uv[2][q] = 0.0;
+        }
+        (ux[q], uy[q], uz[q]) = (uv[0][q], uv[1][q], uv[2][q]);
+        end[q] = if on[q] {
+            let dt = ctx.dt;
+            (hu[q], x[q] + dt * uv[0][q], y[q] + dt * uv[1][q], z[q] + dt * uv[2][q])
+        } else {
+            Default::default()
+        };
+    }
+    // the end-point normals: interpolated one by one, normalised all at once
+    let (mut rx, mut ry, mut rz) = ([0.0; FORCE_BLOCK], [0.0; FORCE_BLOCK], [1.0; FORCE_BLOCK]);
+    let mut raw = [false; FORCE_BLOCK];
+    let (mut xe, mut ye, mut ze) = ([0.0; FORCE_BLOCK], [0.0; FORCE_BLOCK], [0.0; FORCE_BLOCK]);
+    for q in 0..nb {
+        (_, xe[q], ye[q], ze[q]) = end[q];
+    }
+    let mut pe = [None; FORCE_BLOCK];
+    ctx.mesh
+        .project_samos_block(&xe, &ye, &ze, nb, ctx.p.reprojection_iterations, &mut pe);
+    for q in 0..nb {
+        if let Some(r) = on[q].then(|| end_normal_raw(ctx, pe[q])).flatten() {
+            (rx[q], ry[q], rz[q]) = (r[0], r[1], r[2]);
+            raw[q] = true;
+        }
+    }
+    normalize_block(&mut rx, &mut ry, &mut rz);
+    let mut ne = [[0.0; 3]; FORCE_BLOCK];
+    for q in 0..nb {
+        ne[q] = if raw[q] {
+            [rx[q], ry[q], rz[q]]
+        } else if on[q] {
+            nrm[q]
+        } else {
+            [0.0; 3]
+        };
+    }
+    // the friction's thickness term (a logarithm for SamosAT), all at once
+    let mut th = [0.0; FORCE_BLOCK];
+    for q in 0..nb {
+        th[q] = ctx.friction.thickness_term(end[q].0);
+    }
+    let mut g3 = [0.0; FORCE_BLOCK];
+    for q in 0..nb {
+        let (o, mo, g) = if on[q] {
+            force_post(ctx, x[q], y[q], m[q], end[q].0, th[q], [ux[q], uy[q], uz[q]], nrm[q], ne[q])
+        } else {
+            (ForceOut::default(), MassOut::default(), 0.0)
+        };
+        fo[q] = o;
+        g3[q] = g;
+        if let Some(w) = mout {
+            w(q, mo);
+        }
+    }
+    if let Some(pc) = pc {
+        for q in 0..nb {
+            let fs = pc.at(b.k0 + q, [x[q], y[q], m[q]], nrm[q], [ux[q], uy[q], uz[q]], g3[q]);
+            for c in 0..3 {
+                fo[q].f[c] += fs[c];
+            }
+        }
+    }
+}
+
+/// One block (at most [`FORCE_BLOCK`]) of particles as the position update changes them.
+struct MoveBlock<'a> {
+    x: &'a mut [f64],
+    y: &'a mut [f64],
+    z: &'a mut [f64],
+    u: [&'a mut [f64]; 3],
+    sxy: &'a mut [f64],
+    lxyz: &'a mut [f64],
+    nrm: &'a mut [[f64; 3]],
+    keep: &'a mut [bool],
+}
+
+/// Step 8 for one block of particles of masses `m` with forces `fo`, in three phases (see
+/// [`force_pre_block`]): the new velocity, position on the terrain and normal before
+/// normalisation; the normals normalised at once; the rest. Adds to the sums `s`.
+#[inline]
+fn position_block(ctx: &StepCtx, dams: &[crate::dam::Dam], fo: &[ForceOut], m: &[f64], b: MoveBlock, s: &mut StepSums) {
+    let MoveBlock {
+        x,
+        y,
+        z,
+        u: [ux, uy, uz],
+        sxy,
+        lxyz,
+        nrm,
+        keep,
+    } = b;
+    let nb = x.len();
+    debug_assert!(nb <= FORCE_BLOCK && fo.len() == nb && m.len() == nb);
+    let mut pre = [None; FORCE_BLOCK];
+    let (mut xt, mut yt, mut zt) = ([0.0; FORCE_BLOCK], [0.0; FORCE_BLOCK], [0.0; FORCE_BLOCK]);
+    for q in 0..nb {
+        pre[q] = move_pre(ctx, &fo[q], [ux[q], uy[q], uz[q]], m[q], x[q], y[q], z[q]);
+        (xt[q], yt[q], zt[q]) = pre[q].map_or((0.0, 0.0, 0.0), |p| (p.1, p.2, p.3));
+    }
+    let mut pr = [None; FORCE_BLOCK];
+    ctx.mesh
+        .project_samos_block(&xt, &yt, &zt, nb, ctx.p.reprojection_iterations, &mut pr);
+    let mut mv: [Option<Moving>; FORCE_BLOCK] = [None; FORCE_BLOCK];
+    let mut zp = [0.0; FORCE_BLOCK];
+    let (mut nx, mut ny, mut nz) = ([0.0; FORCE_BLOCK], [0.0; FORCE_BLOCK], [1.0; FORCE_BLOCK]);
+    for q in 0..nb {
+        mv[q] = pre[q]
+            .and_then(|(un, ..)| pr[q].map(|(xn, yn, sn)| Moving { xn, yn, sn, un }))
+            .filter(|mv| ctx.mesh.valid_stencil_at(&mv.sn));
+        if let Some(mv) = &mv[q] {
+            zp[q] = ctx.mesh.elevation(&mv.sn);
+            [nx[q], ny[q], nz[q]] = ctx.mesh.normal_raw(&mv.sn);
+        }
+    }
+    normalize_block(&mut nx, &mut ny, &mut nz);
+    // the velocities in the tangent planes, also at once
+    let mut un = [[0.0; FORCE_BLOCK]; 3];
+    for (q, mv) in mv[..nb].iter().enumerate() {
+        if let Some(mv) = mv {
+            (un[0][q], un[1][q], un[2][q]) = (mv.un[0], mv.un[1], mv.un[2]);
+        }
+    }
+    let (ut, umag) = tangential_block(&un, [&nx, &ny, &nz], ctx.p.vel_mag_min);
+    for q in 0..nb {
+        let (nn, utq) = ([nx[q], ny[q], nz[q]], [ut[0][q], ut[1][q], ut[2][q]]);
+        let moved = mv[q]
+            .as_ref()
+            .and_then(|mv| move_post(ctx, dams, mv, zp[q], nn, utq, umag[q], x[q], y[q], z[q]));
+        let Some(mv) = moved else {
+            keep[q] = false;
+            s.removed = true;
+            s.lost += m[q];
+            continue;
+        };
+        (x[q], y[q], z[q]) = (mv.x, mv.y, mv.z);
+        (ux[q], uy[q], uz[q]) = (mv.u[0], mv.u[1], mv.u[2]);
+        sxy[q] += mv.ds;
+        lxyz[q] += mv.dl;
+        nrm[q] = mv.n;
+        s.ke += 0.5 * m[q] * mv.umag * mv.umag;
+        if mv.umag > ctx.p.u_flowing_threshold {
+            s.flowing += m[q];
+        }
+        s.umax = s.umax.max(norm(mv.u));
     }
 }
 
@@ -1505,6 +1682,21 @@ struct StepSums {
     umax: f64,
     /// some particle left the DEM
     removed: bool,
+}
+
+impl StepSums {
+    /// The chunks' sums added in chunk order.
+    fn total(chunks: &[StepSums]) -> StepSums {
+        let mut tot = StepSums::default();
+        for c in chunks {
+            tot.ke += c.ke;
+            tot.flowing += c.flowing;
+            tot.lost += c.lost;
+            tot.umax = tot.umax.max(c.umax);
+            tot.removed |= c.removed;
+        }
+        tot
+    }
 }
 
 /// A particle after the position update.
@@ -1535,7 +1727,7 @@ struct Moved {
 /// lane by lane without a branch (the lanes off the grid are computed too and left
 /// to the caller, which sets their velocity to 0). The caller then takes the estimated
 /// end point of the step `x + dt u`.
-#[inline]
+#[inline(always)]
 fn force_pre_block(
     ctx: &StepCtx,
     vb: &[[f64; FORCE_BLOCK]; 4],
@@ -1586,7 +1778,7 @@ fn force_pre_block(
 /// point leaves the grid or the DEM (the normal at the position is used then).
 /// `proj`: the end point projected onto the terrain (`Mesh::project_samos_block`
 /// of the block's end points).
-#[inline]
+#[inline(always)]
 fn end_normal_raw(ctx: &StepCtx, proj: Option<(f64, f64, Stencil)>) -> Option<[f64; 3]> {
     let mesh = ctx.mesh;
     match proj {
@@ -1614,7 +1806,7 @@ fn normalize_block(x: &mut [f64; FORCE_BLOCK], y: &mut [f64; FORCE_BLOCK], z: &m
 /// resistance from the velocity `u` after the viscosity and the normals at
 /// the position (`nv`) and at the end point (`ne`).
 #[allow(clippy::too_many_arguments)]
-#[inline]
+#[inline(always)]
 fn force_post(ctx: &StepCtx, x: f64, y: f64, m: f64, h: f64, th: f64, u: [f64; 3], nv: [f64; 3], ne: [f64; 3]) -> (ForceOut, MassOut, f64) {
     let (p, mesh, fields, dt) = (ctx.p, ctx.mesh, ctx.fields, ctx.dt);
     let (g, rho) = (p.grav_acc, p.rho);
@@ -1699,7 +1891,7 @@ fn force_post(ctx: &StepCtx, x: f64, y: f64, m: f64, h: f64, th: f64, u: [f64; 3
 /// the positions projected onto the terrain (`Mesh::project_samos_block`);
 /// the normals there and the velocities in the tangent planes
 /// ([`normalize_block`], [`tangential_block`]); [`move_post`].
-#[inline]
+#[inline(always)]
 fn move_pre(ctx: &StepCtx, o: &ForceOut, u: [f64; 3], m: f64, x: f64, y: f64, z: f64) -> Option<([f64; 3], f64, f64, f64)> {
     let (p, dt) = (ctx.p, ctx.dt);
     if m <= 0.0 {
@@ -1754,7 +1946,7 @@ struct Moving {
 /// new position; `ut`: the velocity `un` in the tangent plane with its
 /// magnitude `umag` kept ([`tangential_keep_magnitude`]); the caller computes
 /// them per block.
-#[inline]
+#[inline(always)]
 #[allow(clippy::too_many_arguments)]
 fn move_post(
     ctx: &StepCtx,

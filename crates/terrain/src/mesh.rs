@@ -33,7 +33,7 @@ impl Stencil {
     /// [`Stencil::scalar`] of four interleaved fields at once (one record of
     /// four per cell: four vector loads instead of sixteen scalar ones; each
     /// component is the same expression as `scalar`, so the same bits).
-    #[inline]
+    #[inline(always)]
     pub fn interp4(&self, ncols: usize, v: &[[f64; 4]]) -> [f64; 4] {
         let (lo, hi) = self.rows(ncols, v);
         let mut r = [0.0; 4];

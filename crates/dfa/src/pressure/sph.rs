@@ -347,14 +347,13 @@ mod avx2 {
 }
 
 /// `sum_l m_l dW/dr(r_kl) (x_l - x_k) / r_kl` (= -rho grad h) over the
-/// neighbours of particle `k`, options 1 (horizontal) and 2 (3-D distances);
-/// `pts`: the f64 positions (they give the neighbour cells), `p32` their
-/// single-precision copies (the sum).
+/// neighbours of particle `k` at `xy` (f64: its neighbour cells), options 1
+/// (horizontal) and 2 (3-D distances), from the single-precision copies `p32`.
 #[inline]
-fn gradient_sum_xy<const THREE_D: bool>(k: usize, pts: &SphPoints, p32: &SphPoints32, grid: &NeighbourGrid, kn: &Kernel) -> [f64; 3] {
+fn gradient_sum_xy<const THREE_D: bool>(k: usize, xy: [f64; 2], p32: &SphPoints32, grid: &NeighbourGrid, kn: &Kernel) -> [f64; 3] {
     let pk = [p32.x[k], p32.y[k], p32.z[k]];
     let k32 = Kernel32::of(kn);
-    let (xk, yk) = (pts.x[k], pts.y[k]);
+    let [xk, yk] = xy;
     #[cfg(all(target_arch = "x86_64", target_feature = "avx2"))]
     let acc = {
         let mut v = avx2::zero();
@@ -429,13 +428,17 @@ fn gradient_sum_tangent(
     s
 }
 
-/// Force on particle `k` [N] for `sphOption` `option`, with its effective
-/// gravity `g3`, unit normal `n` and velocity `u` (the last two for option 3).
+/// Force on particle `k` [N] for `sphOption` `option`, with its position and mass
+/// `own = [x, y, m]` (f64; the position finds its neighbour cells), effective gravity
+/// `g3`, unit normal `n` and velocity `u` (the last two for option 3). Options 1 and 2
+/// read the neighbours in `p32`, option 3 in `pts` (the f64 arrays of all particles; it
+/// panics without them).
 #[allow(clippy::too_many_arguments)]
 #[inline]
 pub fn force_at(
     k: usize,
-    pts: &SphPoints,
+    own: [f64; 3],
+    pts: Option<&SphPoints>,
     p32: &SphPoints32,
     grid: &NeighbourGrid,
     kn: &Kernel,
@@ -447,12 +450,12 @@ pub fn force_at(
     vel_mag_min: f64,
 ) -> [f64; 3] {
     let s = match option {
-        1 => gradient_sum_xy::<false>(k, pts, p32, grid, kn),
-        2 => gradient_sum_xy::<true>(k, pts, p32, grid, kn),
-        3 => gradient_sum_tangent(k, pts, grid, kn, n, u, vel_mag_min),
+        1 => gradient_sum_xy::<false>(k, [own[0], own[1]], p32, grid, kn),
+        2 => gradient_sum_xy::<true>(k, [own[0], own[1]], p32, grid, kn),
+        3 => gradient_sum_tangent(k, pts.expect("sphOption 3 reads the f64 positions"), grid, kn, n, u, vel_mag_min),
         _ => [0.0; 3],
     };
-    let f = pts.m[k] * g3 / rho;
+    let f = own[2] * g3 / rho;
     [s[0] * f, s[1] * f, s[2] * f]
 }
 
@@ -478,7 +481,8 @@ pub fn force(k: usize, inp: &SphInput, grid: &NeighbourGrid, option: u8, rk: f64
     let p32 = SphPoints32::fill(inp.x, inp.y, inp.z, inp.m, SphPoints32::origin(grid, inp.z), [b0, b1, b2, b3]);
     force_at(
         k,
-        &pts,
+        [inp.x[k], inp.y[k], inp.m[k]],
+        Some(&pts),
         &p32,
         grid,
         &Kernel::new(rk, min_r_kern),
