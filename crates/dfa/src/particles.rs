@@ -62,8 +62,9 @@ pub struct ColdCols<'a> {
 
 impl ColdCols<'_> {
     /// The first part of [`Particles::permute`]: these arrays.
-    pub fn permute(&mut self, perm: &[u32], scratch: &mut PermuteScratch) {
-        let PermuteScratch { f, u } = scratch;
+    /// With `nrm`, the solver's per-particle normal cache too, in the same pass.
+    pub fn permute(&mut self, perm: &[u32], scratch: &mut PermuteScratch, nrm: Option<&mut Vec<[f64; 3]>>) {
+        let PermuteScratch { f, u, n3 } = scratch;
         let [a, b, c] = f;
         let [ua] = u;
         // the release elevation and the parent are kept per id: not moved
@@ -73,7 +74,7 @@ impl ColdCols<'_> {
             [&mut *a, &mut *b, &mut *c],
             [&mut *self.id],
             [ua],
-            None,
+            nrm.map(|v| (v, n3)),
         );
     }
 }
@@ -194,12 +195,9 @@ impl Particles {
     /// are too few particles to be worth waking another thread.
     pub fn permute(&mut self, perm: &[u32], scratch: &mut PermuteScratch, nrm: Option<&mut Vec<[f64; 3]>>) {
         debug_assert_eq!(perm.len(), self.len());
-        self.split_for_scatter().1.permute(perm, scratch);
+        self.split_for_scatter().1.permute(perm, scratch, nrm);
         gather_region(perm, [&mut self.h], [&mut scratch.f[0]], [], [], None);
         self.permute_scatter_cols(perm, scratch);
-        if let Some(v) = nrm {
-            permute_normals(perm, scratch, v);
-        }
     }
 
     /// The second part of [`Particles::permute`]: the arrays the field scatter
@@ -238,11 +236,10 @@ fn retain_by<T: Copy>(v: &mut Vec<T>, keep: &[bool]) {
     v.truncate(j);
 }
 
-/// A per-particle normal cache permuted like the particles (through the three
-/// scratch buffers, copied back).
+/// A per-particle normal cache permuted like the particles (gathered into the scratch's
+/// buffer of normals, swapped).
 pub fn permute_normals(perm: &[u32], scratch: &mut PermuteScratch, nrm: &mut Vec<[f64; 3]>) {
-    let [a, b, c] = &mut scratch.f;
-    gather_region(perm, [], [], [], [], Some((nrm, [a, b, c])));
+    gather_region(perm, [], [], [], [], Some((nrm, &mut scratch.n3)));
 }
 
 /// Fewest particles for the parallel permutation.
@@ -253,6 +250,8 @@ const PERMUTE_PAR_MIN: usize = 8192;
 pub struct PermuteScratch {
     f: [Vec<f64>; 3],
     u: [Vec<u32>; 1],
+    /// for the normal cache
+    n3: Vec<[f64; 3]>,
 }
 
 impl PermuteScratch {
@@ -277,8 +276,8 @@ impl PermuteScratch {
     }
 }
 
-/// A `[f64; 3]` array permuted through three scalar buffers (copied back).
-type Vec3Through<'a> = (&'a mut Vec<[f64; 3]>, [&'a mut Vec<f64>; 3]);
+/// A `[f64; 3]` array and its buffer.
+type Vec3Through<'a> = (&'a mut Vec<[f64; 3]>, &'a mut Vec<[f64; 3]>);
 
 /// Gather `cols` and `ucols` through `perm` into their buffers in one
 /// parallel pass and swap each array with its buffer; `v3` is gathered into
@@ -325,13 +324,9 @@ fn gather_region<const F: usize, const U: usize>(
         let srcs: [&[f64]; F] = std::array::from_fn(|i| &cols[i][..]);
         let usrcs: [&[u32]; U] = std::array::from_fn(|i| &ucols[i][..]);
         let (esrc, de) = match v3.as_mut() {
-            Some((src, [b0, b1, b2])) => {
-                let out = |b: &mut Vec<f64>| {
-                    b.resize(n, 0.0);
-                    SharedSlice::new(&mut b[..])
-                };
-                let outs = [out(b0), out(b1), out(b2)];
-                (Some(&src[..]), Some(outs))
+            Some((src, b)) => {
+                b.resize(n, [0.0; 3]);
+                (Some(&src[..]), Some(SharedSlice::new(&mut b[..])))
             }
             None => (None, None),
         };
@@ -352,10 +347,8 @@ fn gather_region<const F: usize, const U: usize>(
                     }
                 }
                 if let (Some(s), Some(o)) = (esrc, &de) {
-                    for (comp, oc) in o.iter().enumerate() {
-                        for (v, &q) in oc.slice(r.clone()).iter_mut().zip(idx) {
-                            *v = s.get_unchecked(q as usize)[comp];
-                        }
+                    for (v, &q) in o.slice(r.clone()).iter_mut().zip(idx) {
+                        *v = *s.get_unchecked(q as usize);
                     }
                 }
             }
@@ -372,23 +365,8 @@ fn gather_region<const F: usize, const U: usize>(
     for (c, b) in ucols.into_iter().zip(ubufs) {
         std::mem::swap(c, b);
     }
-    if let Some((dst, [b0, b1, b2])) = v3 {
-        dst.resize(n, [0.0; 3]);
-        type Parts<'a> = (&'a mut [[f64; 3]], ((&'a [f64], &'a [f64]), &'a [f64]));
-        let copy = |(out, ((x, y), z)): Parts| {
-            for (o, ((&a, &b), &c)) in out.iter_mut().zip(x.iter().zip(y).zip(z)) {
-                *o = [a, b, c];
-            }
-        };
-        if par {
-            dst.par_chunks_mut(ch)
-                .zip(b0.par_chunks(ch).zip(b1.par_chunks(ch)).zip(b2.par_chunks(ch)))
-                .for_each(copy);
-        } else {
-            dst.chunks_mut(ch)
-                .zip(b0.chunks(ch).zip(b1.chunks(ch)).zip(b2.chunks(ch)))
-                .for_each(copy);
-        }
+    if let Some((dst, b)) = v3 {
+        std::mem::swap(dst, b);
     }
 }
 

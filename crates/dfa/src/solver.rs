@@ -520,10 +520,7 @@ impl Simulation {
                 grid.sort_with(cols.x, cols.y, perm, scratch.free_u32(), rayon::current_num_threads() / 2);
                 let t_sort = since(t);
                 let t = Instant::now();
-                cold.permute(perm, scratch);
-                if keep_nrm {
-                    crate::particles::permute_normals(perm, scratch, nrm);
-                }
+                cold.permute(perm, scratch, keep_nrm.then_some(nrm));
                 (t_sort, since(t))
             },
             || {
