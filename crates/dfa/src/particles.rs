@@ -68,13 +68,14 @@ impl ColdCols<'_> {
         let [a, b, c] = f;
         let [ua] = u;
         // the release elevation and the parent are kept per id: not moved
-        gather_region(
+        gather_region_nt(
             perm,
             [&mut *self.z, &mut *self.s_xy, &mut *self.l_xyz],
             [&mut *a, &mut *b, &mut *c],
             [&mut *self.id],
             [ua],
             nrm.map(|v| (v, n3)),
+            streaming(),
         );
     }
 }
@@ -205,15 +206,24 @@ impl Particles {
     /// without `h` and the normals: [`permute_normals`]).
     pub fn permute_scatter_cols(&mut self, perm: &[u32], scratch: &mut PermuteScratch) {
         let [a, b, c] = &mut scratch.f;
-        gather_region(
+        gather_region_nt(
             perm,
             [&mut self.x, &mut self.y, &mut self.m],
             [&mut *a, &mut *b, &mut *c],
             [],
             [],
             None,
+            streaming(),
         );
-        gather_region(perm, [&mut self.ux, &mut self.uy, &mut self.uz], [a, b, c], [], [], None);
+        gather_region_nt(
+            perm,
+            [&mut self.ux, &mut self.uy, &mut self.uz],
+            [a, b, c],
+            [],
+            [],
+            None,
+            streaming(),
+        );
     }
 
     /// Keep only the particles with `keep[k]`, preserving order.
@@ -290,7 +300,32 @@ fn gather_region<const F: usize, const U: usize>(
     ubufs: [&mut Vec<u32>; U],
     v3: Option<Vec3Through>,
 ) {
+    gather_region_nt(perm, cols, bufs, ucols, ubufs, v3, false)
+}
+
+/// Whether the permutation writes past the caches ([`gather_region_nt`]): with more than one
+/// thread (a store into a line another core has read waits for that core, a non-temporal
+/// store does not: avaAlr's permutation on two threads 0.31 -> 0.17 s, the simulation -3 %;
+/// on one thread no gain, the next stage reads the particles back from memory).
+fn streaming() -> bool {
+    rayon::current_num_threads() > 1
+}
+
+/// [`gather_region`], with `nt` by non-temporal stores (x86-64; the same values, then a
+/// store fence).
+#[allow(clippy::too_many_arguments)]
+fn gather_region_nt<const F: usize, const U: usize>(
+    perm: &[u32],
+    cols: [&mut Vec<f64>; F],
+    bufs: [&mut Vec<f64>; F],
+    ucols: [&mut Vec<u32>; U],
+    ubufs: [&mut Vec<u32>; U],
+    v3: Option<Vec3Through>,
+    nt: bool,
+) {
     let n = perm.len();
+    // non-temporal stores on x86-64 only (elsewhere plain ones)
+    let nt = nt && cfg!(target_arch = "x86_64");
     let par = n >= PERMUTE_PAR_MIN;
     // chunks: a few per thread (a copy: the result does not depend on their size)
     let ch = if par {
@@ -334,11 +369,19 @@ fn gather_region<const F: usize, const U: usize>(
             let r = c * ch..((c + 1) * ch).min(n);
             let idx = &perm[r.clone()];
             // SAFETY: the chunks `r` are disjoint and inside every destination (all of length n);
-            // every index q < n, the length of every source (asserted above)
+            // every index q < n, the length of every source (asserted above); a non-temporal
+            // store writes one aligned f64 of the destination like a plain one
             unsafe {
                 for (s, o) in srcs.iter().zip(&d) {
-                    for (v, &q) in o.slice(r.clone()).iter_mut().zip(idx) {
-                        *v = *s.get_unchecked(q as usize);
+                    if nt {
+                        #[cfg(target_arch = "x86_64")]
+                        for (v, &q) in o.slice(r.clone()).iter_mut().zip(idx) {
+                            std::arch::x86_64::_mm_stream_si64(v as *mut f64 as *mut i64, s.get_unchecked(q as usize).to_bits() as i64);
+                        }
+                    } else {
+                        for (v, &q) in o.slice(r.clone()).iter_mut().zip(idx) {
+                            *v = *s.get_unchecked(q as usize);
+                        }
                     }
                 }
                 for (s, o) in usrcs.iter().zip(&du) {
@@ -347,10 +390,30 @@ fn gather_region<const F: usize, const U: usize>(
                     }
                 }
                 if let (Some(s), Some(o)) = (esrc, &de) {
-                    for (v, &q) in o.slice(r.clone()).iter_mut().zip(idx) {
-                        *v = *s.get_unchecked(q as usize);
+                    if nt {
+                        #[cfg(target_arch = "x86_64")]
+                        for (v, &q) in o.slice(r.clone()).iter_mut().zip(idx) {
+                            let a = s.get_unchecked(q as usize);
+                            let p = v as *mut [f64; 3] as *mut i64;
+                            for c in 0..3 {
+                                std::arch::x86_64::_mm_stream_si64(p.add(c), a[c].to_bits() as i64);
+                            }
+                        }
+                    } else {
+                        for (v, &q) in o.slice(r.clone()).iter_mut().zip(idx) {
+                            *v = *s.get_unchecked(q as usize);
+                        }
                     }
                 }
+            }
+        };
+        let gather = |c: usize| {
+            gather(c);
+            // the non-temporal stores ordered before whatever reads the chunk after the join
+            #[cfg(target_arch = "x86_64")]
+            if nt {
+                // SAFETY: a store fence, no memory access of its own
+                unsafe { std::arch::x86_64::_mm_sfence() };
             }
         };
         if par {
