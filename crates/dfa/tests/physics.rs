@@ -195,6 +195,54 @@ fn identical_results_for_one_and_two_threads() {
     assert!(one.particles.x == two.particles.x);
 }
 
+/// With entrainment (the two-pass step: forces, mass exchange, pressure, position) the
+/// results do not depend on the threads either.
+#[test]
+fn identical_results_for_one_and_two_threads_with_entrainment() {
+    let dem = topo::parabola(600.0, 200.0, 5.0, 200.0, 450.0, 10.0);
+    let rel = topo::disc_release(&dem, 60.0, 100.0, 20.0, 1.5);
+    let p = Params {
+        t_end: 20.0,
+        ..Params::default()
+    };
+    let go = |threads: usize| {
+        let mut sc = Scenario::null(Mesh::new(&dem), rel.clone(), p.clone());
+        sc.entrainment_thickness = Some(vec![0.1; dem.geom.len()]);
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        pool.install(|| Simulation::new(sc).expect("valid scenario").run(|_| {}))
+    };
+    let (one, two) = (go(1), go(2));
+    assert!(one.mass_entrained > 0.0);
+    assert_eq!(one.steps, two.steps);
+    assert_eq!(one.mass_entrained.to_bits(), two.mass_entrained.to_bits());
+    assert!(one.fields.pft == two.fields.pft && one.fields.pfv == two.fields.pfv && one.fields.ppr == two.fields.ppr);
+    assert!(one.particles.x == two.particles.x);
+}
+
+/// The one-pass step (no mass exchange) and the two-pass step give the same bits when the
+/// second has nothing to exchange (an entrainable layer of zero thickness): the same forces,
+/// pressure and position update, only run in one pass over the particles or in four.
+#[test]
+fn one_pass_and_two_pass_steps_agree() {
+    let dem = topo::parabola(600.0, 200.0, 5.0, 200.0, 450.0, 10.0);
+    let rel = topo::disc_release(&dem, 60.0, 100.0, 20.0, 1.5);
+    let p = Params {
+        t_end: 20.0,
+        ..Params::default()
+    };
+    let one_pass = run(&dem, rel.clone(), p.clone());
+    let mut sc = Scenario::null(Mesh::new(&dem), rel, p);
+    sc.entrainment_thickness = Some(vec![0.0; dem.geom.len()]);
+    let two_pass = Simulation::new(sc).expect("valid scenario").run(|_| {});
+    // fewer than 4 096 particles: the position sums are per 256 particles in both
+    assert!(one_pass.n_particles_start < 4096 && one_pass.n_particles_start > 100);
+    assert_eq!(one_pass.steps, two_pass.steps);
+    assert_eq!(two_pass.mass_entrained, 0.0);
+    assert!(one_pass.fields.pft == two_pass.fields.pft && one_pass.fields.pfv == two_pass.fields.pfv);
+    assert!(one_pass.particles.x == two_pass.particles.x && one_pass.particles.uz == two_pass.particles.uz);
+    assert_eq!(one_pass.ke_log, two_pass.ke_log);
+}
+
 /// After a step the particles' `h` is the thickness of the forces pass (before the
 /// move); `refresh_particle_h` and the result give the current fields interpolated at
 /// the current positions, bit for bit.
