@@ -191,7 +191,8 @@ impl Particles {
     /// the parts itself, without `h`: [`Particles::split_for_scatter`]). The arrays are
     /// gathered in parallel passes over chunks of `perm`, three arrays
     /// per pass into the three buffers of `scratch` (28 bytes per particle
-    /// with the id buffer, not a second copy of the store); a plain copy,
+    /// with the id buffer, 24 more for the normals; not a second copy of the
+    /// store); a plain copy,
     /// so the result does not depend on the thread count. Serial when there
     /// are too few particles to be worth waking another thread.
     pub fn permute(&mut self, perm: &[u32], scratch: &mut PermuteScratch, nrm: Option<&mut Vec<[f64; 3]>>) {
@@ -290,8 +291,8 @@ impl PermuteScratch {
 type Vec3Through<'a> = (&'a mut Vec<[f64; 3]>, &'a mut Vec<[f64; 3]>);
 
 /// Gather `cols` and `ucols` through `perm` into their buffers in one
-/// parallel pass and swap each array with its buffer; `v3` is gathered into
-/// its three buffers in the same pass and copied back after it.
+/// parallel pass and swap each array with its buffer; `v3` (an array of
+/// `[f64; 3]` and its buffer) likewise, in the same pass.
 fn gather_region<const F: usize, const U: usize>(
     perm: &[u32],
     cols: [&mut Vec<f64>; F],
@@ -305,7 +306,7 @@ fn gather_region<const F: usize, const U: usize>(
 
 /// Whether the permutation writes past the caches ([`gather_region_nt`]): with more than one
 /// thread (a store into a line another core has read waits for that core, a non-temporal
-/// store does not: avaAlr's permutation on two threads 0.31 -> 0.17 s, the simulation -3 %;
+/// store does not: avaAlr's permutation on two threads 0.35 -> 0.17 s, the simulation -3.6 %;
 /// on one thread no gain, the next stage reads the particles back from memory).
 fn streaming() -> bool {
     rayon::current_num_threads() > 1
