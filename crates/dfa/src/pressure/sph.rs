@@ -517,9 +517,9 @@ mod tests {
     }
 
     /// The vector sum equals the portable one bit for bit (every band length
-    /// 0..40, so every remainder of a group), and both agree with the f64
-    /// formula on the same coordinates to single precision; the copies hold the
-    /// positions relative to the origin (here ~520 m from the points) rounded once.
+    /// 0..40, so every remainder of a group; options 1 and 2), and both agree with
+    /// the f64 formula on the same coordinates to single precision; the copies hold
+    /// the positions relative to the origin (here ~520 m from the points) rounded once.
     #[test]
     fn band_sums_are_the_same_bits_on_every_path_and_close_to_f64() {
         let (x, y, z, m) = points(40);
@@ -533,7 +533,6 @@ mod tests {
         let (b2, b3) = r.split_at_mut(40);
         let p32 = SphPoints32::fill(&xw, &yw, &zw, &m, org, [b0, b1, b2, b3]);
         let kn = Kernel::new(5.0, 0.001);
-        let k32 = Kernel32::of(&kn);
         let pk = [0.3, -0.2, 1.0];
         let pk32 = [(pk[0] + off[0]) as f32, (pk[1] + off[1]) as f32, (pk[2] + off[2]) as f32];
         // the copies are the positions relative to the origin, rounded once (half an ulp of ~520 m)
@@ -546,16 +545,28 @@ mod tests {
             assert!(err.iter().all(|e| e.abs() <= 3.1e-5), "point {l}: {err:?}");
             assert_eq!(p32.m[l], m[l] as f32);
         }
+        check_bands::<false>(&p32, pk32, &kn);
+        check_bands::<true>(&p32, pk32, &kn);
+    }
+
+    /// [`band`] against the AVX2 path (the same bits) and against the f64 formula on the
+    /// same coordinates, for every band length 0..40 (every remainder of a group).
+    fn check_bands<const THREE_D: bool>(p32: &SphPoints32, pk32: [f32; 3], kn: &Kernel) {
+        let k32 = Kernel32::of(kn);
         for n in 0..=40 {
-            let portable = band::<true>(&p32, 0..n, pk32, &k32, [[0.0; LANES]; 3]);
+            let portable = band::<THREE_D>(p32, 0..n, pk32, &k32, [[0.0; LANES]; 3]);
             #[cfg(all(target_arch = "x86_64", target_feature = "avx2"))]
             {
                 let mut v = avx2::zero();
-                avx2::band::<true>(&p32, 0..n, &avx2::consts(pk32, &k32), &mut v);
+                avx2::band::<THREE_D>(p32, 0..n, &avx2::consts(pk32, &k32), &mut v);
                 let vec = avx2::lanes(&v);
                 for c in 0..3 {
                     for l in 0..LANES {
-                        assert_eq!(vec[c][l].to_bits(), portable[c][l].to_bits(), "n {n} comp {c} lane {l}");
+                        assert_eq!(
+                            vec[c][l].to_bits(),
+                            portable[c][l].to_bits(),
+                            "3-D {THREE_D} n {n} comp {c} lane {l}"
+                        );
                     }
                 }
             }
@@ -566,12 +577,12 @@ mod tests {
                 let d3 = [
                     p32.x[l] as f64 - pk32[0] as f64,
                     p32.y[l] as f64 - pk32[1] as f64,
-                    p32.z[l] as f64 - pk32[2] as f64,
+                    if THREE_D { p32.z[l] as f64 - pk32[2] as f64 } else { 0.0 },
                 ];
                 let d2 = d3[0] * d3[0] + d3[1] * d3[1] + d3[2] * d3[2];
                 if d2 < 25.0 {
                     let d = d2.sqrt().max(0.005);
-                    let c = m[l] * kn.dfac * (5.0 - d) * (5.0 - d) / d;
+                    let c = p32.m[l] as f64 * kn.dfac * (5.0 - d) * (5.0 - d) / d;
                     for q in 0..3 {
                         exact[q] += c * d3[q];
                     }
@@ -583,7 +594,7 @@ mod tests {
                 let got = got[q];
                 assert!(
                     (got - exact[q]).abs() <= 1e-5 * scale.max(1e-30),
-                    "n {n} comp {q}: {got} vs {}",
+                    "3-D {THREE_D} n {n} comp {q}: {got} vs {}",
                     exact[q]
                 );
             }
