@@ -68,7 +68,7 @@ impl ColdCols<'_> {
         let [a, b, c] = f;
         let [ua] = u;
         // the release elevation and the parent are kept per id: not moved
-        gather_region_nt(
+        gather_region(
             perm,
             [&mut *self.z, &mut *self.s_xy, &mut *self.l_xyz],
             [&mut *a, &mut *b, &mut *c],
@@ -198,7 +198,7 @@ impl Particles {
     pub fn permute(&mut self, perm: &[u32], scratch: &mut PermuteScratch, nrm: Option<&mut Vec<[f64; 3]>>) {
         debug_assert_eq!(perm.len(), self.len());
         self.split_for_scatter().1.permute(perm, scratch, nrm);
-        gather_region(perm, [&mut self.h], [&mut scratch.f[0]], [], [], None);
+        gather_region(perm, [&mut self.h], [&mut scratch.f[0]], [], [], None, false);
         self.permute_scatter_cols(perm, scratch);
     }
 
@@ -207,7 +207,7 @@ impl Particles {
     /// without `h` and the normals: [`permute_normals`]).
     pub fn permute_scatter_cols(&mut self, perm: &[u32], scratch: &mut PermuteScratch) {
         let [a, b, c] = &mut scratch.f;
-        gather_region_nt(
+        gather_region(
             perm,
             [&mut self.x, &mut self.y, &mut self.m],
             [&mut *a, &mut *b, &mut *c],
@@ -216,7 +216,7 @@ impl Particles {
             None,
             streaming(),
         );
-        gather_region_nt(
+        gather_region(
             perm,
             [&mut self.ux, &mut self.uy, &mut self.uz],
             [a, b, c],
@@ -250,7 +250,7 @@ fn retain_by<T: Copy>(v: &mut Vec<T>, keep: &[bool]) {
 /// A per-particle normal cache permuted like the particles (gathered into the scratch's
 /// buffer of normals, swapped).
 pub fn permute_normals(perm: &[u32], scratch: &mut PermuteScratch, nrm: &mut Vec<[f64; 3]>) {
-    gather_region(perm, [], [], [], [], Some((nrm, &mut scratch.n3)));
+    gather_region(perm, [], [], [], [], Some((nrm, &mut scratch.n3)), false);
 }
 
 /// Fewest particles for the parallel permutation.
@@ -290,21 +290,7 @@ impl PermuteScratch {
 /// A `[f64; 3]` array and its buffer.
 type Vec3Through<'a> = (&'a mut Vec<[f64; 3]>, &'a mut Vec<[f64; 3]>);
 
-/// Gather `cols` and `ucols` through `perm` into their buffers in one
-/// parallel pass and swap each array with its buffer; `v3` (an array of
-/// `[f64; 3]` and its buffer) likewise, in the same pass.
-fn gather_region<const F: usize, const U: usize>(
-    perm: &[u32],
-    cols: [&mut Vec<f64>; F],
-    bufs: [&mut Vec<f64>; F],
-    ucols: [&mut Vec<u32>; U],
-    ubufs: [&mut Vec<u32>; U],
-    v3: Option<Vec3Through>,
-) {
-    gather_region_nt(perm, cols, bufs, ucols, ubufs, v3, false)
-}
-
-/// Whether the permutation writes past the caches ([`gather_region_nt`]): with more than one
+/// Whether the permutation writes past the caches ([`gather_region`]): with more than one
 /// thread (a store into a line another core has read waits for that core, a non-temporal
 /// store does not: avaAlr's permutation on two threads 0.35 -> 0.17 s, the simulation -3.6 %;
 /// on one thread no gain, the next stage reads the particles back from memory).
@@ -312,10 +298,13 @@ fn streaming() -> bool {
     rayon::current_num_threads() > 1
 }
 
-/// [`gather_region`], with `nt` by non-temporal stores (x86-64; the same values, then a
-/// store fence).
+/// Gather `cols` and `ucols` through `perm` into their buffers in one
+/// parallel pass and swap each array with its buffer; `v3` (an array of
+/// `[f64; 3]` and its buffer) likewise, in the same pass. With `nt` the f64 and
+/// `[f64; 3]` gathers write by non-temporal stores (x86-64; the same values, then a
+/// store fence; see [`streaming`]).
 #[allow(clippy::too_many_arguments)]
-fn gather_region_nt<const F: usize, const U: usize>(
+fn gather_region<const F: usize, const U: usize>(
     perm: &[u32],
     cols: [&mut Vec<f64>; F],
     bufs: [&mut Vec<f64>; F],

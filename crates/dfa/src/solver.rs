@@ -14,6 +14,23 @@ use rayon::prelude::*;
 use serde::Serialize;
 use std::time::Instant;
 
+/// The [`StepCtx`] of a `Simulation` for time step `dt`: a macro, not a method, so that it
+/// borrows only the fields it reads (the stages hold the particles mutably beside it).
+macro_rules! step_ctx {
+    ($sim:ident, $dt:expr) => {
+        StepCtx {
+            p: &$sim.params,
+            mesh: &$sim.mesh,
+            fields: &$sim.fields,
+            friction: $sim.friction,
+            mu_xi: $sim.mu_xi.as_ref(),
+            ent_mass: $sim.ent_mass.as_deref(),
+            res_cells: $sim.res_cells.as_deref(),
+            dt: $dt,
+        }
+    };
+}
+
 /// Everything a simulation needs; built by the I/O layer or by a test.
 #[derive(Clone, Debug)]
 pub struct Scenario {
@@ -738,16 +755,7 @@ impl Simulation {
         if exchange {
             self.mout.resize(n, MassOut::default());
         }
-        let ctx = StepCtx {
-            p: &self.params,
-            mesh: &self.mesh,
-            fields: &self.fields,
-            friction: self.friction,
-            mu_xi: self.mu_xi.as_ref(),
-            ent_mass: self.ent_mass.as_deref(),
-            res_cells: self.res_cells.as_deref(),
-            dt,
-        };
+        let ctx = step_ctx!(self, dt);
         let Particles {
             x, y, z, ux, uy, uz, m, h, ..
         } = &mut self.particles;
@@ -827,16 +835,7 @@ impl Simulation {
     /// cache and `keep` marks the particles still on the DEM. The chunk sums
     /// are added in chunk order (independent of the thread count).
     fn stage_position(&mut self, dt: f64) -> StepSums {
-        let ctx = StepCtx {
-            p: &self.params,
-            mesh: &self.mesh,
-            fields: &self.fields,
-            friction: self.friction,
-            mu_xi: self.mu_xi.as_ref(),
-            ent_mass: self.ent_mass.as_deref(),
-            res_cells: self.res_cells.as_deref(),
-            dt,
-        };
+        let ctx = step_ctx!(self, dt);
         let dams = &self.dams;
         let fo = &self.fout;
         let n = self.particles.len();
@@ -910,16 +909,8 @@ impl Simulation {
         self.keep.clear();
         self.keep.resize(n, true);
         self.mout.clear();
-        let ctx = StepCtx {
-            p: &self.params,
-            mesh: &self.mesh,
-            fields: &self.fields,
-            friction: self.friction,
-            mu_xi: self.mu_xi.as_ref(),
-            ent_mass: None,
-            res_cells: None,
-            dt,
-        };
+        // (`one_pass`: no entrainment, no resistance)
+        let ctx = step_ctx!(self, dt);
         let dams = &self.dams;
         let Particles {
             x,
@@ -1483,7 +1474,8 @@ struct ForceBlock<'a> {
 /// Steps 1-6 (and 7 with `pc`) for one block of particles, one phase at a time (see
 /// [`force_pre_block`]): the thickness at each particle into `h`, the velocity after the
 /// viscosity into `u`, the forces into `fo`; with mass exchange `mout(q, ..)` takes the
-/// demand of the block's particle `q`.
+/// demand of the block's particle `q` (a generic, not `&dyn Fn`: with the trait object the
+/// one-pass step ran 2.5 % slower).
 #[inline]
 fn forces_block<F: Fn(usize, MassOut)>(
     ctx: &StepCtx,
