@@ -1,4 +1,4 @@
-//! The cloud (docs/model.md §5): its state on the grid, one dense-flow step advanced in CFL
+//! The cloud (docs/model.md §7): its state on the grid, one dense-flow step advanced in CFL
 //! sub-steps (SSP-RK2 transport, then the sources), the active window, the mass budget and
 //! the peak fields.
 //!

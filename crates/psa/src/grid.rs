@@ -1,4 +1,4 @@
-//! The cloud's grid (docs/model.md §5.1): a regular grid over the DEM with its own cell size,
+//! The cloud's grid (docs/model.md §7.1): a regular grid over the DEM with its own cell size,
 //! the DEM resampled to it bilinearly with com1DFA's remeshing rule (the same lower-left cell
 //! centre as the dense-flow mesh), the slope `∇b` by central differences and the effective
 //! gravity `g_e = g cos²θ = g / (1 + |∇b|²)` per cell.

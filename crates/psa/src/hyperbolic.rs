@@ -1,4 +1,4 @@
-//! The transport part of a cloud sub-step (docs/model.md §5.3): MUSCL reconstruction with the
+//! The transport part of a cloud sub-step (docs/model.md §7.3): MUSCL reconstruction with the
 //! minmod limiter of `h`, `η = h + b`, `Δρ`, `u`, `v`, the face fluxes of [`crate::riemann`]
 //! in x and y, and the update of one forward-Euler stage over the active window, with the
 //! centred bed-slope term of the second-order hydrostatic reconstruction. Two such stages make

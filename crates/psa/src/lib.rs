@@ -1,4 +1,4 @@
-//! lawine-psa: the powder-snow part of an avalanche (docs/model.md §5): a depth-averaged,
+//! lawine-psa: the powder-snow part of an avalanche (docs/model.md §7): a depth-averaged,
 //! variable-density suspension cloud on a regular grid over the terrain, fed with snow by the
 //! dense flow, diluted by the air it entrains, losing snow by settling, with drag against the
 //! dense flow, the ground and the air above.

@@ -1,4 +1,4 @@
-//! Every parameter of the powder-snow cloud (docs/model.md §5, `../shared/docs/psa.md`), with its
+//! Every parameter of the powder-snow cloud (docs/model.md §7, `../shared/docs/psa.md`), with its
 //! default, unit and allowed range. Field names are the snake_case keys of `lawine.toml`
 //! (`psa = true` switches the cloud on; the `.ini` section `[PSA]` takes the same names).
 

@@ -1,4 +1,4 @@
-//! The numerical flux through one cell face (docs/model.md §5.3): hydrostatic reconstruction
+//! The numerical flux through one cell face (docs/model.md §7.3): hydrostatic reconstruction
 //! (Audusse et al. 2004) of the two face states against the higher of the two face elevations,
 //! then HLL for the mixture mass and the normal momentum, with the dry-bed wave speeds
 //! `u ± 2c` beside a dry side, and the snow and the tangential momentum carried upwind with the

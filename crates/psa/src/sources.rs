@@ -1,4 +1,4 @@
-//! The source terms of a cloud sub-step (docs/model.md §5.2), applied cell by cell after the
+//! The source terms of a cloud sub-step (docs/model.md §7.2), applied cell by cell after the
 //! transport (operator splitting), in this order: air entrainment (Parker et al. 1987),
 //! settling (integrated exactly), basal and top drag (implicit: relaxes the velocity towards
 //! the bed's without overshooting), then the dry rule. The injection from the dense flow is

@@ -1,0 +1,130 @@
+//! The coupled avalanche on generated terrain: the snow budget of both parts closes every step,
+//! the joint stop waits for the cloud, results do not depend on the threads, and `psa = false`
+//! is the dense simulation itself.
+
+use lawine_coupling::Avalanche;
+use lawine_dfa::{Params, Scenario, Simulation, StopReason};
+use lawine_psa::PsaParams;
+use lawine_terrain::{topo, Mesh};
+
+fn scenario() -> Scenario {
+    let dem = topo::parabola(2000.0, 400.0, 5.0, 500.0, 1200.0, 20.0);
+    let rel = topo::disc_release(&dem, 150.0, 200.0, 40.0, 1.0);
+    let p = Params {
+        t_end: 200.0,
+        ..Params::default()
+    };
+    Scenario::null(Mesh::new(&dem), rel, p)
+}
+
+fn coupled(psa: PsaParams) -> (Avalanche, StopReason, usize) {
+    let sim = Simulation::new(scenario()).unwrap();
+    let mut av = Avalanche::new(sim, &psa).unwrap();
+    let mut steps = 0;
+    loop {
+        steps += 1;
+        if let Some(r) = av.advance() {
+            return (av, r, steps);
+        }
+    }
+}
+
+fn on() -> PsaParams {
+    PsaParams {
+        psa: true,
+        ..PsaParams::default()
+    }
+}
+
+#[test]
+fn budgets_close_every_step_and_the_stop_waits_for_the_cloud() {
+    let (av, reason, steps) = coupled(on());
+    let cp = av.cloud.as_ref().unwrap();
+    let m0 = av.dense.mass_initial();
+    let mut worst: f64 = 0.0;
+    for r in &cp.log {
+        worst = worst.max(r.snow_residual.abs() / m0);
+        let scale = (r.snow_in + r.air_entrained).max(1.0);
+        assert!(r.mix_residual.abs() <= 1e-9 * scale, "t {}: mixture residual {}", r.t, r.mix_residual);
+    }
+    let last = cp.log.last().unwrap();
+    println!(
+        "steps {steps}, stop {reason:?} at {:.1} s, suspended {:.0} kg ({:.2} % of the release), settled {:.0} kg, worst snow residual {worst:e}",
+        av.t,
+        last.snow_in,
+        100.0 * last.snow_in / m0,
+        last.settled
+    );
+    assert!(worst <= 1e-9, "snow budget residual {worst:e} of the release mass");
+    assert!(last.snow_in > 1e-4 * m0, "the dense flow suspended almost nothing: {}", last.snow_in);
+    assert_eq!(reason, StopReason::KineticEnergy);
+    // the joint criterion: the first step at which both parts are below their own fraction
+    let dense_alone = {
+        let mut s = Simulation::new(scenario()).unwrap();
+        let mut t = 0.0;
+        while s.advance().is_none() {
+            t = s.t;
+        }
+        t.max(s.t)
+    };
+    println!("dense alone stops at {dense_alone:.1} s, coupled at {:.1} s", av.t);
+    let frac = cp.stop.fraction;
+    let mut peak: f64 = 0.0;
+    let mut first_below = None;
+    for r in &cp.log {
+        peak = peak.max(r.kinetic_energy);
+        if r.kinetic_energy <= frac * peak && first_below.is_none() && r.t >= dense_alone - 1e-9 {
+            first_below = Some(r.t);
+        }
+    }
+    assert!(av.t >= dense_alone - 1e-9);
+    let ke_last = last.kinetic_energy;
+    assert!(ke_last <= frac * peak, "stopped while the cloud still moves");
+}
+
+#[test]
+fn results_do_not_depend_on_the_threads() {
+    let run = |n: usize| {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(n).build().unwrap();
+        pool.install(|| {
+            let sim = Simulation::new(scenario()).unwrap();
+            let mut av = Avalanche::new(sim, &on()).unwrap();
+            for _ in 0..300 {
+                if av.advance().is_some() {
+                    break;
+                }
+            }
+            let c = &av.cloud.as_ref().unwrap().cloud;
+            (c.state.clone(), c.peaks.h.clone(), c.deposit.clone(), av.dense.particles.m.clone())
+        })
+    };
+    let (a, b) = (run(1), run(2));
+    assert!(a.0 == b.0 && a.1 == b.1 && a.2 == b.2 && a.3 == b.3, "1 and 2 threads differ");
+    assert!(a.1.iter().any(|&h| h > 0.0));
+}
+
+#[test]
+fn without_the_cloud_the_avalanche_is_the_dense_simulation() {
+    let mut plain = Simulation::new(scenario()).unwrap();
+    let (av, reason, _) = coupled(PsaParams::default());
+    let r2 = loop {
+        if let Some(r) = plain.advance() {
+            break r;
+        }
+    };
+    assert_eq!(reason, r2);
+    assert_eq!(av.dense.t, plain.t);
+    assert_eq!(av.dense.particles.m, plain.particles.m);
+    assert_eq!(av.dense.particles.x, plain.particles.x);
+}
+
+#[test]
+fn an_out_of_range_key_is_refused_before_anything_runs() {
+    let sim = Simulation::new(scenario()).unwrap();
+    let bad = PsaParams {
+        psa_cell_size: 2.0,
+        ..on()
+    };
+    let e = Avalanche::new(sim, &bad).err().expect("refused");
+    assert_eq!(e.key, "psa_cell_size");
+}
