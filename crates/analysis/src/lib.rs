@@ -23,6 +23,7 @@ pub mod dambreak;
 pub mod energyline;
 pub mod norms;
 pub mod plot;
+pub mod psa_reference;
 pub mod simisol;
 
 use serde::Serialize;
