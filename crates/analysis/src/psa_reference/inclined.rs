@@ -265,7 +265,7 @@ impl InclinedCurrent {
         if !(0.0..90.0).contains(&self.slope_deg) {
             return Err(InclinedError::Invalid(format!("slope {} deg outside [0, 90)", self.slope_deg)));
         }
-        if stations.iter().any(|&s| !(s >= 0.0)) || stations.windows(2).any(|w| w[1] < w[0]) {
+        if stations.iter().any(|&s| s.is_nan() || s < 0.0) || stations.windows(2).any(|w| w[1] < w[0]) {
             return Err(InclinedError::Invalid("stations must be >= 0 and ascending".into()));
         }
         let mut q = self.h0 * self.u0;
@@ -404,11 +404,11 @@ mod tests {
     fn frictionless_slope_obeys_bernoulli() {
         // q and rho constant: 1/2 rho u^2 + g_e drho (h + b) = const, b = -x tan(theta);
         // the velocity from that relation by bisection on the supercritical branch
-        for &deg in &[10.0, 20.0, 30.0] {
+        for &deg in &[10.0f64, 20.0, 30.0] {
             let c = frictionless(deg);
             let (q, dr) = (c.h0 * c.u0, c.delta_rho0);
             let rho = c.rho_a + dr;
-            let tan = (deg as f64).to_radians().tan();
+            let tan = deg.to_radians().tan();
             let bern = |u: f64, x: f64| 0.5 * rho * u * u + c.g_e() * dr * (q / u - x * tan);
             let e0 = bern(c.u0, 0.0);
             let xs = [0.0, 50.0, 200.0, 1000.0];
@@ -446,8 +446,8 @@ mod tests {
     #[test]
     fn normal_flow_balances() {
         let c_d = 0.0081;
-        for &deg in &[10.0, 20.0, 30.0] {
-            let th = (deg as f64).to_radians();
+        for &deg in &[10.0f64, 20.0, 30.0] {
+            let th = deg.to_radians();
             let b = 10.0;
             let n = normal_flow(b, deg, c_d).unwrap();
             let cl = normal_flow_classical(b, deg, c_d).unwrap();
@@ -467,7 +467,7 @@ mod tests {
     #[test]
     fn far_field_approaches_the_normal_flow() {
         let c_d = 0.008 + 1e-4;
-        for &deg in &[10.0, 20.0, 30.0] {
+        for &deg in &[10.0f64, 20.0, 30.0] {
             let mut ks = Vec::new();
             for &b in &[1.0f64, 10.0, 50.0] {
                 let n = normal_flow(b, deg, c_d).unwrap();

@@ -21,6 +21,8 @@
 //! Units are SI throughout: m, s, kg; angles in degrees where a field name
 //! ends in `_deg`.
 
+#![warn(missing_docs)]
+
 pub mod inclined;
 pub mod radial;
 pub mod ritter;

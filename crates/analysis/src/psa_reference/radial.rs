@@ -212,7 +212,7 @@ impl RadialCollapse {
         if n < 4 || !(self.r_max > 0.0 && self.h0 > 0.0 && self.g_reduced > 0.0 && self.cfl > 0.0 && self.cfl <= 0.5) {
             return Err(RadialError::Invalid("need cells >= 4, r_max, h0, g' > 0, 0 < cfl <= 0.5".into()));
         }
-        if times.iter().any(|&t| !(t >= 0.0)) || times.windows(2).any(|w| w[1] < w[0]) {
+        if times.iter().any(|&t| t.is_nan() || t < 0.0) || times.windows(2).any(|w| w[1] < w[0]) {
             return Err(RadialError::Invalid("times must be >= 0 and ascending".into()));
         }
         let dr = self.r_max / n as f64;
