@@ -141,7 +141,8 @@ pub fn apply(c: &mut Cell, grid: &CloudGrid, k: usize, bed: Option<[f64; 2]>, fe
             let q = q2.sqrt();
             let drho = s * co.k / h;
             let ri = co.g * drho * h * grid.cos_t[k] / (co.rho_a * q2);
-            let dm = co.rho_a * entrainment_coefficient(co.ew_max, ri) * q * dt;
+            // per unit horizontal area: the interface is 1/cos θ larger
+            let dm = co.rho_a * entrainment_coefficient(co.ew_max, ri) * q * dt / grid.cos_t[k];
             m += dm;
             sums.air_entrained += dm;
         }
@@ -161,8 +162,10 @@ pub fn apply(c: &mut Cell, grid: &CloudGrid, k: usize, bed: Option<[f64; 2]>, fe
             None => ([0.0, 0.0], co.cd_ground),
         };
         let (ru, rv) = (u - ub[0], v - ub[1]);
-        let kb = cb * grid.speed_t2(k, ru, rv).sqrt() / h;
-        let kt = co.rho_a * co.cd_top * grid.speed_t2(k, u, v).sqrt() / m;
+        // stresses on the terrain-parallel interfaces, per unit horizontal area: 1/cos θ
+        let ic = 1.0 / grid.cos_t[k];
+        let kb = cb * grid.speed_t2(k, ru, rv).sqrt() * ic / h;
+        let kt = co.rho_a * co.cd_top * grid.speed_t2(k, u, v).sqrt() * ic / m;
         let den = 1.0 + dt * (kb + kt);
         let un = (u + dt * kb * ub[0]) / den;
         let vn = (v + dt * kb * ub[1]) / den;

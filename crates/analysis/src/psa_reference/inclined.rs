@@ -81,6 +81,9 @@ pub struct InclinedCurrent {
     pub c_t: f64,
     /// air entrainment on (`e_w` of Parker et al.) or off (`e_w = 0`)
     pub entrainment: bool,
+    /// entrainment and drag per unit terrain area (1/cos θ more per unit horizontal area, as
+    /// lawine's cloud has them) or, `false`, per unit horizontal area as psa.md writes them
+    pub per_terrain_area: bool,
     /// ambient air density [kg/m3]
     pub rho_a: f64,
     /// gravity [m/s2]
@@ -136,6 +139,7 @@ impl InclinedCurrent {
             c_b: 0.008,
             c_t: 1e-4,
             entrainment: true,
+            per_terrain_area: true,
             rho_a: RHO_AIR,
             g: G,
             dx: 0.5,
@@ -234,8 +238,12 @@ impl InclinedCurrent {
         let ri = self.g * f * cos.powi(3) / (self.rho_a * u.powi(3));
         let e = if self.entrainment { entrainment_coefficient(ri) } else { 0.0 };
         let rho = self.rho_a + f / q;
-        let dq = e * u / cos;
-        let dj = self.g_e() * f * self.tan() / u - (rho * self.c_b + self.rho_a * self.c_t) * u * u / cos;
+        // entrainment and drag act on the terrain-parallel interfaces: per unit horizontal area
+        // they are 1/cos θ larger (lawine's model, docs/model.md §7.2); psa.md's literal form
+        // without that factor is `per_terrain_area = false`
+        let area = if self.per_terrain_area { 1.0 / cos } else { 1.0 };
+        let dq = e * u / cos * area;
+        let dj = self.g_e() * f * self.tan() / u - (rho * self.c_b + self.rho_a * self.c_t) * u * u / cos * area;
         Some((dq, dj, u))
     }
 
@@ -474,8 +482,10 @@ mod tests {
                 let ss = self_similar_flow(b, deg, c_d).unwrap();
                 let cl = normal_flow_classical(b, deg, c_d).unwrap();
                 // inlet 20 % faster than the balance, weakly heavy (drho/rho_a = 0.05)
+                // the balances below are of psa.md's literal (per horizontal area) closure
                 let c = InclinedCurrent {
                     dx: 1.0,
+                    per_terrain_area: false,
                     ..InclinedCurrent::from_buoyancy_flux(deg, b, 0.05, 1.2 * n.speed)
                 };
                 assert!((c.buoyancy_flux() - b).abs() < 1e-12 * b);
