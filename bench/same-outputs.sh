@@ -1,15 +1,18 @@
 #!/usr/bin/env bash
-# Run one avalanche directory's null case with two lawine binaries and compare every output
+# Run one avalanche directory's null case (or the SIMTYPE case) with two lawine binaries and compare every output
 # file byte for byte (peak files, FT/FV/P/FM every 20 s, particles, mass and energy logs;
 # the summary JSON and the report hold timings and are skipped). Not part of CI.
 #
-#   bench/same-outputs.sh OLD_BINARY NEW_BINARY [../shared/data/avaKot]
+#   bench/same-outputs.sh OLD_BINARY NEW_BINARY [../shared/data/avaKot [SIMTYPE]]
+#
+# SIMTYPE (default null) picks the configuration in reference/SIMTYPE/ (e.g. res, ent).
 #
 # Prints "compared N files, M differ" and the files that differ; exit status 1 if any does.
 set -euo pipefail
 a="$1"; b="$2"; src="$(cd "${3:-$(dirname "$0")/../../shared/data/avaKot}" && pwd)"
-name="$(basename "$src")"
-ini="$(ls "$src"/reference/null/*_com1DFACfg.ini | head -n1)"
+sim="${4:-null}"
+name="$(basename "$src") $sim"
+ini="$(ls "$src"/reference/"$sim"/*_com1DFACfg.ini | head -n1)"
 work="$(mktemp -d)"; trap 'rm -rf "$work"' EXIT
 for t in a b; do
   mkdir -p "$work/$t"; cp -r "$src/Inputs" "$work/$t/"; chmod -R u+w "$work/$t"

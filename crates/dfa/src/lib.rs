@@ -1,24 +1,68 @@
-//! lawine-dfa: the Lagrangian dense-flow avalanche solver (docs/model.md).
-//! No file I/O: a [`Scenario`] goes in, a [`SimResult`] comes out.
+//! lawine-dfa: the Lagrangian dense-flow avalanche solver (docs/model.md). No file I/O: a
+//! [`Scenario`] goes in, a [`Simulation`] steps it, a [`SimResult`] comes out.
+//!
+//! Depends on `lawine-terrain` only (and general-purpose crates). Never on `lawine-io`,
+//! `lawine-cli` or `lawine-analysis`: they depend on it. A future powder-snow crate
+//! (`lawine-psa`) depends on `lawine-terrain` only, never on this crate; a coupling crate
+//! will own both a dense [`Simulation`] and the cloud, and drive them through
+//! [`Simulation::advance_unstopped`], [`Simulation::take_mass`] and the public state.
+//!
+//! # Layering
+//!
+//! The files form layers; a file uses only files of the layers below it (no import circles):
+//!
+//! 1. `sum.rs` (deterministic sums); the data and physics modules `params.rs`,
+//!    `friction.rs`, `stop.rs`, `particles.rs`, `neighbours.rs`, `fields.rs`, `init.rs`,
+//!    `dam.rs`, `pressure/sph.rs`, `pressure/grid.rs`.
+//! 2. `scenario.rs` (what goes in), `results.rs` (what comes out), `ctx.rs` (what the
+//!    per-particle stages of a step share), `pressure/particle.rs` (the pressure force of
+//!    one particle).
+//! 3. `state.rs`: the [`Simulation`] struct alone.
+//! 4. The stages of the step, each an `impl Simulation` block named after its physics:
+//!    `entrainment.rs` and `resistance.rs` (their per-particle formulas are used by
+//!    `forces.rs`), `forces.rs`, `pressure/stage.rs`, `position.rs`, `one_pass.rs` (uses
+//!    `forces.rs` and `position.rs`), `split.rs`, `secondary.rs`, `field_update.rs`.
+//! 5. `simulation.rs`: construction, the time loop over the stages, the public methods.
+//!
+//! The step's stages in order, with their files, are listed in docs/design.md ("The dense
+//! step").
+#![warn(missing_docs)]
 
+mod ctx;
+pub mod dam;
+mod entrainment;
+mod field_update;
 pub mod fields;
+mod forces;
 pub mod friction;
 pub mod init;
 pub mod neighbours;
+mod one_pass;
 pub mod params;
 pub mod particles;
+mod position;
 pub mod pressure;
-pub mod solver;
+mod resistance;
+pub mod results;
+pub mod scenario;
+mod secondary;
+mod simulation;
+mod split;
+mod state;
 pub mod stop;
+mod sum;
 
 pub use params::Params;
-pub use solver::{
-    FieldPartTimes, MassRecord, Scenario, SecondaryEvent, SecondaryRelease, SimError, SimResult, Simulation, StageTimes, StepInfo,
-    StopReason,
-};
+pub use results::{FieldPartTimes, MassRecord, SecondaryEvent, SimResult, StageTimes, StepInfo, StepReport, StopReason};
+pub use scenario::{Scenario, SecondaryRelease, SimError};
+pub use state::Simulation;
+pub use sum::{sum_fixed, sum_fixed_by};
 
-/// Deterministic sum (fixed chunking, independent of the thread count).
-pub fn sum_fixed(v: &[f64]) -> f64 {
-    solver::sum_fixed_by(v.len(), |k| v[k])
+/// The former home of the time loop, kept so that the paths `lawine_dfa::solver::...`
+/// still resolve: the items now live in [`scenario`], [`results`] and the crate root.
+pub mod solver {
+    pub use crate::results::{FieldPartTimes, MassRecord, SecondaryEvent, SimResult, StageTimes, StepInfo, StepReport, StopReason};
+    pub use crate::scenario::{Scenario, SecondaryRelease, SimError};
+    pub use crate::state::Simulation;
+    pub use crate::sum::sum_fixed_by;
 }
-pub mod dam;

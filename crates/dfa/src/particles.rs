@@ -133,7 +133,7 @@ impl Particles {
     }
 
     pub fn total_mass(&self) -> f64 {
-        crate::sum_fixed(&self.m)
+        crate::sum::sum_fixed(&self.m)
     }
     /// Give back the spare capacity of every array (after placement by `push`).
     pub fn shrink_to_fit(&mut self) {

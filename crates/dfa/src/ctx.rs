@@ -1,0 +1,119 @@
+//! What the per-particle stages of one time step share: the read-only context of the step
+//! ([`StepCtx`]), the per-particle results that pass from one stage to the next
+//! ([`ForceOut`], [`MassOut`], [`StepSums`]), the sizes of tasks and blocks, and the
+//! block-wise helpers that more than one stage uses. Depends on the crate's data modules
+//! only (params, fields, friction, terrain); every stage file depends on it.
+
+use crate::fields::Fields;
+use crate::friction::Friction;
+use crate::params::Params;
+use lawine_terrain::Mesh;
+
+/// Fewest particles per rayon task in the per-particle stages.
+pub(crate) const MIN_LEN: usize = 256;
+/// Particles per chunk of the position update for `n` particles: its sums are per chunk,
+/// so the size depends on `n` alone, never on the threads; a few thousand particles are cut
+/// finer so that two threads share them evenly (avaKot's 3 420: 14 chunks of 256, not
+/// 2 048 : 1 372 in chunks of 1024), larger runs keep 1024 (fewer tasks moving between threads).
+pub(crate) fn pos_chunk(n: usize) -> usize {
+    if n < 8 * 512 {
+        256
+    } else if n < 8 * 1024 {
+        512
+    } else {
+        1024
+    }
+}
+
+/// Particles per task of the forces stage: smaller than `pos_chunk` (its results do not
+/// depend on the chunks, no sums), so that two threads share a few thousand particles evenly
+/// (avaKot's 3 420 particles were 2 048 : 1 372 in chunks of 1024).
+pub(crate) const FORCE_CHUNK: usize = 256;
+
+/// Particles per block of the phased per-particle stages (see [`crate::forces::force_pre_block`]).
+pub(crate) const FORCE_BLOCK: usize = 32;
+
+/// What the per-particle stages of one step read.
+pub(crate) struct StepCtx<'a> {
+    pub(crate) p: &'a Params,
+    pub(crate) mesh: &'a Mesh,
+    pub(crate) fields: &'a Fields,
+    pub(crate) friction: Friction,
+    pub(crate) mu_xi: Option<&'a (Vec<f64>, Vec<f64>)>,
+    pub(crate) ent_mass: Option<&'a [f64]>,
+    pub(crate) res_cells: Option<&'a [bool]>,
+    pub(crate) dt: f64,
+}
+
+/// Forces on one particle (steps 1-7); its velocity after the artificial
+/// viscosity goes back into the particle store.
+#[derive(Clone, Copy, Default)]
+pub(crate) struct ForceOut {
+    /// gravity, tangential part, plus the lateral pressure force once step 7 ran [N]
+    pub(crate) f: [f64; 3],
+    /// friction (and resistance) factor
+    pub(crate) ff: f64,
+}
+
+/// Mass exchange demand of one particle (only with entrainment or resistance).
+#[derive(Clone, Copy, Default)]
+pub(crate) struct MassOut {
+    /// entrainment demand [kg] and the cell it is taken from
+    pub(crate) dm_ent: f64,
+    pub(crate) cell: usize,
+    /// detrained mass (<= 0) [kg]
+    pub(crate) dm_det: f64,
+    /// normal acceleration for the SPH pressure (sph_option 2), which runs after the exchange
+    pub(crate) g3: f64,
+}
+
+/// Sums of the position update over (a chunk of) the particles.
+#[derive(Clone, Copy, Default)]
+pub(crate) struct StepSums {
+    /// kinetic energy [J]
+    pub(crate) ke: f64,
+    /// mass faster than u_flowing_threshold [kg]
+    pub(crate) flowing: f64,
+    /// mass of the particles that left the DEM [kg]
+    pub(crate) lost: f64,
+    /// largest speed [m/s]
+    pub(crate) umax: f64,
+    /// some particle left the DEM
+    pub(crate) removed: bool,
+}
+
+impl StepSums {
+    /// The chunks' sums added in chunk order.
+    pub(crate) fn total(chunks: &[StepSums]) -> StepSums {
+        let mut tot = StepSums::default();
+        for c in chunks {
+            tot.ke += c.ke;
+            tot.flowing += c.flowing;
+            tot.lost += c.lost;
+            tot.umax = tot.umax.max(c.umax);
+            tot.removed |= c.removed;
+        }
+        tot
+    }
+}
+
+/// The blocks of (at most) [`FORCE_BLOCK`] particles of a run of `len` particles, in order.
+#[inline]
+pub(crate) fn blocks(len: usize) -> impl Iterator<Item = std::ops::Range<usize>> {
+    (0..len).step_by(FORCE_BLOCK).map(move |b0| b0..(b0 + FORCE_BLOCK).min(len))
+}
+
+/// `normalize` of the `n` vectors `(x, y, z)[..n]` in place, written over
+/// lanes without branches so that it compiles to vector square roots and
+/// divisions (the same bits as `normalize`).
+#[inline]
+pub(crate) fn normalize_block(x: &mut [f64; FORCE_BLOCK], y: &mut [f64; FORCE_BLOCK], z: &mut [f64; FORCE_BLOCK]) {
+    for l in 0..FORCE_BLOCK {
+        let n = (x[l] * x[l] + y[l] * y[l] + z[l] * z[l]).sqrt();
+        let pos = n > 0.0;
+        let r = 1.0 / n;
+        x[l] = if pos { x[l] * r } else { 0.0 };
+        y[l] = if pos { y[l] * r } else { 0.0 };
+        z[l] = if pos { z[l] * r } else { 0.0 };
+    }
+}

@@ -1,0 +1,104 @@
+//! Mass exchange between the flow and the ground (model.md §4.5-4.6): the entrainment
+//! demand of one particle ([`demand`], called by the forces), and steps 5-6 of the
+//! two-pass step, [`Simulation::apply_mass_exchange`]: the demands limited by the snow the
+//! cells hold, the entrained and detrained mass applied to the particles with their
+//! momentum conserved.
+
+use crate::params::Params;
+use crate::state::Simulation;
+
+/// Entrainment demand (§4.5) [kg] of a particle of basal area `area` [m2], basal shear
+/// stress `tau` [Pa] and speed `um` [m/s] in a cell with `q` > 0 [kg/m2] of entrainable
+/// snow, over the time step `dt` [s]: erosion (`ent_ero_energy` > 0) or ploughing. Limited
+/// later by what the cell holds ([`Simulation::apply_mass_exchange`]).
+#[inline(always)]
+pub(crate) fn demand(p: &Params, q: f64, area: f64, tau: f64, um: f64, dt: f64) -> f64 {
+    if p.ent_ero_energy > 0.0 {
+        area * tau * um * dt / p.ent_ero_energy
+    } else {
+        q * area.sqrt() * um * dt
+    }
+}
+
+impl Simulation {
+    /// Entrainment and detrainment of this step: scales the entrainment
+    /// demand of all particles in a cell so that together they never take
+    /// more than the cell holds, updates masses and momentum (conserved:
+    /// `u <- u m/(m+dm)`), and returns (entrained, detrained) [kg].
+    pub(crate) fn apply_mass_exchange(&mut self) -> (f64, f64) {
+        let mut ent = 0.0;
+        let mut det = 0.0;
+        let (ent_shear, ent_def) = (self.params.ent_shear_resistance, self.params.ent_def_resistance);
+        let (rho, dep_min, vel_min) = (self.params.rho, self.params.dep_min, self.params.vel_mag_min);
+        if let Some(em) = self.ent_mass.as_mut() {
+            let area = &self.mesh.area;
+            // demand per cell, summed in particle order (deterministic)
+            let mut demand: std::collections::BTreeMap<usize, f64> = std::collections::BTreeMap::new();
+            for o in self.mout.iter().filter(|o| o.dm_ent > 0.0) {
+                *demand.entry(o.cell).or_insert(0.0) += o.dm_ent;
+            }
+            let mut scale: std::collections::BTreeMap<usize, f64> = std::collections::BTreeMap::new();
+            for (&c, &d) in &demand {
+                let avail = em[c] * area[c];
+                if d >= avail {
+                    scale.insert(c, avail / d);
+                    em[c] = 0.0;
+                } else {
+                    scale.insert(c, 1.0);
+                    em[c] = (avail - d) / area[c];
+                }
+            }
+            let pp = &mut self.particles;
+            for (k, (o, mo)) in self.fout.iter_mut().zip(self.mout.iter_mut()).enumerate() {
+                if mo.dm_ent > 0.0 {
+                    let dm = mo.dm_ent * scale.get(&mo.cell).copied().unwrap_or(1.0);
+                    mo.dm_ent = dm;
+                    let m = pp.m[k];
+                    let mut u = [pp.ux[k], pp.uy[k], pp.uz[k]];
+                    for c in 0..3 {
+                        u[c] *= m / (m + dm);
+                        // gravity acts on the grown mass
+                        o.f[c] *= (m + dm) / m;
+                    }
+                    // optional energy spent breaking and compacting the entrained snow
+                    if ent_shear > 0.0 || ent_def > 0.0 {
+                        let area_p = m / (rho * pp.h[k].max(dep_min));
+                        let de = area_p * ent_shear + dm * ent_def;
+                        let u2 = u[0] * u[0] + u[1] * u[1] + u[2] * u[2];
+                        let dis = (1.0 - de / (0.5 * (m + dm) * (u2 + vel_min))).max(0.0);
+                        for c in 0..3 {
+                            u[c] *= dis;
+                        }
+                    }
+                    (pp.ux[k], pp.uy[k], pp.uz[k]) = (u[0], u[1], u[2]);
+                    pp.m[k] = m + dm;
+                    ent += dm;
+                }
+            }
+        }
+        if self.res_cells.is_some() {
+            let pp = &mut self.particles;
+            for (k, (o, mo)) in self.fout.iter_mut().zip(&self.mout).enumerate() {
+                if mo.dm_det < 0.0 {
+                    let m = pp.m[k];
+                    let dm = mo.dm_det.max(-m);
+                    let mn = m + dm;
+                    // the rest keeps its velocity; forces scale with its mass
+                    if mn > 0.0 {
+                        for c in 0..3 {
+                            o.f[c] *= mn / m;
+                        }
+                        o.ff *= mn / m;
+                    }
+                    pp.m[k] = mn;
+                    det += dm;
+                    // detrained mass left in the cell (dmDet field, kg; negative = lost by the flow)
+                    self.fields.dm_det[mo.cell] += dm;
+                }
+            }
+        }
+        self.mass_entrained += ent;
+        self.mass_detrained += det;
+        (ent, det)
+    }
+}

@@ -1,0 +1,378 @@
+//! Steps 1-6 of the time step per particle (model.md §4.1-4.6): artificial viscosity,
+//! curvature and the effective normal gravity, the tangential gravity, basal friction, and
+//! the entrainment and resistance demands (their formulas in `entrainment.rs` and
+//! `resistance.rs`); with a [`PressureCtx`] also step 7, the lateral pressure force. The
+//! per-block kernel [`forces_block`] is shared by the two-pass stage here
+//! ([`Simulation::stage_forces`]) and the one-pass step (`one_pass.rs`).
+
+use crate::ctx::{blocks, normalize_block, ForceOut, MassOut, StepCtx, FORCE_BLOCK, FORCE_CHUNK, MIN_LEN};
+use crate::particles::Particles;
+use crate::pressure::particle::{sph_copies, PressureCtx};
+use crate::pressure::sph::SphPoints;
+use crate::state::{step_ctx, Simulation};
+use crate::{entrainment, resistance};
+use lawine_terrain::{norm, normalize, Stencil};
+use rayon::prelude::*;
+
+impl Simulation {
+    /// The unit surface normal of every particle: kept from the last position
+    /// update (it is the normal at the particle's stencil, permuted with the
+    /// particles), recomputed only after particles were added or moved otherwise.
+    pub(crate) fn ensure_normals(&mut self) {
+        let n = self.particles.len();
+        if self.nrm_valid && self.nrm.len() == n {
+            return;
+        }
+        let (mesh, pp) = (&self.mesh, &self.particles);
+        (0..n)
+            .into_par_iter()
+            .with_min_len(MIN_LEN)
+            .map(|k| mesh.stencil(pp.x[k], pp.y[k]).map(|s| mesh.normal(&s)).unwrap_or([0.0; 3]))
+            .collect_into_vec(&mut self.nrm);
+        self.nrm_valid = true;
+    }
+
+    /// Steps 1-6 per particle (§4.1-4.6) into `fout` (and `mout` with mass
+    /// exchange); the velocity after the artificial viscosity replaces the
+    /// particle's (no other particle reads it before the position update).
+    /// With `with_pressure` also step 7, the lateral pressure force, in the
+    /// same pass: exact only when no mass changes between the two (no
+    /// entrainment, no detrainment), as the pressure force reads the masses
+    /// of the neighbours.
+    pub(crate) fn stage_forces(&mut self, dt: f64, with_pressure: bool) {
+        self.ensure_normals();
+        let n = self.particles.len();
+        let exchange = self.ent_mass.is_some() || self.res_cells.is_some();
+        self.fout.resize(n, ForceOut::default());
+        self.mout.clear();
+        if exchange {
+            self.mout.resize(n, MassOut::default());
+        }
+        let ctx = step_ctx!(self, dt);
+        let Particles {
+            x, y, z, ux, uy, uz, m, h, ..
+        } = &mut self.particles;
+        let (x, y, z, m) = (&x[..], &y[..], &z[..], &m[..]);
+        let nrm = &self.nrm[..];
+        let pc = with_pressure.then(|| {
+            let p32 = sph_copies(&self.params, x, y, z, m, &self.grid, &mut self.scratch);
+            let all = SphPoints { x, y, z, m };
+            PressureCtx::new(&self.params, Some(all), p32, &self.mesh, &self.fields, &self.grid, self.rk)
+        });
+        let mout = crate::neighbours::SharedSlice::new(&mut self.mout);
+        (
+            ux.par_chunks_mut(FORCE_CHUNK),
+            uy.par_chunks_mut(FORCE_CHUNK),
+            uz.par_chunks_mut(FORCE_CHUNK),
+            h.par_chunks_mut(FORCE_CHUNK),
+            self.fout.par_chunks_mut(FORCE_CHUNK),
+        )
+            .into_par_iter()
+            .enumerate()
+            .for_each(|(ci, (ux, uy, uz, h, fo))| {
+                for r in blocks(ux.len()) {
+                    let k0 = ci * FORCE_CHUNK + r.start;
+                    let blk = ForceBlock::new(k0, [x, y, z], m, nrm, k0..k0 + r.len());
+                    let mo = |q: usize, o: MassOut| {
+                        // SAFETY: index k0 + q belongs to this chunk only
+                        unsafe { mout.write(k0 + q, o) }
+                    };
+                    let (ux, uy, uz) = (&mut ux[r.clone()], &mut uy[r.clone()], &mut uz[r.clone()]);
+                    forces_block(
+                        &ctx,
+                        pc.as_ref(),
+                        &blk,
+                        [ux, uy, uz],
+                        &mut h[r.clone()],
+                        &mut fo[r],
+                        exchange.then_some(&mo),
+                    );
+                }
+            });
+    }
+}
+
+/// One block (at most [`FORCE_BLOCK`]) of particles as the forces read them; `k0`: the index
+/// of its first particle (in the SPH copies and `mout`).
+pub(crate) struct ForceBlock<'a> {
+    pub(crate) k0: usize,
+    pub(crate) x: &'a [f64],
+    pub(crate) y: &'a [f64],
+    pub(crate) z: &'a [f64],
+    pub(crate) m: &'a [f64],
+    pub(crate) nrm: &'a [[f64; 3]],
+}
+
+impl<'a> ForceBlock<'a> {
+    /// The block `r` of the arrays `[x, y, z]`, `m` and `nrm` (whose index `r.start` is the
+    /// particle `k0`).
+    #[inline]
+    pub(crate) fn new(k0: usize, [x, y, z]: [&'a [f64]; 3], m: &'a [f64], nrm: &'a [[f64; 3]], r: std::ops::Range<usize>) -> Self {
+        ForceBlock {
+            k0,
+            x: &x[r.clone()],
+            y: &y[r.clone()],
+            z: &z[r.clone()],
+            m: &m[r.clone()],
+            nrm: &nrm[r],
+        }
+    }
+}
+
+/// Steps 1-6 (and 7 with `pc`) for one block of particles, one phase at a time (see
+/// [`force_pre_block`]): the thickness at each particle into `h`, the velocity after the
+/// viscosity into `u`, the forces into `fo`; with mass exchange `mout(q, ..)` takes the
+/// demand of the block's particle `q` (a generic, not `&dyn Fn`: with the trait object the
+/// one-pass step ran 2.5 % slower).
+#[inline]
+pub(crate) fn forces_block<F: Fn(usize, MassOut)>(
+    ctx: &StepCtx,
+    pc: Option<&PressureCtx>,
+    b: &ForceBlock,
+    u: [&mut [f64]; 3],
+    h: &mut [f64],
+    fo: &mut [ForceOut],
+    mout: Option<&F>,
+) {
+    let nb = b.x.len();
+    debug_assert!(nb <= FORCE_BLOCK && h.len() == nb && fo.len() == nb && u.iter().all(|c| c.len() == nb));
+    let [ux, uy, uz] = u;
+    let (x, y, z, m, nrm) = (b.x, b.y, b.z, b.m, b.nrm);
+    let mut on = [false; FORCE_BLOCK];
+    let mut vb = [[0.0; FORCE_BLOCK]; 4];
+    for q in 0..nb {
+        let v = ctx.mesh.stencil(x[q], y[q]).map(|s| {
+            debug_assert!(nrm[q] == ctx.mesh.normal(&s), "stale normal cache");
+            ctx.fields.velocity_thickness(&s)
+        });
+        on[q] = v.is_some();
+        let v = v.unwrap_or_default();
+        for c in 0..4 {
+            vb[c][q] = v[c];
+        }
+        h[q] = v[3];
+    }
+    let (mut uv, hu) = force_pre_block(ctx, &vb, [&*ux, &*uy, &*uz], m, nrm);
+    let mut end = [(0.0, 0.0, 0.0, 0.0); FORCE_BLOCK];
+    for q in 0..nb {
+        if !on[q] {
+            uv[0][q] = 0.0;
+            uv[1][q] = 0.0;
+            uv[2][q] = 0.0;
+        }
+        (ux[q], uy[q], uz[q]) = (uv[0][q], uv[1][q], uv[2][q]);
+        end[q] = if on[q] {
+            let dt = ctx.dt;
+            (hu[q], x[q] + dt * uv[0][q], y[q] + dt * uv[1][q], z[q] + dt * uv[2][q])
+        } else {
+            Default::default()
+        };
+    }
+    // the end-point normals: interpolated one by one, normalised all at once
+    let (mut rx, mut ry, mut rz) = ([0.0; FORCE_BLOCK], [0.0; FORCE_BLOCK], [1.0; FORCE_BLOCK]);
+    let mut raw = [false; FORCE_BLOCK];
+    let (mut xe, mut ye, mut ze) = ([0.0; FORCE_BLOCK], [0.0; FORCE_BLOCK], [0.0; FORCE_BLOCK]);
+    for q in 0..nb {
+        (_, xe[q], ye[q], ze[q]) = end[q];
+    }
+    let mut pe = [None; FORCE_BLOCK];
+    ctx.mesh
+        .project_samos_block(&xe, &ye, &ze, nb, ctx.p.reprojection_iterations, &mut pe);
+    for q in 0..nb {
+        if let Some(r) = on[q].then(|| end_normal_raw(ctx, pe[q])).flatten() {
+            (rx[q], ry[q], rz[q]) = (r[0], r[1], r[2]);
+            raw[q] = true;
+        }
+    }
+    normalize_block(&mut rx, &mut ry, &mut rz);
+    let mut ne = [[0.0; 3]; FORCE_BLOCK];
+    for q in 0..nb {
+        ne[q] = if raw[q] {
+            [rx[q], ry[q], rz[q]]
+        } else if on[q] {
+            nrm[q]
+        } else {
+            [0.0; 3]
+        };
+    }
+    // the friction's thickness term (a logarithm for SamosAT), all at once
+    let mut th = [0.0; FORCE_BLOCK];
+    for q in 0..nb {
+        th[q] = ctx.friction.thickness_term(end[q].0);
+    }
+    let mut g3 = [0.0; FORCE_BLOCK];
+    for q in 0..nb {
+        let (o, mo, g) = if on[q] {
+            force_post(ctx, x[q], y[q], m[q], end[q].0, th[q], [ux[q], uy[q], uz[q]], nrm[q], ne[q])
+        } else {
+            (ForceOut::default(), MassOut::default(), 0.0)
+        };
+        fo[q] = o;
+        g3[q] = g;
+        if let Some(w) = mout {
+            w(q, mo);
+        }
+    }
+    if let Some(pc) = pc {
+        for q in 0..nb {
+            let fs = pc.at(b.k0 + q, [x[q], y[q], m[q]], nrm[q], [ux[q], uy[q], uz[q]], g3[q]);
+            for c in 0..3 {
+                fo[q].f[c] += fs[c];
+            }
+        }
+    }
+}
+
+/// Steps 1-6 (§4.1-4.6) for a particle run in phases, [`force_pre_block`],
+/// [`end_normal_raw`] and [`force_post`], which the forces stage runs over blocks
+/// of particles one phase at a time: each phase is one long chain of
+/// dependent divisions, square roots and loads, and shorter loop bodies let
+/// the processor overlap the chains of consecutive particles (or, without
+/// branches, compute several particles per vector). The arithmetic is the same
+/// as in one pass.
+///
+/// Phase 1 (after the fields `vb = [vx, vy, vz, h]` were interpolated at the
+/// block's particles, `on` where the particle is on the grid): the thickness used
+/// (at least `dep_min`) and the velocity `u` after the artificial viscosity (§4.1),
+/// lane by lane without a branch (the lanes off the grid are computed too and left
+/// to the caller, which sets their velocity to 0). The caller then takes the estimated
+/// end point of the step `x + dt u`.
+#[inline(always)]
+pub(crate) fn force_pre_block(
+    ctx: &StepCtx,
+    vb: &[[f64; FORCE_BLOCK]; 4],
+    u: [&[f64]; 3],
+    m: &[f64],
+    nv: &[[f64; 3]],
+) -> ([[f64; FORCE_BLOCK]; 3], [f64; FORCE_BLOCK]) {
+    let (p, dt) = (ctx.p, ctx.dt);
+    let rho = p.rho;
+    let nb = m.len();
+    debug_assert!(nb <= FORCE_BLOCK && u.iter().all(|c| c.len() == nb) && nv.len() == nb);
+    let mut uo = [[0.0; FORCE_BLOCK]; 3];
+    let mut hu = [0.0; FORCE_BLOCK];
+    let mut mm = [1.0; FORCE_BLOCK];
+    let mut n = [[0.0; FORCE_BLOCK]; 3];
+    for q in 0..nb {
+        for c in 0..3 {
+            uo[c][q] = u[c][q];
+            n[c][q] = nv[q][c];
+        }
+        mm[q] = m[q];
+        hu[q] = vb[3][q].max(p.dep_min);
+    }
+    if p.visc_option == 1 {
+        // artificial viscosity (§4.1): the same expressions as one particle at a time
+        let f0 = p.subgrid_mixing_factor * 0.5 * rho;
+        for q in 0..FORCE_BLOCK {
+            let nq = [n[0][q], n[1][q], n[2][q]];
+            let mut w = [vb[0][q], vb[1][q], vb[2][q]];
+            let vn = w[0] * nq[0] + w[1] * nq[1] + w[2] * nq[2];
+            for c in 0..3 {
+                w[c] -= vn * nq[c];
+            }
+            let d = [w[0] - uo[0][q], w[1] - uo[1][q], w[2] - uo[2][q]];
+            let dv = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+            let alat = 2.0 * (mm[q] * hu[q] / rho).sqrt();
+            let cd = f0 * dv * alat * dt / mm[q];
+            for c in 0..3 {
+                uo[c][q] = (uo[c][q] + cd * w[c]) / (1.0 + cd);
+            }
+        }
+    }
+    (uo, hu)
+}
+
+/// Phase 2 of the forces (see [`force_pre_block`]): the normal at the estimated
+/// end point before normalisation (`Mesh::normal_raw`), or `None` where the
+/// point leaves the grid or the DEM (the normal at the position is used then).
+/// `proj`: the end point projected onto the terrain (`Mesh::project_samos_block`
+/// of the block's end points).
+#[inline(always)]
+pub(crate) fn end_normal_raw(ctx: &StepCtx, proj: Option<(f64, f64, Stencil)>) -> Option<[f64; 3]> {
+    let mesh = ctx.mesh;
+    match proj {
+        Some((_, _, se)) if mesh.valid_stencil_at(&se) => Some(mesh.normal_raw(&se)),
+        _ => None,
+    }
+}
+
+/// Phase 3 of the forces (see [`force_pre_block`]): curvature, gravity, friction, entrainment and
+/// resistance from the velocity `u` after the viscosity and the normals at
+/// the position (`nv`) and at the end point (`ne`).
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+pub(crate) fn force_post(
+    ctx: &StepCtx,
+    x: f64,
+    y: f64,
+    m: f64,
+    h: f64,
+    th: f64,
+    u: [f64; 3],
+    nv: [f64; 3],
+    ne: [f64; 3],
+) -> (ForceOut, MassOut, f64) {
+    let (p, mesh, dt) = (ctx.p, ctx.mesh, ctx.dt);
+    let (g, rho) = (p.grav_acc, p.rho);
+    let na = normalize([nv[0] + ne[0], nv[1] + ne[1], nv[2] + ne[2]]);
+    let acc_curv = (u[0] * (ne[0] - nv[0]) + u[1] * (ne[1] - nv[1]) + u[2] * (ne[2] - nv[2])) / dt;
+    let g_norm = -g * na[2];
+    let a_eff = g_norm + p.curv_acc_in_friction as f64 * acc_curv;
+    let g3 = if p.curv_acc_in_gradient == 1 { (-a_eff).max(0.0) } else { -g_norm };
+    // gravity, tangential part (§4.3)
+    let gt = g_norm + p.curv_acc_in_tangent as f64 * acc_curv;
+    let f = [-gt * na[0] * m, -gt * na[1] * m, (-g - gt * na[2]) * m];
+    // the particle's cell (nearest centre, as com1DFA's round(x / csz), here x * (1 / csz)) for the friction
+    // rasters, entrainment and resistance
+    let ci = nearest_index(x * mesh.inv_csz + 0.5).min(mesh.ncols - 1);
+    let cj = nearest_index(y * mesh.inv_csz + 0.5).min(mesh.nrows - 1);
+    let cell = cj * mesh.ncols + ci;
+    // friction (§4.4)
+    let um = norm(u);
+    let tau = if -a_eff < 0.0 {
+        0.0
+    } else {
+        let sigma = -a_eff * rho * h;
+        let mx = match ctx.mu_xi {
+            Some((mu, xi)) => (mu[cell], xi[cell]),
+            None => (0.0, 1.0),
+        };
+        debug_assert!(th.to_bits() == ctx.friction.thickness_term(h).to_bits());
+        ctx.friction.tau_with(rho, g, sigma, um, th, mx)
+    };
+    let area = m / (h * rho);
+    let mut ff = if p.explicit_friction == 1 {
+        area * tau
+    } else {
+        area * tau / um.max(p.vel_mag_min)
+    };
+    // entrainment demand (§4.5), limited later by what the cell holds
+    let mut dm_ent = 0.0;
+    if let Some(em) = ctx.ent_mass {
+        let q = em[cell];
+        if q > 0.0 {
+            dm_ent = entrainment::demand(p, q, area, tau, um, dt);
+        }
+    }
+    // resistance and detrainment (§4.6, default model with thresholds); without
+    // detrainment the resistance acts at every speed and thickness, as in com1DFA
+    let mut dm_det = 0.0;
+    if let Some(rc) = ctx.res_cells {
+        dm_det = resistance::drag_and_detrainment(ctx, rc, cell, m, area, um, &mut ff);
+    }
+    (ForceOut { f, ff }, MassOut { dm_ent, cell, dm_det, g3 }, g3)
+}
+
+/// `v as usize` for a `v` that the caller's stencil bounds to `[0, ncols)`:
+/// the truncation through `i64` is a shorter sequence than the saturating
+/// `f64 -> usize` cast, and gives the same value there (negative or NaN
+/// `v` give 0, as the `as usize` cast does; larger ones are clamped by the caller).
+#[inline]
+fn nearest_index(v: f64) -> usize {
+    if v >= 0.0 {
+        (v as i64) as usize
+    } else {
+        0
+    }
+}

@@ -1,0 +1,78 @@
+//! Steps 1-8 of the time step in one pass over the particles, [`Simulation::stage_move`].
+//!
+//! Why a second path exists: the forces (steps 1-7) and the position update (step 8) of a
+//! block of particles read and write the same arrays, so running both while the block is
+//! in the cache saves a whole pass over memory per step (the forces never go to `fout`):
+//! it is the step of every run without mass exchange. It is exact only when no mass
+//! changes between the forces and the pressure (no entrainment, no resistance) and the
+//! pressure reads no neighbour that moves meanwhile (sphOption 3 reads the f64 positions;
+//! options 1 and 2 read the single-precision copies made before the pass): then the
+//! results are bit for bit those of the two-pass path (`forces.rs`, `entrainment.rs`,
+//! `pressure/stage.rs`, `position.rs`), which a test checks. Both paths run the same
+//! per-block kernels, [`forces_block`] and [`position_block`], over the same chunks
+//! ([`move_chunks`]); only the order of the passes differs.
+
+use crate::ctx::{blocks, ForceOut, MassOut, StepSums, FORCE_BLOCK, FORCE_CHUNK};
+use crate::forces::{forces_block, ForceBlock};
+use crate::params::PressureMethod;
+use crate::position::{move_chunks, position_block};
+use crate::pressure::particle::{sph_copies, PressureCtx};
+use crate::state::{step_ctx, Simulation};
+use rayon::prelude::*;
+
+impl Simulation {
+    /// Whether the whole step's particle work runs in one pass ([`Simulation::stage_move`]):
+    /// no mass changes between the forces and the pressure (no entrainment or resistance), and
+    /// no pressure that reads the other particles' positions as they move (sphOption 3 reads
+    /// the f64 arrays; options 1 and 2 read the copies made before the pass).
+    pub(crate) fn one_pass(&self) -> bool {
+        let p = &self.params;
+        self.ent_mass.is_none() && self.res_cells.is_none() && !(matches!(p.pressure_method, PressureMethod::Sph) && p.sph_option == 3)
+    }
+
+    /// Steps 1-8 in one pass over the particles (when [`Simulation::one_pass`]): each block of
+    /// particles gets its forces, the lateral pressure (from the single-precision copies of
+    /// the positions and masses made before the pass, so a neighbour that already moved is
+    /// seen where it was) and its new velocity and position, while its arrays are in the
+    /// cache; the forces never leave the block (no `fout`). The same arithmetic as
+    /// [`Simulation::stage_forces`] and [`Simulation::stage_position`] one after the other;
+    /// the sums per chunk of [`FORCE_CHUNK`] particles, added in chunk order.
+    pub(crate) fn stage_move(&mut self, dt: f64) -> StepSums {
+        self.ensure_normals();
+        let n = self.particles.len();
+        self.keep.clear();
+        self.keep.resize(n, true);
+        self.mout.clear();
+        // (`one_pass`: no entrainment, no resistance)
+        let ctx = step_ctx!(self, dt);
+        let dams = &self.dams;
+        let pp = &self.particles;
+        let p32 = sph_copies(&self.params, &pp.x, &pp.y, &pp.z, &pp.m, &self.grid, &mut self.scratch);
+        let pc = PressureCtx::new(&self.params, None, p32, &self.mesh, &self.fields, &self.grid, self.rk);
+        let mut chunks = std::mem::take(&mut self.chunk_sums);
+        let ch = FORCE_CHUNK;
+        let (m, parts) = move_chunks(&mut self.particles, &mut self.nrm, &mut self.keep, ch);
+        parts
+            .enumerate()
+            .map(|(ci, mut c)| {
+                let mut s = StepSums::default();
+                let mut fo = [ForceOut::default(); FORCE_BLOCK];
+                let mc = &m[ci * ch..ci * ch + c.x.len()];
+                for r in blocks(c.x.len()) {
+                    let nb = r.len();
+                    {
+                        let blk = ForceBlock::new(ci * ch + r.start, [&*c.x, &*c.y, &*c.z], mc, &*c.nrm, r.clone());
+                        let [ux, uy, uz] = &mut c.u;
+                        let u = [&mut ux[r.clone()], &mut uy[r.clone()], &mut uz[r.clone()]];
+                        forces_block::<fn(usize, MassOut)>(&ctx, Some(&pc), &blk, u, &mut c.h[r.clone()], &mut fo[..nb], None);
+                    }
+                    position_block(&ctx, dams, &fo[..nb], &mc[r.clone()], c.block(r), &mut s);
+                }
+                s
+            })
+            .collect_into_vec(&mut chunks);
+        let tot = StepSums::total(&chunks);
+        self.chunk_sums = chunks;
+        tot
+    }
+}

@@ -1,0 +1,400 @@
+//! Step 8 of the time step (model.md §4.8): the new velocity (gravity, lateral pressure,
+//! friction) and the centred position, the reprojection onto the terrain and of the
+//! velocity into the tangent plane, the dams, and the removal of the particles that left
+//! the DEM. The per-block kernel [`position_block`] is shared by the two-pass stage here
+//! ([`Simulation::stage_position`]) and the one-pass step (`one_pass.rs`).
+
+use crate::ctx::{blocks, normalize_block, pos_chunk, ForceOut, StepCtx, StepSums, FORCE_BLOCK};
+use crate::particles::Particles;
+use crate::state::{step_ctx, Simulation};
+use lawine_terrain::{cross, dot, norm, normalize, Stencil};
+use rayon::prelude::*;
+use std::ops::Range;
+
+impl Simulation {
+    /// Step 8 (§4.8) in place, in fixed chunks of particles: new velocity and
+    /// position, reprojection, dams; the particle's new normal goes to the
+    /// cache and `keep` marks the particles still on the DEM. The chunk sums
+    /// are added in chunk order (independent of the thread count).
+    pub(crate) fn stage_position(&mut self, dt: f64) -> StepSums {
+        let ctx = step_ctx!(self, dt);
+        let (dams, fo) = (&self.dams, &self.fout);
+        let n = self.particles.len();
+        self.keep.clear();
+        self.keep.resize(n, true);
+        let mut chunks = std::mem::take(&mut self.chunk_sums);
+        // chunks of a size set by the particle count alone (the sums are per chunk)
+        let pc = pos_chunk(n);
+        let (m, parts) = move_chunks(&mut self.particles, &mut self.nrm, &mut self.keep, pc);
+        parts
+            .enumerate()
+            .map(|(ci, mut c)| {
+                let mut s = StepSums::default();
+                for r in blocks(c.x.len()) {
+                    let g = ci * pc + r.start..ci * pc + r.end;
+                    position_block(&ctx, dams, &fo[g.clone()], &m[g], c.block(r), &mut s);
+                }
+                s
+            })
+            .collect_into_vec(&mut chunks);
+        let tot = StepSums::total(&chunks);
+        self.chunk_sums = chunks;
+        tot
+    }
+
+    /// After the position update: the particles that left the DEM removed (with their
+    /// normals), their mass added to the mass lost.
+    pub(crate) fn remove_left(&mut self, sums: &StepSums) {
+        if sums.removed {
+            self.particles.retain(&self.keep);
+            let keep = &self.keep;
+            let mut k = 0;
+            self.nrm.retain(|_| {
+                k += 1;
+                keep[k - 1]
+            });
+        }
+        self.mass_lost += sums.lost;
+    }
+}
+
+/// The arrays of one chunk of particles that the position update changes, and `h`, which
+/// the forces write (the one-pass step runs both on the chunk); cut by [`move_chunks`].
+pub(crate) struct MoveChunk<'a> {
+    pub(crate) x: &'a mut [f64],
+    pub(crate) y: &'a mut [f64],
+    pub(crate) z: &'a mut [f64],
+    pub(crate) u: [&'a mut [f64]; 3],
+    pub(crate) h: &'a mut [f64],
+    pub(crate) sxy: &'a mut [f64],
+    pub(crate) lxyz: &'a mut [f64],
+    pub(crate) nrm: &'a mut [[f64; 3]],
+    pub(crate) keep: &'a mut [bool],
+}
+
+impl MoveChunk<'_> {
+    /// The block `r` (indices in the chunk) as the position update changes it.
+    #[inline]
+    pub(crate) fn block(&mut self, r: Range<usize>) -> MoveBlock<'_> {
+        let [ux, uy, uz] = &mut self.u;
+        MoveBlock {
+            x: &mut self.x[r.clone()],
+            y: &mut self.y[r.clone()],
+            z: &mut self.z[r.clone()],
+            u: [&mut ux[r.clone()], &mut uy[r.clone()], &mut uz[r.clone()]],
+            sxy: &mut self.sxy[r.clone()],
+            lxyz: &mut self.lxyz[r.clone()],
+            nrm: &mut self.nrm[r.clone()],
+            keep: &mut self.keep[r],
+        }
+    }
+}
+
+/// The particles' masses, and their other arrays with the normals `nrm` and the flags
+/// `keep` cut into chunks of `size` particles, in order, for the tasks of the position update.
+pub(crate) fn move_chunks<'a>(
+    pp: &'a mut Particles,
+    nrm: &'a mut [[f64; 3]],
+    keep: &'a mut [bool],
+    size: usize,
+) -> (&'a [f64], impl IndexedParallelIterator<Item = MoveChunk<'a>>) {
+    let Particles {
+        x,
+        y,
+        z,
+        ux,
+        uy,
+        uz,
+        m,
+        h,
+        s_xy,
+        l_xyz,
+        ..
+    } = pp;
+    let chunks = (
+        (x.par_chunks_mut(size), y.par_chunks_mut(size), z.par_chunks_mut(size)),
+        (ux.par_chunks_mut(size), uy.par_chunks_mut(size), uz.par_chunks_mut(size)),
+        h.par_chunks_mut(size),
+        s_xy.par_chunks_mut(size),
+        l_xyz.par_chunks_mut(size),
+        nrm.par_chunks_mut(size),
+        keep.par_chunks_mut(size),
+    )
+        .into_par_iter()
+        .map(|((x, y, z), (ux, uy, uz), h, sxy, lxyz, nrm, keep)| MoveChunk {
+            x,
+            y,
+            z,
+            u: [ux, uy, uz],
+            h,
+            sxy,
+            lxyz,
+            nrm,
+            keep,
+        });
+    (&m[..], chunks)
+}
+
+/// One block (at most [`FORCE_BLOCK`]) of particles as the position update changes them.
+pub(crate) struct MoveBlock<'a> {
+    pub(crate) x: &'a mut [f64],
+    pub(crate) y: &'a mut [f64],
+    pub(crate) z: &'a mut [f64],
+    pub(crate) u: [&'a mut [f64]; 3],
+    pub(crate) sxy: &'a mut [f64],
+    pub(crate) lxyz: &'a mut [f64],
+    pub(crate) nrm: &'a mut [[f64; 3]],
+    pub(crate) keep: &'a mut [bool],
+}
+
+/// Step 8 for one block of particles of masses `m` with forces `fo`, in three phases (see
+/// [`force_pre_block`]): the new velocity, position on the terrain and normal before
+/// normalisation; the normals normalised at once; the rest. Adds to the sums `s`.
+#[inline]
+pub(crate) fn position_block(ctx: &StepCtx, dams: &[crate::dam::Dam], fo: &[ForceOut], m: &[f64], b: MoveBlock, s: &mut StepSums) {
+    let MoveBlock {
+        x,
+        y,
+        z,
+        u: [ux, uy, uz],
+        sxy,
+        lxyz,
+        nrm,
+        keep,
+    } = b;
+    let nb = x.len();
+    debug_assert!(nb <= FORCE_BLOCK && fo.len() == nb && m.len() == nb);
+    let mut pre = [None; FORCE_BLOCK];
+    let (mut xt, mut yt, mut zt) = ([0.0; FORCE_BLOCK], [0.0; FORCE_BLOCK], [0.0; FORCE_BLOCK]);
+    for q in 0..nb {
+        pre[q] = move_pre(ctx, &fo[q], [ux[q], uy[q], uz[q]], m[q], x[q], y[q], z[q]);
+        (xt[q], yt[q], zt[q]) = pre[q].map_or((0.0, 0.0, 0.0), |p| (p.1, p.2, p.3));
+    }
+    let mut pr = [None; FORCE_BLOCK];
+    ctx.mesh
+        .project_samos_block(&xt, &yt, &zt, nb, ctx.p.reprojection_iterations, &mut pr);
+    let mut mv: [Option<Moving>; FORCE_BLOCK] = [None; FORCE_BLOCK];
+    let mut zp = [0.0; FORCE_BLOCK];
+    let (mut nx, mut ny, mut nz) = ([0.0; FORCE_BLOCK], [0.0; FORCE_BLOCK], [1.0; FORCE_BLOCK]);
+    for q in 0..nb {
+        mv[q] = pre[q]
+            .and_then(|(un, ..)| pr[q].map(|(xn, yn, sn)| Moving { xn, yn, sn, un }))
+            .filter(|mv| ctx.mesh.valid_stencil_at(&mv.sn));
+        if let Some(mv) = &mv[q] {
+            zp[q] = ctx.mesh.elevation(&mv.sn);
+            [nx[q], ny[q], nz[q]] = ctx.mesh.normal_raw(&mv.sn);
+        }
+    }
+    normalize_block(&mut nx, &mut ny, &mut nz);
+    // the velocities in the tangent planes, also at once
+    let mut un = [[0.0; FORCE_BLOCK]; 3];
+    for (q, mv) in mv[..nb].iter().enumerate() {
+        if let Some(mv) = mv {
+            (un[0][q], un[1][q], un[2][q]) = (mv.un[0], mv.un[1], mv.un[2]);
+        }
+    }
+    let (ut, umag) = tangential_block(&un, [&nx, &ny, &nz], ctx.p.vel_mag_min);
+    for q in 0..nb {
+        let (nn, utq) = ([nx[q], ny[q], nz[q]], [ut[0][q], ut[1][q], ut[2][q]]);
+        let moved = mv[q]
+            .as_ref()
+            .and_then(|mv| move_post(ctx, dams, mv, zp[q], nn, utq, umag[q], x[q], y[q], z[q]));
+        let Some(mv) = moved else {
+            keep[q] = false;
+            s.removed = true;
+            s.lost += m[q];
+            continue;
+        };
+        (x[q], y[q], z[q]) = (mv.x, mv.y, mv.z);
+        (ux[q], uy[q], uz[q]) = (mv.u[0], mv.u[1], mv.u[2]);
+        sxy[q] += mv.ds;
+        lxyz[q] += mv.dl;
+        nrm[q] = mv.n;
+        s.ke += 0.5 * m[q] * mv.umag * mv.umag;
+        if mv.umag > ctx.p.u_flowing_threshold {
+            s.flowing += m[q];
+        }
+        s.umax = s.umax.max(norm(mv.u));
+    }
+}
+
+/// A particle after the position update.
+pub(crate) struct Moved {
+    pub(crate) x: f64,
+    pub(crate) y: f64,
+    pub(crate) z: f64,
+    pub(crate) u: [f64; 3],
+    /// unit normal at the new position
+    pub(crate) n: [f64; 3],
+    pub(crate) ds: f64,
+    pub(crate) dl: f64,
+    /// speed before the reprojection [m/s]
+    pub(crate) umag: f64,
+}
+
+/// Step 8 (§4.8) for one particle of mass `m` at (x, y, z) with forces `o`
+/// (the lateral pressure force included), in phases over blocks of particles
+/// like the forces (see [`force_pre_block`]): [`move_pre`], the new velocity and
+/// the new position before the projection (`None` for a massless particle);
+/// the positions projected onto the terrain (`Mesh::project_samos_block`);
+/// the normals there and the velocities in the tangent planes
+/// ([`normalize_block`], [`tangential_block`]); [`move_post`].
+#[inline(always)]
+pub(crate) fn move_pre(ctx: &StepCtx, o: &ForceOut, u: [f64; 3], m: f64, x: f64, y: f64, z: f64) -> Option<([f64; 3], f64, f64, f64)> {
+    let (p, dt) = (ctx.p, ctx.dt);
+    if m <= 0.0 {
+        return None;
+    }
+    let umag0 = norm(u);
+    let mut un = [0.0; 3];
+    for c in 0..3 {
+        un[c] = u[c] + o.f[c] * dt / m;
+    }
+    let mut dt_stop = dt;
+    if p.explicit_friction == 1 {
+        let unm = norm(un);
+        if unm < dt * o.ff / m {
+            dt_stop = if umag0 <= 0.0 || o.ff <= 0.0 { 0.0 } else { m * unm / o.ff };
+            un = [0.0; 3];
+        } else {
+            let d = normalize(un);
+            for c in 0..3 {
+                un[c] -= d[c] * o.ff * dt / m;
+            }
+        }
+    } else {
+        let f = 1.0 / (1.0 + dt * o.ff / m);
+        for c in 0..3 {
+            un[c] *= f;
+        }
+    }
+    let (xn, yn, zn) = if p.centered_position == 1 {
+        (
+            x + dt_stop * 0.5 * (u[0] + un[0]),
+            y + dt_stop * 0.5 * (u[1] + un[1]),
+            z + dt_stop * 0.5 * (u[2] + un[2]),
+        )
+    } else {
+        (x + dt_stop * un[0], y + dt_stop * un[1], z + dt_stop * un[2])
+    };
+    Some((un, xn, yn, zn))
+}
+
+/// A particle between the two phases of the position update.
+#[derive(Clone, Copy)]
+pub(crate) struct Moving {
+    pub(crate) xn: f64,
+    pub(crate) yn: f64,
+    pub(crate) sn: Stencil,
+    pub(crate) un: [f64; 3],
+}
+
+/// Phase 2 of the position update ([`move_pre`]): the distances, the dams
+/// and the particle's new state. `zp`, `nn`: elevation and unit normal at the
+/// new position; `ut`: the velocity `un` in the tangent plane with its
+/// magnitude `umag` kept ([`tangential_keep_magnitude`]); the caller computes
+/// them per block.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn move_post(
+    ctx: &StepCtx,
+    dams: &[crate::dam::Dam],
+    mv: &Moving,
+    zp: f64,
+    nn: [f64; 3],
+    ut: [f64; 3],
+    umag: f64,
+    x: f64,
+    y: f64,
+    z: f64,
+) -> Option<Moved> {
+    let (p, mesh, fields) = (ctx.p, ctx.mesh, ctx.fields);
+    let Moving { mut xn, mut yn, un, .. } = *mv;
+    let (mut zp, mut nn, mut ut) = (zp, nn, ut);
+    debug_assert!(umag == norm(un) && ut == tangential_keep_magnitude(un, nn, p.vel_mag_min));
+    // travelled distances of the step (before a dam moves the particle, as com1DFA)
+    let dl = norm([xn - x, yn - y, zp - z]);
+    let ds = ((xn - x).powi(2) + (yn - y).powi(2)).sqrt();
+    if !dams.is_empty() {
+        let c0 = ((x / mesh.csz + 0.5) as usize).min(mesh.ncols - 1) + ((y / mesh.csz + 0.5) as usize).min(mesh.nrows - 1) * mesh.ncols;
+        let ground = |xs: f64, ys: f64| mesh.valid_stencil(xs, ys).map(|s| (mesh.elevation(&s), mesh.normal(&s)));
+        let flow = |xs: f64, ys: f64| mesh.stencil(xs, ys).map(|s| fields.ft_interp(&s)).unwrap_or(0.0);
+        let hit = dams
+            .iter()
+            .filter(|d| d.near[c0])
+            .find_map(|d| d.interact([x, y], [xn, yn, zp], ut, ground, flow));
+        if let Some(hit) = hit {
+            // back onto the terrain; a particle thrown off the DEM is removed
+            let s2 = mesh.valid_stencil(hit.x[0], hit.x[1])?;
+            let mut u2 = hit.u;
+            if p.diss_dam && hit.height > 0.0 {
+                // the speed towards the wall pays for climbing the dam: up to sqrt(2 g H)
+                let f_n = normalize(cross(nn, hit.tangent));
+                let towards = -dot(u2, f_n);
+                let dv = (2.0 * p.grav_acc * hit.height).sqrt().min(towards);
+                if dv > 0.0 {
+                    for k in 0..3 {
+                        u2[k] += dv * f_n[k];
+                    }
+                }
+            }
+            xn = hit.x[0];
+            yn = hit.x[1];
+            zp = mesh.elevation(&s2);
+            nn = mesh.normal(&s2);
+            ut = tangential_keep_magnitude(u2, nn, p.vel_mag_min);
+        }
+    }
+    Some(Moved {
+        x: xn,
+        y: yn,
+        z: zp,
+        u: ut,
+        n: nn,
+        ds,
+        dl,
+        umag,
+    })
+}
+
+/// [`tangential_keep_magnitude`] of a block of velocities `u` (components
+/// per lane) with unit normals `n`, and `|u|`: branch-free over lanes, so that
+/// it compiles to vector square roots and divisions (the same bits).
+#[inline]
+pub(crate) fn tangential_block(
+    u: &[[f64; FORCE_BLOCK]; 3],
+    n: [&[f64; FORCE_BLOCK]; 3],
+    vel_mag_min: f64,
+) -> ([[f64; FORCE_BLOCK]; 3], [f64; FORCE_BLOCK]) {
+    let mut ut = [[0.0; FORCE_BLOCK]; 3];
+    let mut umag = [0.0; FORCE_BLOCK];
+    for l in 0..FORCE_BLOCK {
+        let (ux, uy, uz) = (u[0][l], u[1][l], u[2][l]);
+        let m = (ux * ux + uy * uy + uz * uz).sqrt();
+        let un = ux * n[0][l] + uy * n[1][l] + uz * n[2][l];
+        let t = [ux - un * n[0][l], uy - un * n[1][l], uz - un * n[2][l]];
+        let tn = (t[0] * t[0] + t[1] * t[1] + t[2] * t[2]).sqrt();
+        // `1 * t` is `t`: the same as leaving it unscaled
+        let f = if m > 0.0 { m / tn.max(vel_mag_min) } else { 1.0 };
+        for c in 0..3 {
+            ut[c][l] = t[c] * f;
+        }
+        umag[l] = m;
+    }
+    (ut, umag)
+}
+
+/// `u` projected into the plane of unit normal `n`, scaled back to `|u|`.
+#[inline]
+pub(crate) fn tangential_keep_magnitude(u: [f64; 3], n: [f64; 3], vel_mag_min: f64) -> [f64; 3] {
+    let umag = norm(u);
+    let un = dot(u, n);
+    let mut ut = [u[0] - un * n[0], u[1] - un * n[1], u[2] - un * n[2]];
+    if umag > 0.0 {
+        let f = umag / norm(ut).max(vel_mag_min);
+        for c in ut.iter_mut() {
+            *c *= f;
+        }
+    }
+    ut
+}

@@ -1,0 +1,35 @@
+//! Step 7 on its own (model.md §4.7): the lateral pressure force of every particle, added
+//! to the forces, in the two-pass step (with mass exchange the pressure reads the masses
+//! after entrainment and detrainment). The one-pass step computes the same force per
+//! block inside its pass (`one_pass.rs`).
+
+use super::particle::{sph_copies, PressureCtx};
+use crate::ctx::MIN_LEN;
+use crate::pressure;
+use crate::state::Simulation;
+use rayon::prelude::*;
+
+impl Simulation {
+    /// Step 7: the lateral pressure force per particle, added to `fout.f`.
+    pub(crate) fn stage_pressure(&mut self) {
+        let pp = &self.particles;
+        let p32 = sph_copies(&self.params, &pp.x, &pp.y, &pp.z, &pp.m, &self.grid, &mut self.scratch);
+        let all = pressure::sph::SphPoints {
+            x: &pp.x,
+            y: &pp.y,
+            z: &pp.z,
+            m: &pp.m,
+        };
+        let pc = PressureCtx::new(&self.params, Some(all), p32, &self.mesh, &self.fields, &self.grid, self.rk);
+        let (x, y, m, nrm) = (&pp.x, &pp.y, &pp.m, &self.nrm);
+        let (ux, uy, uz) = (&pp.ux, &pp.uy, &pp.uz);
+        // the pressure stage runs on its own only with mass exchange, so `mout` holds g3
+        let mout = &self.mout;
+        self.fout.par_iter_mut().enumerate().with_min_len(MIN_LEN).for_each(|(k, fo)| {
+            let fs = pc.at(k, [x[k], y[k], m[k]], nrm[k], [ux[k], uy[k], uz[k]], mout[k].g3);
+            for c in 0..3 {
+                fo.f[c] += fs[c];
+            }
+        });
+    }
+}

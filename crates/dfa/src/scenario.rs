@@ -1,0 +1,72 @@
+//! What goes into a simulation: the [`Scenario`] (terrain, release, optional entrainment,
+//! resistance, secondary release areas and dams, parameters) and the errors
+//! [`crate::Simulation::new`] can refuse it with ([`SimError`]). Plain data; depends on
+//! params, dam and terrain only.
+
+use crate::params::Params;
+use geo::MultiPolygon;
+use lawine_terrain::Mesh;
+
+/// Everything a simulation needs; built by the I/O layer or by a test.
+#[derive(Clone, Debug)]
+pub struct Scenario {
+    /// shared: the scenarios of one avalanche directory (release scenarios x
+    /// simulation types) and their simulations use one mesh, not a copy each
+    pub mesh: std::sync::Arc<Mesh>,
+    /// slope-normal release thickness per cell [m] (0 outside release areas)
+    pub release_thickness: Vec<f64>,
+    /// release polygons in world coordinates; particles outside are dropped
+    pub release_polygons: Option<Vec<MultiPolygon<f64>>>,
+    /// per-cell (mu, xi) for `spatialVoellmy`
+    pub mu_xi: Option<(Vec<f64>, Vec<f64>)>,
+    /// entrainable snow thickness per cell [m] (model.md §4.5); None = no entrainment
+    pub entrainment_thickness: Option<Vec<f64>>,
+    /// cells inside resistance (forest) areas (model.md §4.6); None = no resistance
+    pub resistance: Option<Vec<bool>>,
+    /// secondary release areas, released when the flow reaches them
+    pub secondary: Vec<SecondaryRelease>,
+    /// dams (crown lines)
+    pub dams: Vec<crate::dam::DamLine>,
+    pub params: Params,
+}
+
+/// A secondary release area (model.md §2).
+#[derive(Clone, Debug)]
+pub struct SecondaryRelease {
+    pub name: String,
+    /// slope-normal thickness [m]
+    pub thickness: f64,
+    /// mesh cells of the area
+    pub cells: Vec<usize>,
+    /// outline, world coordinates
+    pub polygon: Option<MultiPolygon<f64>>,
+}
+
+impl Scenario {
+    /// A scenario with only a release (the null simulation).
+    pub fn null(mesh: Mesh, release_thickness: Vec<f64>, params: Params) -> Self {
+        Scenario {
+            mesh: std::sync::Arc::new(mesh),
+            release_thickness,
+            release_polygons: None,
+            mu_xi: None,
+            entrainment_thickness: None,
+            resistance: None,
+            secondary: vec![],
+            dams: vec![],
+            params,
+        }
+    }
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum SimError {
+    #[error("{0}")]
+    Param(#[from] crate::params::ParamError),
+    #[error("the release thickness field has {got} cells but the mesh has {want}")]
+    ReleaseShape { got: usize, want: usize },
+    #[error("no particle could be created: the release areas are empty, outside the DEM or over nodata")]
+    NoParticles,
+    #[error("frict_model spatialVoellmy needs mu and xi rasters (Inputs/RASTERS/*_mu, *_xi)")]
+    MissingMuXi,
+}

@@ -1,0 +1,478 @@
+//! The dense-flow simulation's life: [`Simulation::new`] from a [`Scenario`], the time loop
+//! ([`Simulation::advance`], [`Simulation::run`]) whose step, `advance_step`, runs the
+//! stages of model.md §4 in order, each a method in the file named after its physics, and
+//! what a caller or a coupler reads and changes between steps. The top of the crate's
+//! layering: it depends on the stage files and the state, nothing depends on it.
+
+use crate::ctx::StepSums;
+use crate::fields::Fields;
+use crate::friction::Friction;
+use crate::init::place_particles;
+use crate::neighbours::NeighbourGrid;
+use crate::params::StopCritType;
+use crate::results::{MassRecord, SimResult, StageTimes, StepInfo, StepReport, StopReason};
+use crate::scenario::{Scenario, SecondaryRelease, SimError};
+use crate::state::Simulation;
+use crate::stop::StopCriterion;
+use std::time::Instant;
+
+impl Simulation {
+    /// Build a simulation from a scenario: validates the parameters and the inputs, places
+    /// the particles of the release, resolves the friction model and updates the fields.
+    pub fn new(sc: Scenario) -> Result<Self, SimError> {
+        sc.params.validate()?;
+        let n = sc.mesh.ncols * sc.mesh.nrows;
+        if sc.release_thickness.len() != n {
+            return Err(SimError::ReleaseShape {
+                got: sc.release_thickness.len(),
+                want: n,
+            });
+        }
+        let p = sc.params;
+        let mut init = place_particles(&sc.mesh, &sc.release_thickness, sc.release_polygons.as_deref(), &p, 0, 0);
+        if init.particles.is_empty() {
+            return Err(SimError::NoParticles);
+        }
+        // samosATAuto classifies the primary plus the secondary release volume
+        let sec_volume: f64 = sc
+            .secondary
+            .iter()
+            .map(|s| s.cells.iter().map(|&c| sc.mesh.area[c] * s.thickness).sum::<f64>())
+            .sum();
+        let (friction, friction_model) = Friction::resolve(&p, init.release_volume + sec_volume);
+        if friction == Friction::SpatialVoellmy && sc.mu_xi.is_none() {
+            return Err(SimError::MissingMuXi);
+        }
+        // entrainable mass, none in release cells (model.md §2)
+        let ent_mass = sc.entrainment_thickness.as_ref().map(|th| {
+            let mut em: Vec<f64> = th
+                .iter()
+                .zip(&sc.release_thickness)
+                .map(|(&h, &r)| if r > 0.0 || h.is_nan() || h <= 0.0 { 0.0 } else { p.rho_ent * h })
+                .collect();
+            // priority: release > secondary release > entrainment
+            for s in &sc.secondary {
+                for &c in &s.cells {
+                    em[c] = 0.0;
+                }
+            }
+            em
+        });
+        let secondary: Vec<SecondaryRelease> = sc
+            .secondary
+            .iter()
+            .map(|s| SecondaryRelease {
+                cells: s.cells.iter().copied().filter(|&c| sc.release_thickness[c] <= 0.0).collect(),
+                ..s.clone()
+            })
+            .filter(|s| !s.cells.is_empty())
+            .collect();
+        // the cells whose flow triggers each area: as com1DFA's area raster, the polygon
+        // widened by half a cell diagonal (a cell counts when its centre is within
+        // csz sqrt(2)/2 of the polygon), less the primary release
+        let geom = sc.mesh.geom();
+        let widen = 0.5 * std::f64::consts::SQRT_2 * sc.mesh.csz * (1.0 + 1e-9);
+        let secondary_trigger: Vec<Vec<usize>> = secondary
+            .iter()
+            .map(|s| match &s.polygon {
+                Some(poly) => lawine_terrain::polygon::rasterize(&geom, poly, widen)
+                    .into_iter()
+                    .filter(|&c| sc.release_thickness[c] <= 0.0 && !sc.mesh.out[c])
+                    .collect(),
+                None => s.cells.clone(),
+            })
+            .collect();
+        let dams: Vec<crate::dam::Dam> = sc.dams.iter().filter_map(|d| crate::dam::Dam::new(&sc.mesh, d)).collect();
+        let next_id = init.particles.len() as u32;
+        let rk = p.kernel_radius();
+        let dt = if p.cfl_time_stepping { p.c_max * sc.mesh.csz.min(rk) } else { p.dt };
+        let mut sim = Simulation {
+            fields: Fields::new(&sc.mesh),
+            mesh: sc.mesh,
+            friction,
+            friction_model,
+            particles: std::mem::take(&mut init.particles),
+            t: 0.0,
+            step: 0,
+            stop: StopCriterion::new(p.stop_crit_type, p.stop_crit),
+            mu_xi: sc.mu_xi,
+            ent_mass,
+            res_cells: sc.resistance,
+            mass_entrained: 0.0,
+            mass_detrained: 0.0,
+            mass_secondary: 0.0,
+            secondary_events: vec![],
+            n_particles_start: 0,
+            times: StageTimes::default(),
+            keep_pool_awake: true,
+            nppk0: 0.0,
+            secondary,
+            secondary_trigger,
+            dams,
+            next_id,
+            grid: NeighbourGrid::new(rk),
+            rk,
+            dt,
+            mass_initial: 0.0,
+            mass_lost: 0.0,
+            mass_log: Vec::new(),
+            ke_log: Vec::new(),
+            perm: Vec::new(),
+            scratch: Default::default(),
+            fout: Vec::new(),
+            mout: Vec::new(),
+            nrm: Vec::new(),
+            nrm_valid: false,
+            h_fresh: true,
+            keep: Vec::new(),
+            ta: Vec::new(),
+            chunk_sums: Vec::new(),
+            umax: 0.0,
+            last_dt: 0.0,
+            mass_taken: 0.0,
+            init,
+            params: p,
+        };
+        sim.particles.shrink_to_fit();
+        // the logs for the steps up to t_end at the initial time step, so that the loop does not
+        // grow them (a shorter time step, CFL, grows them later)
+        let steps = (sim.params.t_end / sim.dt).ceil();
+        let steps = if steps.is_finite() && steps > 0.0 {
+            (steps as usize).saturating_add(2).min(1 << 20)
+        } else {
+            0
+        };
+        sim.mass_log.reserve_exact(steps);
+        sim.ke_log.reserve_exact(steps);
+        sim.mass_initial = sim.particles.total_mass();
+        sim.n_particles_start = sim.particles.len();
+        let a_tot: f64 = (0..sim.particles.len())
+            .map(|k| sim.particles.m[k] / (sim.params.rho * sim.particles.h[k].max(sim.params.dep_min)))
+            .sum();
+        sim.nppk0 = sim.particles.len() as f64 * std::f64::consts::PI * rk * rk / a_tot.max(1e-12);
+        sim.sort_and_update_fields();
+        Ok(sim)
+    }
+
+    /// Entrainable snow mass still lying in the cells [kg].
+    pub fn entrainable_mass_left(&self) -> f64 {
+        self.ent_mass
+            .as_ref()
+            .map(|em| em.iter().zip(&self.mesh.area).map(|(q, a)| q * a).sum())
+            .unwrap_or(0.0)
+    }
+
+    pub fn mass_per_part(&self) -> f64 {
+        self.init.mass_per_part
+    }
+    pub fn release_volume(&self) -> f64 {
+        self.init.release_volume
+    }
+    /// Mass removed at the DEM border or nodata so far [kg].
+    /// Heap bytes of the per-cell arrays (mesh, fields, neighbour-grid cells,
+    /// friction, entrainment and resistance rasters): what does not grow with
+    /// the number of particles. `lawine bench` subtracts it from the peak heap.
+    pub fn raster_bytes(&self) -> usize {
+        let f = std::mem::size_of::<f64>();
+        self.mesh.heap_bytes()
+            + self.fields.heap_bytes()
+            + self.grid.cell_bytes()
+            + self.mu_xi.as_ref().map_or(0, |(a, b)| (a.capacity() + b.capacity()) * f)
+            + self.ent_mass.as_ref().map_or(0, |v| v.capacity() * f)
+            + self.res_cells.as_ref().map_or(0, |v| v.capacity())
+            + self
+                .secondary
+                .iter()
+                .map(|s| s.cells.capacity() * std::mem::size_of::<usize>())
+                .sum::<usize>()
+            + self
+                .secondary_trigger
+                .iter()
+                .map(|c| c.capacity() * std::mem::size_of::<usize>())
+                .sum::<usize>()
+            + self.dams.iter().map(|d| d.near.capacity()).sum::<usize>()
+    }
+
+    /// Heap bytes of the per-step logs (mass and kinetic energy): they grow with
+    /// the steps, not the particles (`lawine bench` reports them apart).
+    pub fn log_bytes(&self) -> usize {
+        self.mass_log.capacity() * std::mem::size_of::<MassRecord>() + self.ke_log.capacity() * std::mem::size_of::<f64>()
+    }
+
+    pub fn mass_lost(&self) -> f64 {
+        self.mass_lost
+    }
+    pub fn mass_initial(&self) -> f64 {
+        self.mass_initial
+    }
+
+    /// Current time step [s].
+    fn current_dt(&self) -> f64 {
+        if self.params.cfl > 0.0 && self.umax > 0.0 {
+            self.dt.min(self.params.cfl * self.rk / self.umax)
+        } else {
+            self.dt
+        }
+    }
+
+    /// Advance one time step. Returns `Some(reason)` when the run must stop: no particle
+    /// left, the dense stop criterion met (model.md §4.11), or `t_end` reached, in that order.
+    pub fn advance(&mut self) -> Option<StopReason> {
+        self.advance_unstopped().stop_reason()
+    }
+
+    /// Advance one time step like [`Simulation::advance`], but leave the decision to stop to
+    /// the caller: the report says whether the dense flow's own criterion is met at this step
+    /// (its running maximum is updated as `advance` does) and whether a hard stop (no
+    /// particles, `t_end`) is reached. For a coupler that runs the dense flow beside another
+    /// layer, which must meet its criterion in the same step (model.md §4.11).
+    pub fn advance_unstopped(&mut self) -> StepReport {
+        // the whole step with the other pool threads kept awake (they run the parallel
+        // stages' jobs while they wait), so no parallel stage waits for a thread to wake up
+        let awake = self.keep_pool_awake;
+        with_pool_awake(awake, || self.advance_step())
+    }
+
+    /// One dense-flow time step (model.md §4): the stages in order, each in the file named
+    /// after its physics; the wall time of each into [`Simulation::times`].
+    fn advance_step(&mut self) -> StepReport {
+        let dt = self.current_dt();
+        let mut clock = Instant::now();
+        let mut lap = |slot: &mut f64| {
+            let now = Instant::now();
+            *slot += (now - clock).as_secs_f64();
+            clock = now;
+        };
+        let mut times = self.times;
+        let (sums, step_ent, step_det) = if self.one_pass() {
+            // 1-8 in one pass: no mass changes, the pressure reads copies of the positions (one_pass.rs)
+            let sums = self.stage_move(dt);
+            lap(&mut times.forces);
+            (sums, 0.0, 0.0)
+        } else {
+            // 1-4: viscosity, curvature, gravity, friction, and the demands of 5-6 (forces.rs); and
+            // 7, the lateral pressure, in the same pass when no mass changes in between
+            let fused = self.ent_mass.is_none() && self.res_cells.is_none();
+            self.stage_forces(dt, fused);
+            lap(&mut times.forces);
+            // 5-6: entrainment (limited by the cell's snow) and detrainment (entrainment.rs)
+            let (step_ent, step_det) = self.apply_mass_exchange();
+            lap(&mut times.mass_exchange);
+            // 7: lateral pressure (pressure/stage.rs)
+            if !fused {
+                self.stage_pressure();
+            }
+            lap(&mut times.pressure);
+            // 8: velocity and position update, in place (position.rs)
+            let sums = self.stage_position(dt);
+            lap(&mut times.position);
+            (sums, step_ent, step_det)
+        };
+        // the particles that left the DEM removed (position.rs)
+        self.remove_left(&sums);
+        self.umax = sums.umax;
+        self.t += dt;
+        self.step += 1;
+        self.last_dt = dt;
+        lap(&mut times.apply);
+        // the serial part of the step (sorting, the field update of small runs)
+        // 9: splitting, splitOption 0 (split.rs)
+        self.stage_split();
+        // secondary release: an area is released when the flow reaches it (secondary.rs)
+        self.stage_secondary();
+        // 10: neighbours and fields (field_update.rs); 9 again for splitOption 1 (split.rs)
+        times.field_parts.add(self.sort_and_update_fields());
+        if self.stage_split_merge() {
+            times.field_parts.add(self.sort_and_update_fields());
+        }
+        // the forest destroyed by the flow (resistance.rs)
+        self.update_forest();
+        self.log_step(sums.ke, step_ent, step_det);
+        lap(&mut times.fields);
+        self.times = times;
+        // 11: stop criterion
+        self.stop_test(dt, &sums)
+    }
+
+    /// The mass and kinetic energy logs of the step just done.
+    fn log_step(&mut self, ke: f64, entrained: f64, detrained: f64) {
+        let mass = self.particles.total_mass();
+        self.mass_log.push(MassRecord {
+            t: self.t,
+            current: mass,
+            entrained,
+            detrained,
+        });
+        self.ke_log.push(ke);
+    }
+
+    /// Step 11 (model.md §4.11): the hard stops, and the dense stop criterion fed with this
+    /// step's measure (not fed when no particle is left).
+    fn stop_test(&mut self, dt: f64, sums: &StepSums) -> StepReport {
+        let no_particles = self.particles.is_empty();
+        let dense_stop = if no_particles {
+            None
+        } else {
+            let (value, reason) = match self.params.stop_crit_type {
+                StopCritType::KinEnergy => (sums.ke, StopReason::KineticEnergy),
+                StopCritType::MassFlowing => (sums.flowing, StopReason::MassFlowing),
+            };
+            self.stop.update(value).then_some(reason)
+        };
+        StepReport {
+            dt,
+            kinetic_energy: sums.ke,
+            flowing_mass: sums.flowing,
+            dense_stop,
+            no_particles,
+            end_time: self.t + self.current_dt() > self.params.t_end * (1.0 + 1e-13),
+        }
+    }
+
+    /// Take mass out of the particles, for a coupled layer (a powder-snow cloud fed by the
+    /// dense flow): particle `k` (in the current order, `0..particles.len()`) loses the
+    /// fraction `fraction[k]` (in `[0, 1]`) of its mass; its velocity is kept. A particle
+    /// left without mass (fraction 1) is removed. Returns the mass removed [kg]: the sum,
+    /// in particle order and fixed chunks (independent of the threads), of each particle's
+    /// exact decrease `m_before - m_after`. The per-particle normals stay valid; the fields
+    /// keep the values of the last field update until the next step's.
+    ///
+    /// Panics when `fraction` has not one value per particle or a value is outside `[0, 1]`.
+    pub fn take_mass(&mut self, fraction: &[f64]) -> f64 {
+        let n = self.particles.len();
+        assert_eq!(fraction.len(), n, "take_mass: one fraction per particle");
+        let mut taken = vec![0.0; n];
+        let mut keep = vec![true; n];
+        let m = &mut self.particles.m;
+        for k in 0..n {
+            let f = fraction[k];
+            assert!((0.0..=1.0).contains(&f), "take_mass: fraction {f} of particle {k} outside [0, 1]");
+            let mk = m[k];
+            let mn = if f >= 1.0 { 0.0 } else { mk - mk * f };
+            // exact: Sterbenz when mn >= mk / 2, else mn = mk - mk f itself exact
+            taken[k] = mk - mn;
+            m[k] = mn;
+            keep[k] = mn > 0.0;
+        }
+        if keep.iter().any(|&k| !k) {
+            self.particles.retain(&keep);
+            if self.nrm.len() == n {
+                let mut k = 0;
+                self.nrm.retain(|_| {
+                    k += 1;
+                    keep[k - 1]
+                });
+            } else {
+                self.nrm_valid = false;
+            }
+        }
+        let total = crate::sum::sum_fixed(&taken);
+        self.mass_taken += total;
+        total
+    }
+
+    /// Mass taken out by [`Simulation::take_mass`] so far [kg].
+    pub fn mass_taken(&self) -> f64 {
+        self.mass_taken
+    }
+
+    /// The time step of the last step [s] (0 before the first).
+    pub fn last_dt(&self) -> f64 {
+        self.last_dt
+    }
+
+    /// Entrainable snow left per cell [kg/m2] (row-major over the mesh, as the fields), or
+    /// `None` without entrainment.
+    pub fn ent_mass(&self) -> Option<&[f64]> {
+        self.ent_mass.as_deref()
+    }
+
+    pub fn info(&self) -> StepInfo {
+        StepInfo {
+            step: self.step,
+            t: self.t,
+            n_particles: self.particles.len(),
+            kinetic_energy: self.ke_log.last().copied().unwrap_or(0.0),
+            peak_kinetic_energy: self.stop.peak,
+            mass: self.particles.total_mass(),
+        }
+    }
+
+    /// Run to the end; `observer` is called after every step.
+    pub fn run(mut self, mut observer: impl FnMut(&StepInfo)) -> SimResult {
+        let reason = loop {
+            let r = self.advance();
+            observer(&self.info());
+            if let Some(r) = r {
+                break r;
+            }
+        };
+        self.into_result(reason)
+    }
+
+    /// The mass log so far (one record per step).
+    pub fn mass_log(&self) -> &[MassRecord] {
+        &self.mass_log
+    }
+
+    /// Total kinetic energy after each step so far [J].
+    pub fn ke_log(&self) -> &[f64] {
+        &self.ke_log
+    }
+
+    /// Finish: hand the fields, logs and final particles back.
+    pub fn into_result(mut self, reason: StopReason) -> SimResult {
+        self.refresh_particle_h();
+        SimResult {
+            mass_final: self.particles.total_mass(),
+            n_particles_end: self.particles.len(),
+            fields: self.fields,
+            mass_log: self.mass_log,
+            ke_log: self.ke_log,
+            stop_reason: reason,
+            steps: self.step,
+            t_end: self.t,
+            n_particles_start: self.n_particles_start,
+            mass_initial: self.mass_initial,
+            mass_lost_border: self.mass_lost,
+            mass_entrained: self.mass_entrained,
+            mass_detrained: self.mass_detrained,
+            mass_secondary: self.mass_secondary,
+            secondary_events: self.secondary_events,
+            stage_times: self.times,
+            friction_model: self.friction_model,
+            release_volume: self.init.release_volume,
+            release_area: self.init.release_area,
+            mass_per_part: self.init.mass_per_part,
+            particles: self.particles,
+        }
+    }
+}
+
+/// Run `f` on this thread while one other thread of the pool waits for it
+/// busily (running any job `f` hands to the pool, so nested parallel loops
+/// still get help): without that, a worker that finds no work for a while
+/// goes to sleep, and waking it costs the next parallel stage tens of
+/// microseconds. Pure scheduling: the results do not change.
+fn with_pool_awake<R: Send>(enabled: bool, f: impl FnOnce() -> R + Send) -> R {
+    use std::sync::atomic::{AtomicBool, Ordering};
+    if !enabled || rayon::current_num_threads() < 2 || rayon::current_thread_index().is_none() {
+        return f();
+    }
+    let done = AtomicBool::new(false);
+    let (r, ()) = rayon::join(
+        || {
+            let r = f();
+            done.store(true, Ordering::Release);
+            r
+        },
+        || {
+            while !done.load(Ordering::Acquire) {
+                if !matches!(rayon::yield_now(), Some(rayon::Yield::Executed)) {
+                    std::hint::spin_loop();
+                }
+            }
+        },
+    );
+    r
+}

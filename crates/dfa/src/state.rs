@@ -1,0 +1,111 @@
+//! The state of a running dense-flow simulation: the [`Simulation`] struct and nothing
+//! else (its methods live in the stage files and in `simulation.rs`). Its layer: it
+//! depends on the data modules and `ctx.rs` (the per-particle buffers it keeps between
+//! steps); the stage files depend on it, never the reverse.
+
+use crate::ctx::{ForceOut, MassOut, StepSums};
+use crate::fields::Fields;
+use crate::friction::Friction;
+use crate::init::Initialised;
+use crate::neighbours::NeighbourGrid;
+use crate::params::{FrictionModel, Params};
+use crate::particles::Particles;
+use crate::results::{MassRecord, SecondaryEvent, StageTimes};
+use crate::scenario::SecondaryRelease;
+use crate::stop::StopCriterion;
+use lawine_terrain::Mesh;
+
+/// The [`StepCtx`] of a `Simulation` for time step `dt`: a macro, not a method, so that it
+/// borrows only the fields it reads (the stages hold the particles mutably beside it).
+macro_rules! step_ctx {
+    ($sim:ident, $dt:expr) => {
+        $crate::ctx::StepCtx {
+            p: &$sim.params,
+            mesh: &$sim.mesh,
+            fields: &$sim.fields,
+            friction: $sim.friction,
+            mu_xi: $sim.mu_xi.as_ref(),
+            ent_mass: $sim.ent_mass.as_deref(),
+            res_cells: $sim.res_cells.as_deref(),
+            dt: $dt,
+        }
+    };
+}
+pub(crate) use step_ctx;
+
+/// A running simulation.
+pub struct Simulation {
+    pub mesh: std::sync::Arc<Mesh>,
+    pub params: Params,
+    pub friction: Friction,
+    pub friction_model: FrictionModel,
+    /// The particles. Their thickness `h` is the one the last forces pass
+    /// interpolated (at the positions before the last move); after a step,
+    /// [`Simulation::refresh_particle_h`] gives the thickness at the current
+    /// positions (the exports and [`Simulation::into_result`] call it).
+    pub particles: Particles,
+    pub fields: Fields,
+    pub t: f64,
+    pub step: usize,
+    pub stop: StopCriterion,
+    pub(crate) mu_xi: Option<(Vec<f64>, Vec<f64>)>,
+    /// entrainable mass per area left [kg/m2]
+    pub(crate) ent_mass: Option<Vec<f64>>,
+    /// resistance cells
+    pub(crate) res_cells: Option<Vec<bool>>,
+    /// cumulative entrained / detrained mass [kg]
+    pub mass_entrained: f64,
+    pub mass_detrained: f64,
+    pub mass_secondary: f64,
+    pub secondary_events: Vec<SecondaryEvent>,
+    pub(crate) n_particles_start: usize,
+    /// wall time per stage, summed over the steps
+    pub times: StageTimes,
+    /// keep a pool thread busily waiting through the serial part of each step
+    /// (faster when this is the only simulation in the pool; switch it off
+    /// when several simulations share the pool, as a waiting thread holds up
+    /// the simulation it was taken from)
+    pub keep_pool_awake: bool,
+    /// initial particles per kernel disc
+    pub(crate) nppk0: f64,
+    pub(crate) secondary: Vec<SecondaryRelease>,
+    /// cells whose flow triggers each secondary area
+    pub(crate) secondary_trigger: Vec<Vec<usize>>,
+    pub(crate) dams: Vec<crate::dam::Dam>,
+    pub(crate) next_id: u32,
+    pub(crate) grid: NeighbourGrid,
+    pub(crate) rk: f64,
+    pub(crate) dt: f64,
+    pub(crate) init: Initialised,
+    pub(crate) mass_initial: f64,
+    pub(crate) mass_lost: f64,
+    pub(crate) mass_log: Vec<MassRecord>,
+    pub(crate) ke_log: Vec<f64>,
+    pub(crate) perm: Vec<u32>,
+    /// scratch particle store for the permutation
+    pub(crate) scratch: crate::particles::PermuteScratch,
+    pub(crate) fout: Vec<ForceOut>,
+    /// mass exchange demands (empty without entrainment and resistance)
+    pub(crate) mout: Vec<MassOut>,
+    /// unit surface normal per particle (see `ensure_normals`)
+    pub(crate) nrm: Vec<[f64; 3]>,
+    pub(crate) nrm_valid: bool,
+    /// `particles.h` was interpolated from the current fields at the current
+    /// positions (by `refresh_particle_h`); the field update clears it. The
+    /// forces pass interpolates `h` for its own step, and the stages after
+    /// it up to the next field update (mass exchange; splitting, after the
+    /// move) read that value, at the positions before the move, as before.
+    pub(crate) h_fresh: bool,
+    /// particle still on the DEM after the position update
+    pub(crate) keep: Vec<bool>,
+    /// travel angle per particle [deg] (only with travel_angle)
+    pub(crate) ta: Vec<f64>,
+    /// sums of the position update per chunk (reused between steps)
+    pub(crate) chunk_sums: Vec<StepSums>,
+    /// largest particle speed of the last step [m/s] (for the CFL time step)
+    pub(crate) umax: f64,
+    /// time step of the last step [s] (0 before the first)
+    pub(crate) last_dt: f64,
+    /// mass taken out by `take_mass` so far [kg]
+    pub(crate) mass_taken: f64,
+}
