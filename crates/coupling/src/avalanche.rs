@@ -41,6 +41,10 @@ pub struct CloudRecord {
     pub mix_residual: f64,
     /// sub-steps of the cloud in this step
     pub substeps: usize,
+    /// the dense flow met its stop criterion at this step (or has no particles)
+    pub dense_below: bool,
+    /// the cloud met its stop criterion at this step
+    pub cloud_below: bool,
 }
 
 /// The cloud of a coupled run and what couples it.
@@ -144,6 +148,10 @@ impl Avalanche {
             cp.stop.peak = ke;
         }
         let cloud_below = ke <= cp.stop.fraction * cp.stop.peak;
+        if let Some(r) = cp.log.last_mut() {
+            r.dense_below = dense_below;
+            r.cloud_below = cloud_below;
+        }
         if dense_below && cp.dense_stopped_at.is_none() {
             cp.dense_stopped_at = Some(self.t);
         } else if !dense_below {
@@ -215,5 +223,7 @@ fn log_cloud(cp: &mut CloudPart, dense: &Simulation, cs: &CloudStep, t: f64) {
         snow_residual: there - came,
         mix_residual: mix_there - mix_came,
         substeps: cs.substeps,
+        dense_below: false,
+        cloud_below: false,
     });
 }

@@ -8,17 +8,26 @@ use lawine_psa::PsaParams;
 use lawine_terrain::{topo, Mesh};
 
 fn scenario() -> Scenario {
+    scenario_stopping_at(Params::default().stop_crit)
+}
+
+fn scenario_stopping_at(stop_crit: f64) -> Scenario {
     let dem = topo::parabola(2000.0, 400.0, 5.0, 500.0, 1200.0, 20.0);
     let rel = topo::disc_release(&dem, 150.0, 200.0, 40.0, 1.0);
     let p = Params {
         t_end: 200.0,
+        stop_crit,
         ..Params::default()
     };
     Scenario::null(Mesh::new(&dem), rel, p)
 }
 
 fn coupled(psa: PsaParams) -> (Avalanche, StopReason, usize) {
-    let sim = Simulation::new(scenario()).unwrap();
+    coupled_in(scenario(), psa)
+}
+
+fn coupled_in(sc: Scenario, psa: PsaParams) -> (Avalanche, StopReason, usize) {
+    let sim = Simulation::new(sc).unwrap();
     let mut av = Avalanche::new(sim, &psa).unwrap();
     let mut steps = 0;
     loop {
@@ -58,28 +67,45 @@ fn budgets_close_every_step_and_the_stop_waits_for_the_cloud() {
     assert!(worst <= 1e-9, "snow budget residual {worst:e} of the release mass");
     assert!(last.snow_in > 1e-4 * m0, "the dense flow suspended almost nothing: {}", last.snow_in);
     assert_eq!(reason, StopReason::KineticEnergy);
-    // the joint criterion: the first step at which both parts are below their own fraction
-    let dense_alone = {
-        let mut s = Simulation::new(scenario()).unwrap();
-        let mut t = 0.0;
-        while s.advance().is_none() {
-            t = s.t;
-        }
-        t.max(s.t)
+    // the joint criterion: the run ends at the first step where both parts are below
+    let both: Vec<bool> = cp.log.iter().map(|r| r.dense_below && r.cloud_below).collect();
+    assert_eq!(both.iter().position(|&b| b), Some(both.len() - 1));
+}
+
+#[test]
+fn a_cloud_that_runs_on_keeps_the_run_going_until_it_stops_too() {
+    // with stop_crit = 5 % the dense flow meets its criterion while the cloud, whose kinetic
+    // energy peaks later, still moves fast
+    let psa = PsaParams {
+        psa_ew_max: 0.02,
+        psa_settling_velocity: 0.1,
+        ..on()
     };
-    println!("dense alone stops at {dense_alone:.1} s, coupled at {:.1} s", av.t);
-    let frac = cp.stop.fraction;
-    let mut peak: f64 = 0.0;
-    let mut first_below = None;
-    for r in &cp.log {
-        peak = peak.max(r.kinetic_energy);
-        if r.kinetic_energy <= frac * peak && first_below.is_none() && r.t >= dense_alone - 1e-9 {
-            first_below = Some(r.t);
-        }
-    }
-    assert!(av.t >= dense_alone - 1e-9);
-    let ke_last = last.kinetic_energy;
-    assert!(ke_last <= frac * peak, "stopped while the cloud still moves");
+    let (av, reason, _) = coupled_in(scenario_stopping_at(0.05), psa);
+    let cp = av.cloud.as_ref().unwrap();
+    let dense_alone = {
+        let mut s = Simulation::new(scenario_stopping_at(0.05)).unwrap();
+        while s.advance().is_none() {}
+        s.t
+    };
+    let log = &cp.log;
+    let first_dense = log.iter().position(|r| r.dense_below).expect("the dense flow met its criterion");
+    let stop = log.len() - 1;
+    println!(
+        "dense alone stops at {dense_alone:.1} s; coupled: dense below first at {:.1} s, run ends at {:.1} s ({reason:?})",
+        log[first_dense].t, log[stop].t
+    );
+    assert_eq!(reason, StopReason::KineticEnergy);
+    // the dense flow (a little lighter than alone) met its criterion about when it would alone;
+    // the cloud kept the run going for a while
+    assert!((log[first_dense].t - dense_alone).abs() < 5.0, "{} vs {dense_alone}", log[first_dense].t);
+    assert!(stop > first_dense + 50, "the cloud stopped almost with the dense flow");
+    assert!(log[first_dense..stop].iter().any(|r| !r.cloud_below));
+    // exact: the end is the first step with both below, and there the cloud is below its fraction
+    assert!(log[..stop].iter().all(|r| !(r.dense_below && r.cloud_below)));
+    let peak = log.iter().map(|r| r.kinetic_energy).fold(0.0, f64::max);
+    assert!(log[stop].kinetic_energy <= cp.stop.fraction * peak);
+    assert!(log[stop].kinetic_energy > 0.0);
 }
 
 #[test]
