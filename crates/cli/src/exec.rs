@@ -10,42 +10,16 @@
 //!   exist is skipped on a re-run (`--force` redoes it). An interrupted run
 //!   leaves no summary, so its simulation is redone.
 
-use crate::export::{self, Schedule, TSteps};
-use crate::progress::Ui;
-use crate::run::SimOutput;
-use crate::RunOpts;
+use crate::export::{self, Schedule};
+pub use crate::job::{Ctx, Job, SimOutput};
 use anyhow::{Context, Result};
-use lawine_dfa::{Scenario, SimResult, Simulation, StepInfo};
-use lawine_io::avadir::{AvaDir, Terrain};
-use lawine_io::config::RunConfig;
+use lawine_dfa::{SimResult, Simulation, StepInfo};
 use lawine_io::output;
 use serde_json::json;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::Mutex;
 use std::time::Instant;
-
-/// One simulation to run: a release scenario and a simulation type.
-pub struct Job {
-    pub rel: PathBuf,
-    pub sim_type: String,
-    /// the scenario with entrainment / resistance set for `sim_type`
-    pub scenario: Scenario,
-    /// the simulation already built from `scenario` when the inputs were checked
-    /// (kept for the first job only: the others are built when they start)
-    pub prepared: Mutex<Option<Simulation>>,
-}
-
-/// What every job of a run shares.
-pub struct Ctx<'a> {
-    pub ava: &'a AvaDir,
-    pub terrain: &'a Terrain,
-    pub cfg: &'a RunConfig,
-    pub opts: &'a RunOpts,
-    pub out_dir: PathBuf,
-    pub t_steps: Option<TSteps>,
-    pub ui: &'a Ui,
-}
 
 /// FNV-1a over bytes, as 16 hex digits.
 fn fnv(bytes: &[u8]) -> String {

@@ -9,6 +9,7 @@ pub mod demo;
 pub mod exec;
 pub mod export;
 pub mod init;
+pub mod job;
 pub mod progress;
 pub mod render;
 pub mod report;

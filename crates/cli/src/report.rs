@@ -7,9 +7,8 @@
 //! a re-run appear as well. The maps are also written as PNG files to
 //! `Outputs/lawine/plots/`.
 
-use crate::exec::Ctx;
+use crate::job::{Ctx, SimOutput};
 use crate::render::{self, MapSpec, Outline, Window};
-use crate::run::SimOutput;
 use anyhow::{Context, Result};
 use geo::MultiPolygon;
 use lawine_dfa::params::StopCritType;

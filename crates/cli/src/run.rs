@@ -2,19 +2,13 @@
 //! summaries out. Every input is validated before the first simulation
 //! starts, so bad input leaves no partial output.
 
+pub use crate::job::SimOutput;
 use crate::RunOpts;
 use anyhow::{Context, Result};
 use lawine_dfa::Simulation;
 use lawine_io::avadir::{build_scenario, read_terrain, AvaDir};
 use lawine_io::config::{ConfigBuilder, RunConfig};
-use std::path::{Path, PathBuf};
-
-/// What one finished simulation wrote.
-pub struct SimOutput {
-    pub name: String,
-    pub files: Vec<PathBuf>,
-    pub summary: serde_json::Value,
-}
+use std::path::Path;
 
 pub fn load_config(dir: &Path, opts: &RunOpts) -> Result<RunConfig> {
     let opts = &opts.normalised();
@@ -112,7 +106,7 @@ pub fn run_dir(dir: &Path, opts: &RunOpts) -> Result<Vec<SimOutput>> {
             // friction rasters), to surface errors before writing anything
             let sim = Simulation::new(sc.clone()).with_context(|| format!("{}: cannot start the `{ty}` simulation", rel.display()))?;
             let first = jobs.is_empty();
-            jobs.push(crate::exec::Job {
+            jobs.push(crate::job::Job {
                 rel: rel.clone(),
                 sim_type: ty.clone(),
                 scenario: sc,
@@ -128,7 +122,7 @@ pub fn run_dir(dir: &Path, opts: &RunOpts) -> Result<Vec<SimOutput>> {
     let t_steps = crate::export::t_steps_from_config(toml_path.as_deref(), opts.ini.as_deref(), opts.t_steps.as_deref())?;
     let out_dir = ava.output_dir();
     let ui = crate::progress::Ui::new(opts.quiet);
-    let ctx = crate::exec::Ctx {
+    let ctx = crate::job::Ctx {
         ava: &ava,
         terrain: &terrain,
         cfg: &cfg,

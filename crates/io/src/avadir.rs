@@ -399,6 +399,45 @@ pub fn build_scenario(dem_path: &Path, terrain: &Terrain, rel: &Path, p: &Params
     Ok((sc, area))
 }
 
+/// Read a raster that must cover the computational grid: same grid as the
+/// DEM file (resampled like the DEM when the DEM was resampled), or already
+/// on the computational grid.
+pub fn read_aligned_raster(path: &Path, dem_path: &Path, terrain: &Terrain) -> Result<Vec<f64>, InputError> {
+    let (r, crs) = crate::read_raster(path)?;
+    if !crs.is_unknown() && !terrain.crs.is_unknown() {
+        if let (Some(a), Some(b)) = (epsg_of_crs(&crs), epsg_of_crs(&terrain.crs)) {
+            if a != b {
+                return Err(InputError::Other {
+                    path: path.into(),
+                    msg: format!(
+                        "CRS EPSG:{a} differs from the DEM's EPSG:{b} ({}) — reproject the raster to the DEM's CRS",
+                        dem_path.display()
+                    ),
+                });
+            }
+        }
+    }
+    let g = &terrain.dem.geom;
+    if r.geom.same_as(g) {
+        return Ok(r.data);
+    }
+    // same extent within a few cells (com1DFA resizeThreshold = 3 cells): resample
+    let (ax0, ax1, ay0, ay1) = r.geom.centre_extent();
+    let (bx0, bx1, by0, by1) = g.centre_extent();
+    let tol = 3.0 * g.csz;
+    if (ax0 - bx0).abs() <= tol && (ax1 - bx1).abs() <= tol && (ay0 - by0).abs() <= tol && (ay1 - by1).abs() <= tol {
+        return Ok(resample::bilinear(&r, g).data);
+    }
+    Err(InputError::Other {
+        path: path.into(),
+        msg: format!(
+            "extent x {ax0:.1}..{ax1:.1}, y {ay0:.1}..{ay1:.1} (cell {} m) does not match the DEM's x {bx0:.1}..{bx1:.1}, y {by0:.1}..{by1:.1} ({}) — export the raster on the DEM's grid",
+            r.geom.csz,
+            dem_path.display()
+        ),
+    })
+}
+
 /// A release scenario given as a thickness raster (`Inputs/REL/*.asc|tif`)?
 pub fn is_raster_release(rel: &Path) -> bool {
     rel.extension()
@@ -410,7 +449,7 @@ pub fn is_raster_release(rel: &Path) -> bool {
 /// three cells of it): every cell with a thickness > 0 is released, with no
 /// polygon to clip the particles to (as com1DFA 2.1 does for raster releases).
 fn release_raster(dem_path: &Path, terrain: &Terrain, rel: &Path) -> Result<AreaRaster, InputError> {
-    let v = crate::processes::read_aligned_raster(rel, dem_path, terrain)?;
+    let v = read_aligned_raster(rel, dem_path, terrain)?;
     let g = &terrain.dem.geom;
     let mut values = vec![0.0; g.len()];
     for (c, &h) in v.iter().enumerate() {

@@ -3,11 +3,12 @@
 //! mountain-snow-cover (MSC) rasters, and the scenario of each simulation
 //! type (`null`, `ent`, `res`, `entres`, `msc`).
 
+pub use crate::avadir::read_aligned_raster;
 use crate::avadir::{entrainment_field, rasterise_features, resistance_field, AvaDir, InputError, Terrain};
 use crate::shp::read_lines;
 use lawine_dfa::dam::DamLine;
 use lawine_dfa::{Params, Scenario, SecondaryRelease};
-use lawine_terrain::{polygon, resample, Raster};
+use lawine_terrain::{polygon, Raster};
 use std::path::Path;
 
 /// Everything besides the release that a simulation type may use.
@@ -21,56 +22,6 @@ pub struct ProcessInputs {
     pub relth: Option<Vec<f64>>,
     /// slope-normal MSC thickness per cell [m]
     pub msc: Option<Vec<f64>>,
-}
-
-/// Read a raster that must cover the computational grid: same grid as the
-/// DEM file (resampled like the DEM when the DEM was resampled), or already
-/// on the computational grid.
-pub fn read_aligned_raster(path: &Path, dem_path: &Path, terrain: &Terrain) -> Result<Vec<f64>, InputError> {
-    let (r, crs) = crate::read_raster(path)?;
-    if !crs.is_unknown() && !terrain.crs.is_unknown() {
-        let epsg = |c: &lawine_terrain::Crs| {
-            c.geokeys
-                .as_ref()
-                .and_then(|g| crate::geotiff::geokey_short(&g.directory, 3072).map(|v| v as u32))
-                .or_else(|| {
-                    c.wkt.as_deref().and_then(|w| {
-                        w.rfind("AUTHORITY[\"EPSG\",\"")
-                            .and_then(|i| w[i + 18..].split('"').next()?.parse().ok())
-                    })
-                })
-        };
-        if let (Some(a), Some(b)) = (epsg(&crs), epsg(&terrain.crs)) {
-            if a != b {
-                return Err(InputError::Other {
-                    path: path.into(),
-                    msg: format!(
-                        "CRS EPSG:{a} differs from the DEM's EPSG:{b} ({}) — reproject the raster to the DEM's CRS",
-                        dem_path.display()
-                    ),
-                });
-            }
-        }
-    }
-    let g = &terrain.dem.geom;
-    if r.geom.same_as(g) {
-        return Ok(r.data);
-    }
-    // same extent within a few cells (com1DFA resizeThreshold = 3 cells): resample
-    let (ax0, ax1, ay0, ay1) = r.geom.centre_extent();
-    let (bx0, bx1, by0, by1) = g.centre_extent();
-    let tol = 3.0 * g.csz;
-    if (ax0 - bx0).abs() <= tol && (ax1 - bx1).abs() <= tol && (ay0 - by0).abs() <= tol && (ay1 - by1).abs() <= tol {
-        return Ok(resample::bilinear(&r, g).data);
-    }
-    Err(InputError::Other {
-        path: path.into(),
-        msg: format!(
-            "extent x {ax0:.1}..{ax1:.1}, y {ay0:.1}..{ay1:.1} (cell {} m) does not match the DEM's x {bx0:.1}..{bx1:.1}, y {by0:.1}..{by1:.1} ({}) — export the raster on the DEM's grid",
-            r.geom.csz,
-            dem_path.display()
-        ),
-    })
 }
 
 /// Secondary release areas from a SECREL shapefile.
