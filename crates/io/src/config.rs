@@ -4,6 +4,7 @@
 //! `sim_type_list` and `release_scenario`.
 
 use lawine_dfa::Params;
+use lawine_psa::PsaParams;
 use std::path::{Path, PathBuf};
 use toml::{Table, Value};
 
@@ -24,13 +25,17 @@ pub enum ConfigError {
 #[derive(Clone, Debug)]
 pub struct RunConfig {
     pub params: Params,
+    /// the powder-snow cloud's keys (`psa = true` switches it on; docs/model.md §7)
+    pub psa: PsaParams,
     /// simulation types (`null`, `ent`, `res`, `entres`, `available`)
     pub sim_types: Vec<String>,
     /// release shapefile stems to run; empty = every shapefile in Inputs/REL
     pub release_scenarios: Vec<String>,
     /// warnings to show the user (unknown or ignored keys)
     pub warnings: Vec<String>,
-    /// the merged configuration as a TOML table (written to the summary)
+    /// the merged configuration as a TOML table (written to the summary; it names the
+    /// simulations through its hash). Without the cloud it holds no `psa` key, so the names
+    /// and outputs of dense-only runs are what they were before the cloud existed.
     pub table: Table,
 }
 
@@ -42,7 +47,15 @@ pub fn default_table() -> Table {
     let mut t = Table::try_from(Params::default()).unwrap_or_default();
     t.insert("sim_type_list".into(), Value::Array(vec![Value::String("available".into())]));
     t.insert("release_scenario".into(), Value::Array(vec![]));
+    if let Ok(p) = Table::try_from(PsaParams::default()) {
+        t.extend(p);
+    }
     t
+}
+
+/// True for the keys of the powder-snow cloud ([`PsaParams`]).
+fn is_psa_key(k: &str) -> bool {
+    k == "psa" || k.starts_with("psa_")
 }
 
 /// Builder that merges sources in order: defaults, file, ini, --set.
@@ -172,6 +185,20 @@ impl ConfigBuilder {
             };
             let (k, v) = (k.trim(), v.trim());
             let here = format!("{src} [{section}]");
+            if section.eq_ignore_ascii_case("PSA") {
+                if v.is_empty() {
+                    continue;
+                }
+                let val = psa_ini_value(k, v).map_err(|msg| ConfigError::Value {
+                    source_name: here.clone(),
+                    key: k.into(),
+                    msg,
+                })?;
+                let mut t = Table::new();
+                t.insert(k.into(), val);
+                self.merge_table(&here, t)?;
+                continue;
+            }
             match ini_key(k) {
                 IniKey::Map(ours, conv) => {
                     if v.is_empty() {
@@ -203,6 +230,22 @@ impl ConfigBuilder {
         let mut pt = self.table.clone();
         let sim = pt.remove("sim_type_list");
         let rel = pt.remove("release_scenario");
+        let psa_table: Table = pt.iter().filter(|(k, _)| is_psa_key(k)).map(|(k, v)| (k.clone(), v.clone())).collect();
+        pt.retain(|k, _| !is_psa_key(k));
+        let psa: PsaParams = psa_table.try_into().map_err(|e: toml::de::Error| ConfigError::Value {
+            source_name: "configuration".into(),
+            key: "psa".into(),
+            msg: e.message().to_string(),
+        })?;
+        psa.validate(None).map_err(|e| ConfigError::Value {
+            source_name: "configuration".into(),
+            key: e.key.into(),
+            msg: format!("must be {} (value {})", e.range, e.value),
+        })?;
+        let mut table = self.table.clone();
+        if !psa.psa {
+            table.retain(|k, _| !is_psa_key(k));
+        }
         let params: Params = pt.clone().try_into().map_err(|e: toml::de::Error| ConfigError::Value {
             source_name: "configuration".into(),
             key: "?".into(),
@@ -251,10 +294,11 @@ impl ConfigBuilder {
             .collect();
         Ok(RunConfig {
             params,
+            psa,
             sim_types,
             release_scenarios,
             warnings: self.warnings,
-            table: self.table,
+            table,
         })
     }
 }
@@ -362,6 +406,15 @@ fn stopty(v: &str) -> Result<Value, String> {
         Some(lawine_dfa::params::StopCritType::KinEnergy) => Ok(Value::String("kinEnergy".into())),
         Some(lawine_dfa::params::StopCritType::MassFlowing) => Ok(Value::String("massFlowing".into())),
         None => Err(format!("`{v}`: use kinEnergy or massFlowing")),
+    }
+}
+
+/// A value of the `[PSA]` section (lawine's key names): a boolean for `psa`, else a number.
+fn psa_ini_value(k: &str, v: &str) -> Result<Value, String> {
+    match default_table().get(k) {
+        Some(Value::Boolean(_)) => parse_bool(v).map(Value::Boolean),
+        Some(_) => f(v),
+        None => Err("no such key of the powder-snow cloud — see docs/configuration.md".into()),
     }
 }
 
@@ -570,5 +623,47 @@ mod tests {
         for k in default_table().keys() {
             assert!(doc.contains(&format!("`{k}`")), "docs/configuration.md lacks `{k}`");
         }
+    }
+
+    #[test]
+    fn the_cloud_keys_come_from_set_toml_and_the_psa_ini_section() {
+        // off by default: no psa key in the table (the simulation names stay as they were)
+        let c = ConfigBuilder::new().build().unwrap();
+        assert!(!c.psa.psa);
+        assert!(c.table.keys().all(|k| !is_psa_key(k)));
+        let c = ConfigBuilder::new().set("psa=true").unwrap().set("psa_cell_size=20").unwrap().build().unwrap();
+        assert!(c.psa.psa);
+        assert_eq!(c.psa.psa_cell_size, 20.0);
+        assert_eq!(c.table.get("psa_cell_size"), Some(&Value::Float(20.0)));
+        let d = tempfile::tempdir().unwrap();
+        let ini = d.path().join("x_com1DFACfg.ini");
+        std::fs::write(&ini, "[GENERAL]\nmu = 0.2\n[PSA]\npsa = True\npsa_settling_velocity = 0.15\n").unwrap();
+        let c = ConfigBuilder::new().ini_file(&ini).unwrap().build().unwrap();
+        assert!(c.psa.psa);
+        assert_eq!(c.psa.psa_settling_velocity, 0.15);
+        let toml = d.path().join("lawine.toml");
+        std::fs::write(&toml, "psa = true\npsa_rho_inj = 5.0\n").unwrap();
+        let c = ConfigBuilder::new().toml_file(&toml).unwrap().build().unwrap();
+        assert_eq!(c.psa.psa_rho_inj, 5.0);
+    }
+
+    #[test]
+    fn a_cloud_key_out_of_range_names_the_key_and_the_range() {
+        for (kv, key) in [
+            ("psa_settling_velocity=-0.1", "psa_settling_velocity"),
+            ("psa_cfl=1.5", "psa_cfl"),
+            ("psa_rho_air=0", "psa_rho_air"),
+        ] {
+            let e = ConfigBuilder::new().set("psa=true").unwrap().set(kv).unwrap().build().unwrap_err();
+            let msg = e.to_string();
+            assert!(msg.contains(key) && msg.contains("must be"), "{msg}");
+        }
+        let e = ConfigBuilder::new().set("psa_nonsense=1").unwrap_err();
+        assert!(e.to_string().contains("psa_nonsense"));
+        let d = tempfile::tempdir().unwrap();
+        let ini = d.path().join("x.ini");
+        std::fs::write(&ini, "[PSA]\npsa_cfl = fast\n").unwrap();
+        let e = ConfigBuilder::new().ini_file(&ini).unwrap_err();
+        assert!(e.to_string().contains("psa_cfl"), "{e}");
     }
 }
