@@ -13,6 +13,7 @@
 use crate::export::{self, Schedule};
 pub use crate::job::{Ctx, Job, SimOutput};
 use anyhow::{Context, Result};
+use lawine_coupling::{Avalanche, CloudPart};
 use lawine_dfa::{SimResult, Simulation, StepInfo};
 use lawine_io::output;
 use serde_json::json;
@@ -192,11 +193,13 @@ fn run_one(ctx: &Ctx, job: &Job, inputs_hash: &str) -> Result<SimOutput> {
     let exporting = ctx.t_steps.is_some() || ctx.opts.particles;
     // run the time loop on a worker of the thread pool: its parallel stages then start
     // without waking the pool from outside at every step (a futex round trip each)
-    let r = rayon::scope(|_| -> Result<SimResult> {
-        Ok(if exporting {
-            drive(sim, |info| bar.update(info), ctx, &name, &mut files)?
+    let coupled = cfg.psa.psa;
+    let (r, cloud) = rayon::scope(|_| -> Result<(SimResult, Option<CloudPart>)> {
+        Ok(if exporting || coupled {
+            let av = Avalanche::new(sim, &cfg.psa).map_err(|e| anyhow::anyhow!("configuration: {e}"))?;
+            drive(av, |info| bar.update(info), ctx, &name, &mut files)?
         } else {
-            sim.run(|info| bar.update(info))
+            (sim.run(|info| bar.update(info)), None)
         })
     })?;
     bar.finish();
@@ -205,14 +208,23 @@ fn run_one(ctx: &Ctx, job: &Job, inputs_hash: &str) -> Result<SimOutput> {
     let t = ctx.terrain;
     let mut outs = output::write_peak_files(out_dir, &name, &t.ext, &t.dem.geom, &t.crs, &r)?;
     let mass = out_dir.join(format!("mass_{name}.txt"));
-    output::write_mass_log(&mass, &r)?;
-    outs.push(mass);
     let energy = out_dir.join(format!("energy_{name}.txt"));
-    write_energy_log(&energy, &r)?;
+    let cloud_summary = match &cloud {
+        None => {
+            output::write_mass_log(&mass, &r)?;
+            write_energy_log(&energy, &r)?;
+            None
+        }
+        Some(cp) => {
+            outs.extend(crate::cloud::write_outputs(ctx, &name, &mass, &energy, &r, cp)?);
+            Some(crate::cloud::summary(&job.scenario, &t.dem.geom, &r, cp))
+        }
+    };
+    outs.push(mass);
     outs.push(energy);
     outs.append(&mut files);
     let outputs: Vec<String> = outs.iter().map(|f| rel_to(out_dir, f)).collect();
-    let summary = json!({
+    let mut summary = json!({
         "simulation": name,
         "release_scenario": stem,
         "release_file": rel.display().to_string(),
@@ -246,6 +258,9 @@ fn run_one(ctx: &Ctx, job: &Job, inputs_hash: &str) -> Result<SimOutput> {
         "outputs": outputs,
         "fingerprint": fingerprint,
     });
+    if let Some(c) = cloud_summary {
+        summary["psa"] = c;
+    }
     // last: its presence marks the outputs as complete
     output::write_json(&summary_path, &summary)?;
     outs.push(summary_path);
@@ -276,19 +291,19 @@ pub fn write_energy_log(path: &Path, r: &SimResult) -> Result<()> {
     Ok(())
 }
 
-/// Step the simulation by hand, exporting fields and particles at the
-/// requested times (and the final state); the result is the one
-/// [`Simulation::run`] gives.
+/// Step the avalanche by hand, exporting the dense fields and particles at the requested
+/// times (and the final state); without the cloud the result is the one [`Simulation::run`]
+/// gives, with it also the cloud part.
 pub fn drive(
-    mut sim: Simulation,
+    mut av: Avalanche,
     mut observer: impl FnMut(&StepInfo),
     ctx: &Ctx,
     name: &str,
     files: &mut Vec<PathBuf>,
-) -> Result<SimResult> {
-    let (xll, yll) = (sim.mesh.xll, sim.mesh.yll);
+) -> Result<(SimResult, Option<CloudPart>)> {
+    let (xll, yll) = (av.dense.mesh.xll, av.dense.mesh.yll);
     let t = ctx.terrain;
-    let rho = sim.params.rho;
+    let rho = av.dense.params.rho;
     let mut sched = ctx.t_steps.clone().map(Schedule::new);
     let export = |sim: &mut Simulation, files: &mut Vec<PathBuf>| -> Result<()> {
         if ctx.t_steps.is_some() {
@@ -313,25 +328,28 @@ pub fn drive(
     let mut last_export = None;
     if let Some(s) = sched.as_mut() {
         if s.due(0.0) {
-            export(&mut sim, files)?;
-            last_export = Some(sim.step);
+            export(&mut av.dense, files)?;
+            last_export = Some(av.dense.step);
         }
     }
     let reason = loop {
-        let r = sim.advance();
-        observer(&sim.info());
+        let r = av.advance();
+        let mut info = av.dense.info();
+        info.t = av.t;
+        observer(&info);
         if let Some(s) = sched.as_mut() {
-            if s.due(sim.t) {
-                export(&mut sim, files)?;
-                last_export = Some(sim.step);
+            if s.due(av.dense.t) && last_export != Some(av.dense.step) {
+                export(&mut av.dense, files)?;
+                last_export = Some(av.dense.step);
             }
         }
         if let Some(r) = r {
             break r;
         }
     };
-    if last_export != Some(sim.step) {
-        export(&mut sim, files)?;
+    if last_export != Some(av.dense.step) {
+        export(&mut av.dense, files)?;
     }
-    Ok(sim.into_result(reason))
+    let cloud = av.cloud.take();
+    Ok((av.dense.into_result(reason), cloud))
 }

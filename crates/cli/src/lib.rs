@@ -4,6 +4,7 @@
 pub mod alloc;
 pub mod bench;
 pub mod check;
+pub mod cloud;
 pub mod compare;
 pub mod demo;
 pub mod exec;

@@ -39,6 +39,8 @@ pub struct CloudRecord {
     pub snow_residual: f64,
     /// cloud mixture budget residual [kg]
     pub mix_residual: f64,
+    /// largest speed along the terrain in the cloud [m/s]
+    pub max_speed: f64,
     /// sub-steps of the cloud in this step
     pub substeps: usize,
     /// the dense flow met its stop criterion at this step (or has no particles)
@@ -222,6 +224,7 @@ fn log_cloud(cp: &mut CloudPart, dense: &Simulation, cs: &CloudStep, t: f64) {
         dense_mass,
         snow_residual: there - came,
         mix_residual: mix_there - mix_came,
+        max_speed: cs.max_speed,
         substeps: cs.substeps,
         dense_below: false,
         cloud_below: false,

@@ -237,11 +237,6 @@ impl ConfigBuilder {
             key: "psa".into(),
             msg: e.message().to_string(),
         })?;
-        psa.validate(None).map_err(|e| ConfigError::Value {
-            source_name: "configuration".into(),
-            key: e.key.into(),
-            msg: format!("must be {} (value {})", e.range, e.value),
-        })?;
         let mut table = self.table.clone();
         if !psa.psa {
             table.retain(|k, _| !is_psa_key(k));
@@ -255,6 +250,12 @@ impl ConfigBuilder {
             source_name: "configuration".into(),
             key: e.key.into(),
             msg: format!("{} (value {})", e.why, e.value),
+        })?;
+        // the cloud's cells no finer than the dense mesh's (checked again against the mesh built)
+        psa.validate(Some(params.mesh_cell_size)).map_err(|e| ConfigError::Value {
+            source_name: "configuration".into(),
+            key: e.key.into(),
+            msg: format!("must be {} (value {})", e.range, e.value),
         })?;
         let strings = |v: Option<Value>, key: &str| -> Result<Vec<String>, ConfigError> {
             match v {

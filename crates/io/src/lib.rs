@@ -14,6 +14,7 @@
 pub mod asc;
 pub mod atomic;
 pub mod avadir;
+pub mod cloud_output;
 pub mod config;
 pub mod error;
 pub mod geotiff;
