@@ -18,12 +18,16 @@
 use lawine_terrain::Raster;
 use serde::Serialize;
 
+/// Why a [`PathDomain`] cannot be built.
 #[derive(Debug, thiserror::Error, PartialEq)]
 pub enum AimecError {
+    /// The path line is shorter than one step; its length \[m\].
     #[error("the path line needs at least two distinct points (it has a length of {0} m)")]
     ShortPath(f64),
+    /// The domain width is not positive and finite; the width given \[m\].
     #[error("the domain width must be > 0 (got {0} m)")]
     Width(f64),
+    /// The sampling step is not positive and finite; the step given \[m\].
     #[error("the sampling step must be > 0 (got {0} m)")]
     Step(f64),
 }
@@ -31,21 +35,24 @@ pub enum AimecError {
 /// The path-following grid: `ns` points along the line, `nl` across.
 #[derive(Clone, Debug)]
 pub struct PathDomain {
-    /// distance along the path [m]
+    /// distance along the path \[m\]
     pub s: Vec<f64>,
-    /// distance across (left positive) [m]
+    /// distance across (left positive) \[m\]
     pub l: Vec<f64>,
     /// world coordinates of node (i, j) at `i * nl + j`
     pub x: Vec<f64>,
+    /// world y of node (i, j) at `i * nl + j` \[m\]
     pub y: Vec<f64>,
-    /// area represented by each node [m2]
+    /// area represented by each node \[m2\]
     pub area: Vec<f64>,
 }
 
 impl PathDomain {
+    /// Number of points along the path (length of `s`).
     pub fn ns(&self) -> usize {
         self.s.len()
     }
+    /// Number of points across the path (length of `l`).
     pub fn nl(&self) -> usize {
         self.l.len()
     }
@@ -150,74 +157,103 @@ pub fn sample_world(r: &Raster<f64>, x: f64, y: f64) -> f64 {
 
 /// The peak fields of one result (any may be missing except `ppr`).
 pub struct Peaks<'a> {
-    /// peak pressure [kPa]
+    /// peak pressure \[kPa\]
     pub ppr: &'a Raster<f64>,
-    /// peak flow thickness [m]
+    /// peak flow thickness \[m\]
     pub pft: Option<&'a Raster<f64>>,
-    /// peak flow velocity [m/s]
+    /// peak flow velocity \[m/s\]
     pub pfv: Option<&'a Raster<f64>>,
 }
 
 /// Runout of one result.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct Runout {
-    /// distance along the path from its first point [m]
+    /// distance along the path from its first point \[m\]
     pub s_m: f64,
     /// the point on the thalweg line at s_m (world coordinates)
     pub x: f64,
+    /// world y of that point \[m\]
     pub y: f64,
-    /// terrain elevation there, when a DEM was given [m]
+    /// terrain elevation there, when a DEM was given \[m\]
     pub z: Option<f64>,
 }
 
 /// Area indicators with A as reference.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct Areas {
-    /// affected area of A and B (ppr >= threshold) inside the domain [m2]
+    /// affected area of A and B (ppr >= threshold) inside the domain \[m2\]
     pub area_a_m2: f64,
+    /// affected area of B \[m2\]
     pub area_b_m2: f64,
+    /// true positive: affected in A and in B \[m2\]
     pub tp_m2: f64,
+    /// false positive: affected in B only \[m2\]
     pub fp_m2: f64,
+    /// false negative: affected in A only \[m2\]
     pub fn_m2: f64,
+    /// true negative: affected in neither, inside the domain \[m2\]
     pub tn_m2: f64,
     /// TP / A, FP / A, FN / A, TN / (domain - A)
     pub tp_ratio: f64,
+    /// FP / A [-]
     pub fp_ratio: f64,
+    /// FN / A [-]
     pub fn_ratio: f64,
+    /// TN / (domain - A) [-]
     pub tn_ratio: f64,
 }
 
 /// Max-along-path profiles (one value per `s`).
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Profiles {
+    /// distance along the path of each profile value \[m\]
     pub s_m: Vec<f64>,
+    /// largest peak pressure of A across the path \[kPa\]
     pub ppr_a: Vec<f64>,
+    /// largest peak pressure of B across the path \[kPa\]
     pub ppr_b: Vec<f64>,
+    /// largest peak flow thickness of A across the path, when given \[m\]
     pub pft_a: Option<Vec<f64>>,
+    /// largest peak flow thickness of B across the path, when given \[m\]
     pub pft_b: Option<Vec<f64>>,
+    /// largest peak flow velocity of A across the path, when given \[m/s\]
     pub pfv_a: Option<Vec<f64>>,
+    /// largest peak flow velocity of B across the path, when given \[m/s\]
     pub pfv_b: Option<Vec<f64>>,
     /// thalweg elevation, when a DEM was given
     pub z: Option<Vec<f64>>,
 }
 
+/// The comparison of result B with the reference A along one path (`aimec.json`).
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Comparison {
+    /// a cell is affected where its peak pressure is at least this \[kPa\]
     pub threshold_kpa: f64,
+    /// width of the path-following domain \[m\]
     pub domain_width_m: f64,
+    /// sampling step along and across the path \[m\]
     pub step_m: f64,
+    /// runout of A; None when A never reaches the threshold
     pub runout_a: Option<Runout>,
+    /// runout of B; None when B never reaches the threshold
     pub runout_b: Option<Runout>,
-    /// s_runout(B) - s_runout(A) [m]
+    /// s_runout(B) - s_runout(A) \[m\]
     pub runout_diff_m: Option<f64>,
+    /// area indicators of B against A
     pub areas: Areas,
     /// maxima over the domain
     pub max_ppr_a: f64,
+    /// largest peak pressure of B \[kPa\]
     pub max_ppr_b: f64,
+    /// largest peak flow thickness of A, when given \[m\]
     pub max_pft_a: Option<f64>,
+    /// largest peak flow thickness of B, when given \[m\]
     pub max_pft_b: Option<f64>,
+    /// largest peak flow velocity of A, when given \[m/s\]
     pub max_pfv_a: Option<f64>,
+    /// largest peak flow velocity of B, when given \[m/s\]
     pub max_pfv_b: Option<f64>,
+    /// the largest values across the path, per distance along it
     pub profiles: Profiles,
 }
 

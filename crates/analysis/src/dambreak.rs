@@ -14,14 +14,16 @@
 //! The rarefaction from the back wall of a finite release is not part of
 //! the solution; errors are evaluated ahead of [`DamBreak::x_middle`].
 
+/// The dam-break set-up: incline, friction, thickness behind the dam, gravity.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct DamBreak {
-    /// slope angle phi [deg]
+    /// slope angle phi \[deg\]
     pub slope_deg: f64,
-    /// Coulomb friction angle delta [deg]
+    /// Coulomb friction angle delta \[deg\]
     pub friction_deg: f64,
-    /// thickness behind the dam [m]
+    /// thickness behind the dam \[m\]
     pub h0: f64,
+    /// gravity \[m/s2\]
     pub g: f64,
 }
 
@@ -41,16 +43,16 @@ impl DamBreak {
     fn gz(&self) -> f64 {
         self.g * self.slope_deg.to_radians().cos()
     }
-    /// constant acceleration of gravity minus friction along the slope [m/s2]
+    /// constant acceleration of gravity minus friction along the slope \[m/s2\]
     pub fn m0(&self) -> f64 {
         self.gz() * (self.slope_deg.to_radians().tan() - self.friction_deg.to_radians().tan())
     }
-    /// wave speed behind the dam [m/s]
+    /// wave speed behind the dam \[m/s\]
     pub fn c0(&self) -> f64 {
         (self.gz() * self.h0).sqrt()
     }
 
-    /// (h [m], u [m/s]) at slope coordinate `x` [m] and time `t` [s].
+    /// (h \[m\], u \[m/s\]) at slope coordinate `x` \[m\] and time `t` \[s\].
     pub fn h_u(&self, x: f64, t: f64) -> (f64, f64) {
         let (m0, c0, gz) = (self.m0(), self.c0(), self.gz());
         if t <= 0.0 {
@@ -68,7 +70,7 @@ impl DamBreak {
         }
     }
 
-    /// Front position (slope coordinate) [m].
+    /// Front position (slope coordinate) \[m\].
     pub fn front(&self, t: f64) -> f64 {
         (2.0 * self.c0() + self.m0() * t / 2.0) * t
     }

@@ -9,12 +9,15 @@ use lawine_dfa::particles::Particles;
 /// One point of the mass-averaged path.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
 pub struct PathPoint {
+    /// time \[s\]
     pub t: f64,
-    /// world coordinates of the mass centre [m]
+    /// world coordinates of the mass centre \[m\]
     pub x: f64,
+    /// world y of the mass centre \[m\]
     pub y: f64,
+    /// elevation of the mass centre \[m\]
     pub z: f64,
-    /// mass-averaged horizontal travel distance [m]
+    /// mass-averaged horizontal travel distance \[m\]
     pub s: f64,
     /// mass-averaged squared speed [m2/s2]
     pub u2: f64,
@@ -50,28 +53,31 @@ pub fn mass_average(p: &Particles, t: f64, offset: (f64, f64)) -> Option<PathPoi
 /// Figures of the energy line test.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
 pub struct EnergyLine {
-    /// atan(mu) [deg]
+    /// atan(mu) \[deg\]
     pub alpha_deg: f64,
-    /// atan(|z_end - z_0| / (s_end - s_0)) of the mass-averaged path [deg]
+    /// atan(|z_end - z_0| / (s_end - s_0)) of the mass-averaged path \[deg\]
     pub runout_angle_deg: f64,
+    /// travel distance at the end of the path \[m\]
     pub s_end: f64,
+    /// elevation at the end of the path \[m\]
     pub z_end: f64,
     /// where the alpha line meets the path profile (extrapolated linearly past the end if needed)
     pub s_intersection: f64,
+    /// elevation where the alpha line meets the path profile \[m\]
     pub z_intersection: f64,
-    /// s_end - s_intersection [m]
+    /// s_end - s_intersection \[m\]
     pub runout_s_error: f64,
-    /// z_end - z_intersection [m]
+    /// z_end - z_intersection \[m\]
     pub runout_z_error: f64,
-    /// runout angle - alpha [deg]
+    /// runout angle - alpha \[deg\]
     pub runout_angle_error: f64,
-    /// RMSE of `z + u^2/2g` against the alpha line over the path points [m]
+    /// RMSE of `z + u^2/2g` against the alpha line over the path points \[m\]
     pub rmse_velocity_altitude: f64,
     /// slope of the linear extrapolation of the path end [-]
     pub slope_extrapolation: f64,
 }
 
-/// Analyse a mass-averaged path. `extrapolation_length` [m] is the length
+/// Analyse a mass-averaged path. `extrapolation_length` \[m\] is the length
 /// of the path end used to extrapolate it (com1DFA: 4 cells). None for a
 /// path of fewer than two points, one that does not move, or one that
 /// never meets the alpha line.

@@ -2,6 +2,14 @@
 //! verification cases that run the solver against them, and the
 //! AIMEC-style comparison of two results along an avalanche path.
 //!
+//! Crate arrows (docs/design.md, "Crate arrows"): lawine-analysis depends on
+//! `lawine-dfa` and `lawine-terrain` only (its cases build a `Scenario` and
+//! step a `Simulation` themselves); never on `lawine-io` or the cli. Only the
+//! cli (and tests) may depend on it: no solver crate (terrain, dfa, the coming
+//! `lawine-psa`, the coupling crate) and not `lawine-io`. The powder-snow
+//! verification cases (`cases/psa_*.rs`, to come) will add the psa or the
+//! coupling crate to its dependencies.
+//!
 //! * [`norms`]: relative L2 / Lmax error norms (com1DFA `analysisTools`).
 //! * [`simisol`]: similarity solution of Hutter et al. (1993).
 //! * [`dambreak`]: exact Riemann solution on an incline with Coulomb
@@ -16,6 +24,8 @@
 //!
 //! No file I/O except [`plot::Figure::save_png`] and
 //! [`cases::write_records`]: readers live in `lawine-io`.
+
+#![warn(missing_docs)]
 
 pub mod aimec;
 pub mod cases;
@@ -34,6 +44,7 @@ pub struct Record {
     pub test: String,
     /// what was measured, e.g. `h_l2_rel`
     pub metric: String,
+    /// the figure (unit in `metric`)
     pub value: f64,
     /// the figure must satisfy `value <= threshold` (or `>=` for
     /// [`Record::higher_is_better`] metrics); None = reported only
@@ -46,6 +57,7 @@ pub struct Record {
 }
 
 impl Record {
+    /// A figure where smaller is better (`|value| <= threshold` passes).
     pub fn new(test: &str, metric: &str, value: f64, threshold: Option<f64>, com1dfa_value: Option<f64>) -> Self {
         Record {
             test: test.to_string(),

@@ -6,7 +6,9 @@
 /// Relative errors of one comparison.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
 pub struct RelErrors {
+    /// relative L2 error: `||a - b||_2 / ||b||_2` [-]
     pub l2: f64,
+    /// relative Lmax error: `max |a - b| / max |b|` [-]
     pub lmax: f64,
 }
 

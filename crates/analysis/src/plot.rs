@@ -15,22 +15,32 @@ pub const COLORS: [[u8; 3]; 6] = [
     [148, 103, 189],
 ];
 
+/// How a series is drawn.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Style {
+    /// a solid line
     Line,
+    /// a dashed line
     Dashed,
+    /// a marker per point, no line
     Points,
 }
 
+/// One curve of a panel.
 #[derive(Clone, Debug)]
 pub struct Series {
+    /// legend text
     pub label: String,
+    /// (x, y) points in data units, in drawing order
     pub pts: Vec<(f64, f64)>,
+    /// RGB colour (e.g. one of [`COLORS`])
     pub color: [u8; 3],
+    /// line or points
     pub style: Style,
 }
 
 impl Series {
+    /// A series from its parts.
     pub fn new(label: &str, pts: Vec<(f64, f64)>, color: [u8; 3], style: Style) -> Self {
         Series {
             label: label.to_string(),
@@ -41,11 +51,16 @@ impl Series {
     }
 }
 
+/// One set of axes with its series, legend and reference lines.
 #[derive(Clone, Debug, Default)]
 pub struct Panel {
+    /// title above the axes
     pub title: String,
+    /// x axis label (with unit)
     pub xlabel: String,
+    /// y axis label (with unit)
     pub ylabel: String,
+    /// the curves, drawn in order
     pub series: Vec<Series>,
     /// logarithmic y axis (non-positive values are dropped)
     pub log_y: bool,
@@ -53,10 +68,12 @@ pub struct Panel {
     pub log_x: bool,
     /// horizontal and vertical reference lines (value, colour)
     pub hlines: Vec<(f64, [u8; 3])>,
+    /// vertical reference lines (x value, colour)
     pub vlines: Vec<(f64, [u8; 3])>,
 }
 
 impl Panel {
+    /// An empty panel with linear axes.
     pub fn new(title: &str, xlabel: &str, ylabel: &str) -> Self {
         Panel {
             title: title.to_string(),
@@ -65,6 +82,7 @@ impl Panel {
             ..Default::default()
         }
     }
+    /// The panel with `s` added.
     pub fn with(mut self, s: Series) -> Self {
         self.series.push(s);
         self
@@ -74,10 +92,15 @@ impl Panel {
 /// Panels on a grid, `cols` per row.
 #[derive(Clone, Debug)]
 pub struct Figure {
+    /// title of the whole figure
     pub title: String,
+    /// the panels, row by row
     pub panels: Vec<Panel>,
+    /// panels per row
     pub cols: usize,
+    /// width of one panel \[px\]
     pub panel_w: u32,
+    /// height of one panel \[px\]
     pub panel_h: u32,
 }
 
@@ -178,6 +201,7 @@ fn fmt_tick(v: f64, step: f64) -> String {
 }
 
 impl Figure {
+    /// A figure of `panels`, `cols` per row, with the default panel size.
     pub fn new(title: &str, panels: Vec<Panel>, cols: usize) -> Self {
         Figure {
             title: title.to_string(),

@@ -15,7 +15,7 @@
 //! with `g(0) = f(0) = 1`, `g'(0) = f'(0) = 0`. Near t = 0 the friction term
 //! is singular; for `t < t1 = 0.1` the early-time expansion
 //! `g = 1 + B t^2`, `f = 1 + D E t^2` (`E = (A - C)/A`) is used, then RK4.
-//! The fields (x along the slope, y across, both [m]; h slope-normal):
+//! The fields (x along the slope, y across, both \[m\]; h slope-normal):
 //!
 //! ```text
 //! xi = x/L_x - (A - C) t^2 / 2
@@ -29,19 +29,21 @@
 /// Parameters of the similarity solution.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SimiParams {
-    /// plane inclination zeta [deg]
+    /// plane inclination zeta \[deg\]
     pub slope_deg: f64,
-    /// bed friction angle delta [deg] (`mu = tan(delta)`)
+    /// bed friction angle delta \[deg\] (`mu = tan(delta)`)
     pub bed_friction_deg: f64,
-    /// semi-axes of the release ellipse along and across the slope [m]
+    /// semi-axes of the release ellipse along and across the slope \[m\]
     pub lx: f64,
+    /// semi-axis of the release ellipse across the slope \[m\]
     pub ly: f64,
-    /// centre thickness of the release [m]
+    /// centre thickness of the release \[m\]
     pub h0: f64,
-    /// gravity [m/s2]
+    /// gravity \[m/s2\]
     pub g: f64,
     /// earth-pressure coefficients (1 = isotropic, com1DFA `flagEarth = False`)
     pub kx: f64,
+    /// earth-pressure coefficient across the slope [-]
     pub ky: f64,
 }
 
@@ -64,13 +66,14 @@ impl Default for SimiParams {
 /// The integrated solution up to some end time.
 #[derive(Clone, Debug)]
 pub struct SimiSolution {
+    /// the set-up the solution is of
     pub p: SimiParams,
     a: f64,
     b: f64,
     c: f64,
     d: f64,
     e: f64,
-    /// time scale T [s]
+    /// time scale T \[s\]
     pub t_scale: f64,
     /// dimensionless times and states (g, g', f, f')
     ts: Vec<f64>,
@@ -160,7 +163,7 @@ impl SimiSolution {
         self.a - self.c
     }
 
-    /// The time [s] at which AvaFrame 2.1's `simiSolTest` takes this solution
+    /// The time \[s\] at which AvaFrame 2.1's `simiSolTest` takes this solution
     /// when it compares a field labelled `t_s`: it stores the solution every
     /// 0.01 s (early-time expansion from 0 to `t1 T`, then the ODE from `t1 T`
     /// on: `mainSimilaritySol`, simiSolTest.py:91-94, 107-108, 395-396) and
@@ -179,13 +182,13 @@ impl SimiSolution {
         }
     }
 
-    /// Position of the centre along the slope [m] at `t_s`.
+    /// Position of the centre along the slope \[m\] at `t_s`.
     pub fn x_centre(&self, t_s: f64) -> f64 {
         let t = t_s / self.t_scale;
         self.p.lx * (self.a - self.c) / 2.0 * t * t
     }
 
-    /// Flow thickness (slope-normal) [m] at slope coordinates (x, y) [m].
+    /// Flow thickness (slope-normal) \[m\] at slope coordinates (x, y) \[m\].
     pub fn h(&self, st: &[f64; 4], t_s: f64, x: f64, y: f64) -> f64 {
         let t = t_s / self.t_scale;
         let (g, f) = (st[0], st[2]);
@@ -195,7 +198,7 @@ impl SimiSolution {
         h.max(0.0)
     }
 
-    /// Velocity along and across the slope [m/s] at slope coordinates (x, y).
+    /// Velocity along and across the slope \[m/s\] at slope coordinates (x, y).
     pub fn velocity(&self, st: &[f64; 4], t_s: f64, x: f64, y: f64) -> (f64, f64) {
         let t = t_s / self.t_scale;
         let (g, gp, f, fp) = (st[0], st[1], st[2], st[3]);

@@ -6,6 +6,7 @@
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicUsize, Ordering::Relaxed};
 
+/// The counting global allocator (the `lawine` binary installs it with `#[global_allocator]`).
 pub struct Counting;
 
 static CURRENT: AtomicUsize = AtomicUsize::new(0);

@@ -11,27 +11,34 @@ use std::time::Instant;
 /// One measured run.
 #[derive(Debug, serde::Serialize)]
 pub struct BenchRow {
+    /// the benchmark case, e.g. `plane` or an avalanche directory name
     pub case: String,
+    /// worker threads of the run
     pub threads: usize,
+    /// mean particle count over the steps
     pub particles: usize,
+    /// time steps timed
     pub steps: usize,
+    /// wall time of the time loop \[s\]
     pub wall_s: f64,
+    /// wall time per particle and step \[us\]
     pub us_per_particle_step: f64,
     /// largest particle count of the run
     pub max_particles: usize,
     /// peak heap while building the scenario and the simulation (rasters,
-    /// particle placement) [bytes]
+    /// particle placement) \[bytes\]
     pub init_peak_heap_bytes: usize,
-    /// peak heap during the time loop [bytes]
+    /// peak heap during the time loop \[bytes\]
     pub peak_heap_bytes: usize,
-    /// heap of the simulation's per-cell arrays (mesh, fields, grids) [bytes]
+    /// heap of the simulation's per-cell arrays (mesh, fields, grids) \[bytes\]
     pub raster_bytes: usize,
-    /// heap of the per-step logs (mass, kinetic energy) [bytes]
+    /// heap of the per-step logs (mass, kinetic energy) \[bytes\]
     pub log_bytes: usize,
-    /// (peak heap - rasters - logs) / largest particle count [bytes]
+    /// (peak heap - rasters - logs) / largest particle count \[bytes\]
     pub bytes_per_particle: f64,
     /// heap allocations per time step in the loop (the engine aims at none)
     pub allocs_per_step: f64,
+    /// wall time per solver stage
     pub stages: StageTimes,
 }
 

@@ -9,6 +9,9 @@ use lawine_analysis::plot::{Figure, Panel, Series, Style, COLORS};
 use lawine_io::Raster;
 use std::path::{Path, PathBuf};
 
+/// Options of `lawine compare`.
+// the field docs are also the `--help` text, where units stay in brackets
+#[allow(rustdoc::broken_intra_doc_links, rustdoc::invalid_html_tags)]
 #[derive(clap::Args, Clone, Debug)]
 pub struct CompareOpts {
     /// reference result: a peakFiles folder (files *_ppr, *_pft, *_pfv as .asc or .tif) or one *_ppr file

@@ -43,6 +43,7 @@ pub fn write_demo_inputs(out: &Path) -> Result<()> {
     Ok(())
 }
 
+/// `lawine demo`: writes a small generated avalanche directory to `out` and runs it with `opts`.
 pub fn demo(out: &Path, opts: &RunOpts) -> Result<()> {
     write_demo_inputs(out)?;
     if !opts.quiet {

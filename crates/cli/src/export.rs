@@ -14,8 +14,13 @@ use std::path::{Path, PathBuf};
 #[derive(Clone, Debug, PartialEq)]
 pub enum TSteps {
     /// every `interval` seconds from `start` on (com1DFA `tSteps = start:interval`)
-    Every { start: f64, interval: f64 },
-    /// these times [s], ascending
+    Every {
+        /// first export time \[s\]
+        start: f64,
+        /// time between exports \[s\]
+        interval: f64,
+    },
+    /// these times \[s\], ascending
     List(Vec<f64>),
 }
 
@@ -95,10 +100,12 @@ pub struct Schedule {
 }
 
 impl Schedule {
+    /// A schedule that starts before the first time of `steps`.
     pub fn new(steps: TSteps) -> Self {
         let next = steps.next_after(None);
         Schedule { steps, next }
     }
+    /// True (once) when an export time has been reached by simulation time `t` \[s\]; skips the times passed since.
     pub fn due(&mut self, t: f64) -> bool {
         let mut hit = false;
         while let Some(n) = self.next {
@@ -118,7 +125,7 @@ pub fn time_tag(t: f64) -> String {
     format!("t{t:.2}")
 }
 
-/// Write FT [m], FV [m/s, magnitude], P [kPa, rho |v|^2] and FM [kg] of the
+/// Write FT \[m\], FV [m/s, magnitude], P [kPa, rho |v|^2] and FM \[kg\] of the
 /// current fields as `timeSteps/<name>_<FT|FV|P|FM>_t<time>.<ext>` (0 where
 /// there is no flow). Returns the paths written.
 pub fn write_time_step(
@@ -162,7 +169,7 @@ pub fn write_particles(dir: &Path, name: &str, p: &Particles, xll: f64, yll: f64
 }
 
 /// CSV, one particle a row: id, parent, x, y, z [m, world], ux, uy, uz, speed
-/// [m/s], mass [kg], thickness [m], travelled distances s_xy, l_xyz [m].
+/// \[m/s\], mass \[kg\], thickness \[m\], travelled distances s_xy, l_xyz \[m\].
 pub fn write_particles_csv(path: &Path, p: &Particles, xll: f64, yll: f64) -> Result<()> {
     write_atomic_with(path, |w| {
         writeln!(

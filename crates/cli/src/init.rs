@@ -17,6 +17,7 @@ pub const FOLDERS: [(&str, &str); 8] = [
     ("RASTERS", "optional rasters"),
 ];
 
+/// The README that `lawine init` writes into `Inputs/`.
 pub const INPUTS_README: &str = r#"# Inputs of this avalanche directory
 
 lawine reads the AvaFrame layout. All geodata must use the **same projected
@@ -50,6 +51,7 @@ Configuration keys (docs/configuration.md) go into `lawine.toml` next to `Inputs
 or `--set key=value` on the command line.
 "#;
 
+/// The commented `lawine.toml` that `lawine init` writes.
 pub const LAWINE_TOML: &str = r#"# lawine configuration of this avalanche directory (docs/configuration.md
 # lists every key with its default and unit). Uncomment what you change.
 

@@ -15,7 +15,9 @@ use std::sync::Mutex;
 
 /// One simulation to run: a release scenario and a simulation type.
 pub struct Job {
+    /// the release scenario (shapefile or thickness raster in Inputs/REL)
     pub rel: PathBuf,
+    /// the simulation type (`null`, `ent`, `res`, `entres`, `msc`)
     pub sim_type: String,
     /// the scenario with entrainment / resistance set for `sim_type`
     pub scenario: Scenario,
@@ -26,18 +28,28 @@ pub struct Job {
 
 /// What every job of a run shares.
 pub struct Ctx<'a> {
+    /// the avalanche directory
     pub ava: &'a AvaDir,
+    /// the DEM on the computational grid, with its CRS
     pub terrain: &'a Terrain,
+    /// the configuration of the run
     pub cfg: &'a RunConfig,
+    /// the command-line options
     pub opts: &'a RunOpts,
+    /// where the outputs go (`Outputs/lawine`)
     pub out_dir: PathBuf,
+    /// the field export times, if any (`--t-steps` or `t_steps`)
     pub t_steps: Option<TSteps>,
+    /// progress bars and status lines
     pub ui: &'a Ui,
 }
 
 /// What one finished simulation wrote.
 pub struct SimOutput {
+    /// simulation name (release scenario, type and configuration hash), the stem of its outputs
     pub name: String,
+    /// every file written, the summary last
     pub files: Vec<PathBuf>,
+    /// the summary JSON as written
     pub summary: serde_json::Value,
 }

@@ -1,5 +1,14 @@
 //! The `lawine` command-line front end as a library, so that integration
-//! tests drive exactly what the binary does.
+//! tests drive exactly what the binary does: `run`, `init`, `demo`, `topo`,
+//! `verify`, `compare`, `bench`, progress bars, maps and the HTML report.
+//!
+//! Crate arrows (docs/design.md, "Crate arrows"): the cli depends on every
+//! crate of the workspace (`lawine-terrain`, `lawine-dfa`, `lawine-io`,
+//! `lawine-analysis`; later the coupling crate and `lawine-psa`) and nothing
+//! may depend on it: it is the top, and another front end (Python bindings,
+//! a web demo) sits beside it, not on it.
+
+#![warn(missing_docs)]
 
 pub mod alloc;
 pub mod bench;
@@ -20,6 +29,8 @@ pub mod verify;
 use std::path::PathBuf;
 
 /// Options shared by `lawine run` and `lawine demo`.
+// the field docs are also the `--help` text, where units stay in brackets
+#[allow(rustdoc::broken_intra_doc_links, rustdoc::invalid_html_tags)]
 #[derive(clap::Args, Clone, Debug, Default)]
 pub struct RunOpts {
     /// configuration file (default: DIR/lawine.toml if it exists)

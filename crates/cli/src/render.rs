@@ -7,21 +7,27 @@
 use geo::MultiPolygon;
 use lawine_io::Raster;
 
+/// An RGB colour.
 pub type Rgb = [u8; 3];
 
 /// An RGB image, row 0 at the top.
 #[derive(Clone, Debug)]
 pub struct Image {
+    /// width \[px\]
     pub w: usize,
+    /// height \[px\]
     pub h: usize,
+    /// pixels, row by row from the top
     pub px: Vec<Rgb>,
 }
 
 impl Image {
+    /// A `w` x `h` image filled with `bg`.
     pub fn new(w: usize, h: usize, bg: Rgb) -> Image {
         Image { w, h, px: vec![bg; w * h] }
     }
 
+    /// Sets pixel (x, y) (x right, y down); outside the image nothing happens.
     #[inline]
     pub fn set(&mut self, x: i64, y: i64, c: Rgb) {
         if x >= 0 && y >= 0 && (x as usize) < self.w && (y as usize) < self.h {
@@ -29,10 +35,12 @@ impl Image {
         }
     }
 
+    /// Pixel (x, y); panics outside the image.
     pub fn get(&self, x: usize, y: usize) -> Rgb {
         self.px[y * self.w + x]
     }
 
+    /// Fills the `w` x `h` rectangle with top-left corner (x0, y0), clipped to the image.
     pub fn fill_rect(&mut self, x0: i64, y0: i64, w: i64, h: i64, c: Rgb) {
         for y in y0..y0 + h {
             for x in x0..x0 + w {
@@ -247,9 +255,13 @@ fn cell_segments(c: [(usize, usize); 4], val: [f64; 4], level: f64, segs: &mut V
 /// A window of DEM cells, inclusive: columns i0..=i1, rows j0..=j1 (row 0 south).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Window {
+    /// first column
     pub i0: usize,
+    /// last column
     pub i1: usize,
+    /// first row (south)
     pub j0: usize,
+    /// last row (north)
     pub j1: usize,
 }
 
@@ -285,9 +297,11 @@ impl Window {
             j1: (j1 + mj).min(nrows - 1),
         }
     }
+    /// Columns in the window.
     pub fn ncols(&self) -> usize {
         self.i1 - self.i0 + 1
     }
+    /// Rows in the window.
     pub fn nrows(&self) -> usize {
         self.j1 - self.j0 + 1
     }
@@ -295,12 +309,17 @@ impl Window {
 
 /// An outline to draw over the map.
 pub struct Outline<'a> {
+    /// polygons to outline (world coordinates)
     pub polygons: &'a [MultiPolygon<f64>],
     /// open lines (world x, y), e.g. dam crowns
     pub lines: &'a [Vec<[f64; 2]>],
+    /// line colour
     pub color: Rgb,
+    /// line width \[px\]
     pub width: f64,
+    /// dash pattern (on, off) \[px\]; None = solid
     pub dash: Option<(f64, f64)>,
+    /// legend text
     pub label: &'a str,
 }
 
@@ -308,6 +327,7 @@ pub struct Outline<'a> {
 pub struct MapSpec<'a> {
     /// per DEM cell, NaN where the flow never was
     pub values: &'a [f64],
+    /// colour map of the values
     pub gradient: colorous::Gradient,
     /// part of the gradient used (avoids near-white ends)
     pub gradient_range: (f64, f64),

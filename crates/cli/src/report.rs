@@ -86,10 +86,15 @@ fn read_log(path: &Path) -> Vec<Vec<f64>> {
 
 /// A series of a chart.
 pub struct Series<'a> {
+    /// legend text
     pub label: &'a str,
+    /// CSS colour, e.g. `#1f4e9c`
     pub color: &'a str,
+    /// dashed line
     pub dashed: bool,
+    /// x values (axis units)
     pub x: &'a [f64],
+    /// y values, one per x (axis units)
     pub y: Vec<f64>,
 }
 

@@ -10,6 +10,7 @@ use lawine_io::avadir::{build_scenario, read_terrain, AvaDir};
 use lawine_io::config::{ConfigBuilder, RunConfig};
 use std::path::Path;
 
+/// The configuration of a run in `dir`: `--config` (else `dir/lawine.toml`), then `--ini`, then each `--set`.
 pub fn load_config(dir: &Path, opts: &RunOpts) -> Result<RunConfig> {
     let opts = &opts.normalised();
     let mut b = ConfigBuilder::new();
@@ -29,6 +30,7 @@ pub fn load_config(dir: &Path, opts: &RunOpts) -> Result<RunConfig> {
     Ok(b.build()?)
 }
 
+/// `lawine run DIR`: checks every input, runs every release scenario and simulation type, writes the outputs and the report; the outputs in job order.
 pub fn run_dir(dir: &Path, opts: &RunOpts) -> Result<Vec<SimOutput>> {
     let opts = &opts.normalised();
     if let Some(n) = opts.threads {

@@ -28,6 +28,7 @@ pub enum TopoKind {
 }
 
 impl TopoKind {
+    /// The name used on the command line and in file names.
     pub fn name(self) -> &'static str {
         match self {
             TopoKind::Inclined => "inclined",

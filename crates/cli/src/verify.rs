@@ -39,6 +39,9 @@ impl VerifyCase {
     }
 }
 
+/// Options of `lawine verify`.
+// the field docs are also the `--help` text, where units stay in brackets
+#[allow(rustdoc::broken_intra_doc_links, rustdoc::invalid_html_tags)]
 #[derive(clap::Args, Clone, Debug)]
 pub struct VerifyOpts {
     /// the case to run

@@ -12,38 +12,87 @@ use std::path::{Path, PathBuf};
 /// An input problem: what, where, how to fix.
 #[derive(Debug, thiserror::Error)]
 pub enum InputError {
+    /// A reader or writer failed.
     #[error(transparent)]
     Io(#[from] IoError),
+    /// Inputs/ holds no DEM.
     #[error("{}: no DEM found — put one ESRI ASCII grid (.asc) or GeoTIFF (.tif) in the Inputs folder", dir.display())]
-    NoDem { dir: PathBuf },
+    NoDem {
+        /// the avalanche directory
+        dir: PathBuf,
+    },
+    /// Inputs/ holds more than one DEM.
     #[error("{}: {n} DEMs found ({list}) — keep exactly one .asc or .tif in the Inputs folder", dir.display())]
-    TwoDems { dir: PathBuf, n: usize, list: String },
+    TwoDems {
+        /// the avalanche directory
+        dir: PathBuf,
+        /// how many were found
+        n: usize,
+        /// the DEM files found
+        list: String,
+    },
+    /// The folder has no Inputs/ folder.
     #[error("{}: not an avalanche directory (no Inputs folder) — create it with `lawine init DIR` or point to the folder that holds Inputs/", dir.display())]
-    NoInputs { dir: PathBuf },
+    NoInputs {
+        /// the avalanche directory
+        dir: PathBuf,
+    },
+    /// Inputs/REL holds no release.
     #[error("{}: no release shapefile (*.shp) found — draw the release areas as polygons and save them in Inputs/REL", dir.display())]
-    NoRelease { dir: PathBuf },
+    NoRelease {
+        /// the avalanche directory
+        dir: PathBuf,
+    },
+    /// A release scenario named in the configuration is not in Inputs/REL.
     #[error("{}: release scenario `{name}` not found (available: {list}) — fix releaseScenario / release_scenario", dir.display())]
-    NoSuchScenario { dir: PathBuf, name: String, list: String },
+    NoSuchScenario {
+        /// the avalanche directory
+        dir: PathBuf,
+        /// the scenario asked for
+        name: String,
+        /// the scenarios available
+        list: String,
+    },
+    /// A feature of a shapefile is unusable.
     #[error("{}: feature {feature}: {msg}", path.display())]
-    Feature { path: PathBuf, feature: usize, msg: String },
+    Feature {
+        /// the file concerned
+        path: PathBuf,
+        /// 0-based record number of the feature
+        feature: usize,
+        /// what is wrong and what to do
+        msg: String,
+    },
+    /// Any other problem with an input file.
     #[error("{}: {msg}", path.display())]
-    Other { path: PathBuf, msg: String },
+    Other {
+        /// the file concerned
+        path: PathBuf,
+        /// what is wrong and what to do
+        msg: String,
+    },
 }
 
 /// The files of an avalanche directory.
 #[derive(Clone, Debug)]
 pub struct AvaDir {
+    /// the avalanche directory
     pub root: PathBuf,
+    /// the DEM (Inputs/*.asc or *.tif)
     pub dem: PathBuf,
     /// release shapefiles, sorted by name
     pub rel: Vec<PathBuf>,
+    /// entrainment areas (Inputs/ENT)
     pub ent: Option<PathBuf>,
+    /// resistance areas (Inputs/RES)
     pub res: Option<PathBuf>,
+    /// secondary release areas (Inputs/SECREL)
     pub secrel: Option<PathBuf>,
     /// dam crown lines (Inputs/DAM)
     pub dam: Option<PathBuf>,
     /// spatial Voellmy rasters (Inputs/RASTERS/*_mu.*, *_xi.*)
     pub mu: Option<PathBuf>,
+    /// spatial Voellmy turbulence xi raster (Inputs/RASTERS/*_xi.*) \[m/s2\]
     pub xi: Option<PathBuf>,
     /// release-thickness raster (Inputs/RELTH)
     pub relth: Option<PathBuf>,
@@ -72,6 +121,7 @@ pub fn files_with_ext(dir: &Path, exts: &[&str]) -> Vec<PathBuf> {
 }
 
 impl AvaDir {
+    /// The files of the avalanche directory `root` (the AvaFrame layout: `root/Inputs/...`).
     pub fn discover(root: &Path) -> Result<AvaDir, InputError> {
         let inputs = root.join("Inputs");
         if !inputs.is_dir() {
@@ -154,6 +204,7 @@ impl AvaDir {
             .collect()
     }
 
+    /// Where lawine writes its outputs: `root/Outputs/lawine`.
     pub fn output_dir(&self) -> PathBuf {
         self.root.join("Outputs").join("lawine")
     }
@@ -162,7 +213,9 @@ impl AvaDir {
 /// The computational terrain read from the DEM.
 #[derive(Clone, Debug)]
 pub struct Terrain {
+    /// the DEM on the computational grid (resampled to `mesh_cell_size` when that differs) \[m\]
     pub dem: Raster<f64>,
+    /// the CRS of the DEM, carried to the outputs
     pub crs: Crs,
     /// extension of the DEM file (outputs use the same format)
     pub ext: String,
@@ -284,9 +337,13 @@ fn feature_thickness(path: &Path, f: &PolygonFeature, p: &Params) -> Result<f64,
 
 /// Polygon features rasterised onto the mesh: per-cell values and masks.
 pub struct AreaRaster {
+    /// per-cell value of the feature covering the cell (e.g. thickness \[m\]), 0 elsewhere
     pub values: Vec<f64>,
+    /// the features' polygons (world coordinates)
     pub polygons: Vec<MultiPolygon<f64>>,
+    /// the features' `name` attributes (empty when missing)
     pub names: Vec<String>,
+    /// the shapefile's `.prj` text, if any
     pub prj: Option<String>,
 }
 
@@ -445,7 +502,7 @@ pub fn is_raster_release(rel: &Path) -> bool {
         .unwrap_or(false)
 }
 
-/// A release thickness raster (slope-normal [m], on the DEM's grid or within
+/// A release thickness raster (slope-normal \[m\], on the DEM's grid or within
 /// three cells of it): every cell with a thickness > 0 is released, with no
 /// polygon to clip the particles to (as com1DFA 2.1 does for raster releases).
 fn release_raster(dem_path: &Path, terrain: &Terrain, rel: &Path) -> Result<AreaRaster, InputError> {

@@ -10,19 +10,48 @@ use toml::{Table, Value};
 /// A configuration problem: names the source, the key and what to do.
 #[derive(Debug, thiserror::Error)]
 pub enum ConfigError {
+    /// A configuration file could not be read.
     #[error("{}: cannot read: {cause}", path.display())]
-    Read { path: PathBuf, cause: std::io::Error },
+    Read {
+        /// the file concerned
+        path: PathBuf,
+        /// the error of the operating system
+        cause: std::io::Error,
+    },
+    /// A TOML file does not parse.
     #[error("{}: not valid TOML: {msg}", path.display())]
-    Toml { path: PathBuf, msg: String },
+    Toml {
+        /// the file concerned
+        path: PathBuf,
+        /// the parser's message
+        msg: String,
+    },
+    /// A key has a bad value or is unknown.
     #[error("{source_name}: key `{key}`: {msg}")]
-    Value { source_name: String, key: String, msg: String },
+    Value {
+        /// the file or option the value came from
+        source_name: String,
+        /// the configuration key
+        key: String,
+        /// what is wrong and what to do
+        msg: String,
+    },
+    /// A line of a com1DFA `.ini` file does not parse.
     #[error("{}: line {line}: cannot parse `{text}` — use `key = value` lines under [SECTION] headers", path.display())]
-    Ini { path: PathBuf, line: usize, text: String },
+    Ini {
+        /// the file concerned
+        path: PathBuf,
+        /// 1-based line number
+        line: usize,
+        /// the line as read
+        text: String,
+    },
 }
 
 /// Everything one `lawine run` needs to know besides the avalanche directory.
 #[derive(Clone, Debug)]
 pub struct RunConfig {
+    /// the solver parameters, defaults overridden by the configuration
     pub params: Params,
     /// simulation types (`null`, `ent`, `res`, `entres`, `available`)
     pub sim_types: Vec<String>,
@@ -59,6 +88,7 @@ impl Default for ConfigBuilder {
 }
 
 impl ConfigBuilder {
+    /// A builder with the defaults only.
     pub fn new() -> Self {
         ConfigBuilder {
             table: default_table(),
@@ -199,6 +229,7 @@ impl ConfigBuilder {
         Ok(self)
     }
 
+    /// The configuration: defaults, then the sources in the order they were added; unknown keys and bad values are errors.
     pub fn build(self) -> Result<RunConfig, ConfigError> {
         let mut pt = self.table.clone();
         let sim = pt.remove("sim_type_list");

@@ -12,37 +12,81 @@ use std::path::{Path, PathBuf};
 pub enum IoError {
     /// The file could not be opened or read (missing, permissions ...).
     #[error("{}: cannot read the file: {cause} — check that it exists and is readable", path.display())]
-    Read { path: PathBuf, cause: std::io::Error },
+    Read {
+        /// the file concerned
+        path: PathBuf,
+        /// the error of the operating system
+        cause: std::io::Error,
+    },
 
     /// The file (or its temporary sibling) could not be written or renamed.
     #[error("{}: cannot write the file: {cause} — check that the directory exists and is writable and that the disk is not full", path.display())]
-    Write { path: PathBuf, cause: std::io::Error },
+    Write {
+        /// the file concerned
+        path: PathBuf,
+        /// the error of the operating system
+        cause: std::io::Error,
+    },
 
     /// A text file has a malformed line (ESRI ASCII grid). `msg` says what
     /// is wrong and what to do.
     #[error("{}: line {line}: {msg}", path.display())]
-    Parse { path: PathBuf, line: usize, msg: String },
+    Parse {
+        /// the file concerned
+        path: PathBuf,
+        /// 1-based line number
+        line: usize,
+        /// what is wrong and what to do
+        msg: String,
+    },
 
     /// The content of a file is malformed, truncated or of a kind that is
     /// not supported. `msg` says what is wrong and what to do.
     #[error("{}: {msg}", path.display())]
-    Format { path: PathBuf, msg: String },
+    Format {
+        /// the file concerned
+        path: PathBuf,
+        /// what is wrong and what to do
+        msg: String,
+    },
 
     /// The georeferencing of a raster is missing or not supported.
     #[error("{}: {msg}", path.display())]
-    Georef { path: PathBuf, msg: String },
+    Georef {
+        /// the file concerned
+        path: PathBuf,
+        /// what is wrong and what to do
+        msg: String,
+    },
 
     /// A shapefile feature (0-based record number) is unusable.
     #[error("{}: feature {feature}: {msg}", path.display())]
-    Feature { path: PathBuf, feature: usize, msg: String },
+    Feature {
+        /// the file concerned
+        path: PathBuf,
+        /// 0-based record number of the feature
+        feature: usize,
+        /// what is wrong and what to do
+        msg: String,
+    },
 
     /// A raster or feature list handed to a writer is inconsistent.
     #[error("{}: cannot write: {msg}", path.display())]
-    InvalidInput { path: PathBuf, msg: String },
+    InvalidInput {
+        /// the file concerned
+        path: PathBuf,
+        /// what is wrong and what to do
+        msg: String,
+    },
 
     /// The file extension does not name a supported format.
     #[error("{}: unknown raster format '{ext}' — use a .asc (ESRI ASCII grid) or .tif/.tiff (GeoTIFF) file", path.display())]
-    UnknownExtension { path: PathBuf, ext: String },
+    UnknownExtension {
+        /// the file concerned
+        path: PathBuf,
+        /// the extension found
+        ext: String,
+    },
 }
 
 impl IoError {

@@ -1,5 +1,12 @@
 //! lawine-io: reading and writing the files of an avalanche directory.
 //!
+//! Crate arrows (docs/design.md, "Crate arrows"): lawine-io depends on
+//! `lawine-terrain` (rasters, georeferencing) and `lawine-dfa` (it assembles
+//! the solver's `Scenario` and `Params`), nothing else of ours. The solvers
+//! (`lawine-terrain`, `lawine-dfa`, the coming powder-snow crate `lawine-psa`
+//! and the crate coupling dfa and psa) must never depend on it: they never
+//! touch files. `lawine-analysis` does not use it either; the cli does.
+//!
 //! * rasters: ESRI ASCII grids ([`asc`]) and GeoTIFF ([`geotiff`]), into
 //!   [`Raster<f64>`] with row 0 at the south and `xll`/`yll` the centre of
 //!   the lower-left cell; missing values are NaN. The CRS is carried through
@@ -10,6 +17,8 @@
 //!
 //! No input file can make these functions panic; every error is an
 //! [`IoError`] naming the file, what is wrong and what to do.
+
+#![warn(missing_docs)]
 
 pub mod asc;
 pub mod atomic;

@@ -14,13 +14,19 @@ use std::path::Path;
 /// Everything besides the release that a simulation type may use.
 #[derive(Clone, Debug, Default)]
 pub struct ProcessInputs {
+    /// entrainable snow thickness per cell (Inputs/ENT) \[m\]
     pub ent: Option<Vec<f64>>,
+    /// resistance per cell (Inputs/RES): true where obstacles are
     pub res: Option<Vec<bool>>,
+    /// secondary release areas (Inputs/SECREL)
     pub secondary: Vec<SecondaryRelease>,
+    /// dam crown lines (Inputs/DAM)
     pub dams: Vec<DamLine>,
+    /// spatial Voellmy parameters per cell: (mu [-], xi \[m/s2\])
     pub mu_xi: Option<(Vec<f64>, Vec<f64>)>,
+    /// release thickness per cell (Inputs/RELTH) \[m\]
     pub relth: Option<Vec<f64>>,
-    /// slope-normal MSC thickness per cell [m]
+    /// slope-normal MSC thickness per cell \[m\]
     pub msc: Option<Vec<f64>>,
 }
 
@@ -69,7 +75,7 @@ pub fn secondary_areas(path: &Path, dem_path: &Path, terrain: &Terrain, p: &Para
     Ok(out)
 }
 
-/// Dam crown lines from a DAM shapefile: PolylineZ (z = crest elevation) with a `slope` attribute [deg].
+/// Dam crown lines from a DAM shapefile: PolylineZ (z = crest elevation) with a `slope` attribute \[deg\].
 pub fn dam_lines(path: &Path, p: &Params) -> Result<Vec<DamLine>, InputError> {
     let (lines, _) = read_lines(path)?;
     let mut out = vec![];

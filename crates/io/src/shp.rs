@@ -31,8 +31,11 @@ use crate::error::{no_panic, prj_path, read_bytes, read_sidecar, IoError};
 /// An attribute value from the `.dbf` table.
 #[derive(Clone, Debug, PartialEq)]
 pub enum AttrValue {
+    /// a numeric field
     Number(f64),
+    /// a text, date or logical field, as text
     Text(String),
+    /// an empty field
     Null,
 }
 
@@ -77,7 +80,9 @@ pub struct PolygonFeature {
     pub index: usize,
     /// The `name` attribute (any case), if present and not empty.
     pub name: Option<String>,
+    /// the polygon with its holes (world coordinates)
     pub polygon: MultiPolygon<f64>,
+    /// the `.dbf` attributes by field name
     pub attrs: BTreeMap<String, AttrValue>,
 }
 
@@ -98,9 +103,11 @@ impl PolygonFeature {
 pub struct LineFeature {
     /// 0-based record number in the file (shared by the parts of a record).
     pub index: usize,
+    /// The `name` attribute (any case), if present and not empty.
     pub name: Option<String>,
     /// `[x, y, z]`, z NaN when the file has no z.
     pub points: Vec<[f64; 3]>,
+    /// the `.dbf` attributes by field name
     pub attrs: BTreeMap<String, AttrValue>,
 }
 
@@ -109,6 +116,7 @@ impl LineFeature {
     pub fn number(&self, key: &str) -> Option<f64> {
         lookup(&self.attrs, key).and_then(AttrValue::as_number)
     }
+    /// See [`PolygonFeature::attr`].
     pub fn attr(&self, key: &str) -> Option<&AttrValue> {
         lookup(&self.attrs, key)
     }
@@ -119,9 +127,11 @@ impl LineFeature {
 pub struct PointFeature {
     /// 0-based record number in the file.
     pub index: usize,
+    /// The `name` attribute (any case), if present and not empty.
     pub name: Option<String>,
     /// `[x, y, z]`, z NaN when the file has no z.
     pub point: [f64; 3],
+    /// the `.dbf` attributes by field name
     pub attrs: BTreeMap<String, AttrValue>,
 }
 
@@ -130,6 +140,7 @@ impl PointFeature {
     pub fn number(&self, key: &str) -> Option<f64> {
         lookup(&self.attrs, key).and_then(AttrValue::as_number)
     }
+    /// See [`PolygonFeature::attr`].
     pub fn attr(&self, key: &str) -> Option<&AttrValue> {
         lookup(&self.attrs, key)
     }

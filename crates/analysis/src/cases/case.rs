@@ -18,14 +18,18 @@ pub enum Level {
 
 /// What one case hands back.
 pub struct CaseOutput {
+    /// the case name, as in [`super::CASES`]
     pub name: &'static str,
+    /// the figures, each with its threshold (`verify.json`)
     pub records: Vec<Record>,
     /// (file stem, figure)
     pub figures: Vec<(String, Figure)>,
+    /// per-case details for `<name>.json` (meshes, particle counts, profiles)
     pub details: Value,
 }
 
 impl CaseOutput {
+    /// True when every record meets its threshold.
     pub fn passed(&self) -> bool {
         self.records.iter().all(Record::passed)
     }
@@ -35,12 +39,16 @@ impl CaseOutput {
     }
 }
 
+/// Why a verification case gave no figures.
 #[derive(Debug, thiserror::Error)]
 pub enum CaseError {
+    /// No case has this name.
     #[error("unknown verification case `{0}` (known: similarity, dambreak, energyline, flatplane, rotation, all)")]
     Unknown(String),
+    /// The solver did not accept the scenario the case built.
     #[error("the solver refused the set-up: {0}")]
     Sim(#[from] SimError),
+    /// The run gave no comparable result (e.g. it ended before the compared time).
     #[error("{0}")]
     Analysis(String),
 }

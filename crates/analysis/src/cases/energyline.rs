@@ -18,9 +18,13 @@ use std::time::Instant;
 /// steps, 19 675 particles, RMSE 0.001 m) were of another set-up (evidently
 /// AvaFrame's own avaParabola DEM and release).
 pub const EL_COM1DFA_ANGLE: f64 = 21.8014;
+/// com1DFA 2.1: runout angle minus alpha \[deg\]
 pub const EL_COM1DFA_ANGLE_ERR: f64 = 3.6e-5;
+/// com1DFA 2.1: runout distance error `s_end - s_intersection` \[m\]
 pub const EL_COM1DFA_S_ERR: f64 = -0.0084;
+/// com1DFA 2.1: runout elevation error `z_end - z_intersection` \[m\]
 pub const EL_COM1DFA_Z_ERR: f64 = 0.0;
+/// com1DFA 2.1: RMSE of the velocity altitude `v^2 / 2g` against the energy line \[m\]
 pub const EL_COM1DFA_RMSE: f64 = 0.0026;
 /// Both runs stop on the flat runout, where the extrapolated profile is level,
 /// so the z error is 0 up to rounding in com1DFA and lawine alike: 1 mm allowed

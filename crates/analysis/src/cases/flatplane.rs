@@ -178,8 +178,11 @@ pub fn flat_plane(level: Level) -> Result<CaseOutput, CaseError> {
     })
 }
 
+/// largest particle speed at the end of the flat-plane run \[m/s\]
 pub const FP_UMAX_THRESHOLD: f64 = 1e-6;
+/// largest drift of the centre of mass \[m\]
 pub const FP_DRIFT_THRESHOLD: f64 = 0.1;
+/// largest four-fold anisotropy of the footprint ([`four_fold_anisotropy`]) [-]
 pub const FP_ANISO_THRESHOLD: f64 = 0.01;
 /// the flanks at rest may not be steeper than friction holds (slope / mu)
 pub const FP_SLOPE_THRESHOLD: f64 = 1.05;

@@ -182,10 +182,13 @@ pub fn rotation(level: Level) -> Result<CaseOutput, CaseError> {
     })
 }
 
+/// smallest footprint IoU of a rotated run against the 0 deg run [-]
 pub const ROT_IOU_THRESHOLD: f64 = 0.9;
+/// largest runout difference along the path against the 0 deg run \[m\]
 pub const ROT_S_THRESHOLD: f64 = 1.0;
 /// on the 10 m mesh of the fast variant
 pub const ROT_S_THRESHOLD_FAST: f64 = 5.0;
+/// largest runout-angle difference (against the 0 deg run, and to alpha) \[deg\]
 pub const ROT_ANGLE_THRESHOLD: f64 = 0.01;
 
 #[cfg(test)]

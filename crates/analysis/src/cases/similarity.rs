@@ -16,33 +16,43 @@ use std::time::Instant;
 /// One member of the similarity-solution study.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SimiConfig {
-    /// mesh cell size = kernel radius [m]
+    /// mesh cell size = kernel radius \[m\]
     pub csz: f64,
+    /// particles per kernel at the reference kernel radius (com1DFA `nPPK0`)
     pub n_ppk0: f64,
+    /// exponent of the particles per kernel in the kernel radius (com1DFA `aPPK`)
     pub a_ppk: f64,
 }
 
 /// Result of one similarity-solution run.
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct SimiRun {
+    /// mesh cell size = kernel radius \[m\]
     pub csz: f64,
+    /// particles per kernel at the reference kernel radius (`nPPK0`)
     pub n_ppk0: f64,
+    /// exponent of the particles per kernel (`aPPK`)
     pub a_ppk: f64,
+    /// particles released
     pub n_particles: usize,
+    /// time steps taken
     pub steps: usize,
+    /// wall time of the run \[s\]
     pub wall_s: f64,
     /// errors of the last field (t = 5 s, 4.98 s on the 3 m mesh) against
     /// the solution at the same time
     pub h: RelErrors,
+    /// errors of the momentum `h u` of the last field, at the same time
     pub momentum: RelErrors,
-    /// time of the last field [s]
+    /// time of the last field \[s\]
     pub t_s: f64,
     /// the same field against the solution at the time AvaFrame 2.1's
     /// `simiSolTest` takes it ([`com1dfa_timing`]): its figures in
     /// docs/verification.md are of this comparison
     pub h_com1dfa_timing: RelErrors,
+    /// errors of the momentum at that time
     pub momentum_com1dfa_timing: RelErrors,
-    /// that time [s]
+    /// that time \[s\]
     pub t_ref_com1dfa_timing: f64,
     /// (t, h L2, h Lmax, momentum L2, momentum Lmax)
     pub errors_over_time: Vec<[f64; 5]>,
@@ -196,7 +206,7 @@ pub fn run_similarity_with(cfg: SimiConfig, tweak: impl Fn(&mut Params)) -> Resu
     })
 }
 
-/// The time [s] at which AvaFrame 2.1 takes the similarity solution for the
+/// The time \[s\] at which AvaFrame 2.1 takes the similarity solution for the
 /// last field of a run that ended at `t_last` with step `dt`. com1DFA writes
 /// that field labelled `t_last + dt` (its loop has already advanced `t` when
 /// it exports the final fields: com1DFA.py:2315 and 2416; the intermediate
@@ -214,11 +224,14 @@ pub fn com1dfa_timing(sol: &SimiSolution, t_last: f64, dt: f64) -> f64 {
 /// solution taken 0.1056 s after the field ([`com1dfa_timing`];
 /// docs/verification.md): [`SIMI_COM1DFA_OWN_TIMING`]`[0]`
 pub const SIMI_COM1DFA_H_L2: f64 = 0.070;
+/// com1DFA 2.1, 5 m member: relative Lmax error of the thickness [-]
 pub const SIMI_COM1DFA_H_LMAX: f64 = 0.143;
+/// com1DFA 2.1, 5 m member: relative L2 error of the momentum [-]
 pub const SIMI_COM1DFA_M_L2: f64 = 0.083;
+/// com1DFA 2.1, 5 m member: relative Lmax error of the momentum [-]
 pub const SIMI_COM1DFA_M_LMAX: f64 = 0.174;
 
-/// com1DFA 2.1 per member (mesh = kernel [m], nPPK0 10, aPPK -0.5, seed 12345),
+/// com1DFA 2.1 per member (mesh = kernel \[m\], nPPK0 10, aPPK -0.5, seed 12345),
 /// measured on the development machine (docs/verification.md): relative
 /// (h L2, h Lmax, hu L2, hu Lmax) of its last field against the solution at the
 /// same time (t = 5.00 s on 5 m, 4.98 s on 3 m)
