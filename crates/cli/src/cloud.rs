@@ -19,7 +19,7 @@ pub fn write_outputs(ctx: &Ctx, name: &str, mass: &Path, energy: &Path, r: &SimR
     Ok(files)
 }
 
-/// The release's centre of mass in world coordinates [m] (thickness-weighted cell centres).
+/// The release's centre of mass in world coordinates \[m\] (thickness-weighted cell centres).
 fn release_centre(sc: &Scenario, geom: &GridGeom) -> (f64, f64) {
     let (mut w, mut x, mut y) = (0.0, 0.0, 0.0);
     for (k, &th) in sc.release_thickness.iter().enumerate() {
@@ -37,7 +37,7 @@ fn release_centre(sc: &Scenario, geom: &GridGeom) -> (f64, f64) {
     }
 }
 
-/// The farthest horizontal distance from `c` of a cell where `reached` holds [m].
+/// The farthest horizontal distance from `c` of a cell where `reached` holds \[m\].
 fn reach(geom: &GridGeom, c: (f64, f64), reached: impl Fn(usize) -> bool) -> f64 {
     let mut d: f64 = 0.0;
     for k in 0..geom.len() {

@@ -15,31 +15,31 @@ use std::time::Instant;
 /// One line of the cloud's log, after a step.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
 pub struct CloudRecord {
-    /// time [s]
+    /// time \[s\]
     pub t: f64,
-    /// mixture mass in the cloud [kg]
+    /// mixture mass in the cloud \[kg\]
     pub mass: f64,
-    /// snow suspended in the cloud [kg]
+    /// snow suspended in the cloud \[kg\]
     pub snow: f64,
-    /// kinetic energy of the cloud [J]
+    /// kinetic energy of the cloud \[J\]
     pub kinetic_energy: f64,
-    /// snow handed over by the dense flow so far [kg]
+    /// snow handed over by the dense flow so far \[kg\]
     pub snow_in: f64,
-    /// air entrained so far [kg]
+    /// air entrained so far \[kg\]
     pub air_entrained: f64,
-    /// snow settled so far [kg]
+    /// snow settled so far \[kg\]
     pub settled: f64,
-    /// snow of emptied cells so far [kg]
+    /// snow of emptied cells so far \[kg\]
     pub dissipated: f64,
-    /// snow that left the grid so far [kg]
+    /// snow that left the grid so far \[kg\]
     pub lost: f64,
-    /// dense mass after the hand-over [kg]
+    /// dense mass after the hand-over \[kg\]
     pub dense_mass: f64,
-    /// snow budget of both parts: (what is there and what left) − (what came in) [kg]
+    /// snow budget of both parts: (what is there and what left) − (what came in) \[kg\]
     pub snow_residual: f64,
-    /// cloud mixture budget residual [kg]
+    /// cloud mixture budget residual \[kg\]
     pub mix_residual: f64,
-    /// largest speed along the terrain in the cloud [m/s]
+    /// largest speed along the terrain in the cloud \[m/s\]
     pub max_speed: f64,
     /// sub-steps of the cloud in this step
     pub substeps: usize,
@@ -61,9 +61,9 @@ pub struct CloudPart {
     /// one record per step
     pub log: Vec<CloudRecord>,
     ent_prev: Vec<f64>,
-    /// time the dense flow met its own criterion for the last time before the end, or left [s]
+    /// time the dense flow met its own criterion for the last time before the end, or left \[s\]
     pub dense_stopped_at: Option<f64>,
-    /// wall time in the hand-over and the cloud [s]
+    /// wall time in the hand-over and the cloud \[s\]
     pub wall_s: f64,
 }
 
@@ -75,7 +75,7 @@ pub struct Avalanche {
     pub cloud: Option<CloudPart>,
     /// the dense flow has no particles left (the cloud may still move)
     dense_gone: bool,
-    /// time of the coupled run [s] (the dense flow's while it has particles)
+    /// time of the coupled run \[s\] (the dense flow's while it has particles)
     pub t: f64,
 }
 

@@ -1,7 +1,7 @@
 //! The dense flow's hand-over to the cloud (docs/model.md §7.4, steps 2-3 of the coupled step):
 //! the particles binned by cloud cell give each cell's dense mass, mean velocity and mean
 //! slope-normal thickness; a covered cell (thickness above `psa_h_min_dense`) moves the cloud's
-//! bed, and suspends `Q dt = psa_susp_coeff ρ_d max(0, |u_d| − psa_susp_u_crit) dt` [kg/m²] of
+//! bed, and suspends `Q dt = psa_susp_coeff ρ_d max(0, |u_d| − psa_susp_u_crit) dt` \[kg/m²\] of
 //! snow (plus `psa_entrained_fraction` of what the dense flow entrained there in this step),
 //! at most `psa_max_take` of the cell's dense mass. That snow is taken from the cell's particles
 //! in proportion to their mass: what the particles lose is exactly what the cloud gains.
@@ -11,9 +11,9 @@ use lawine_psa::{CloudGrid, Forcing, PsaParams};
 /// Per-cloud-cell sums of the dense particles, reused between steps.
 #[derive(Default)]
 pub struct Binning {
-    /// mass [kg] and momentum (x, y, z) [kg m/s] per touched cell
+    /// mass \[kg\] and momentum (x, y, z) \[kg m/s\] per touched cell
     sums: Vec<[f64; 4]>,
-    /// extra snow to hand over per cell [kg] (from entrainment)
+    /// extra snow to hand over per cell \[kg\] (from entrainment)
     extra: Vec<f64>,
     /// cloud cell of each particle (usize::MAX: outside the grid)
     cell_of: Vec<usize>,
@@ -24,19 +24,19 @@ pub struct Binning {
 
 /// The dense particles as the hand-over reads them (local coordinates, as in the dense mesh).
 pub struct DenseView<'a> {
-    /// x [m]
+    /// x \[m\]
     pub x: &'a [f64],
-    /// y [m]
+    /// y \[m\]
     pub y: &'a [f64],
-    /// mass [kg]
+    /// mass \[kg\]
     pub m: &'a [f64],
-    /// velocity [m/s]
+    /// velocity \[m/s\]
     pub ux: &'a [f64],
-    /// velocity [m/s]
+    /// velocity \[m/s\]
     pub uy: &'a [f64],
-    /// velocity [m/s]
+    /// velocity \[m/s\]
     pub uz: &'a [f64],
-    /// dense-flow density [kg/m³]
+    /// dense-flow density \[kg/m³\]
     pub rho: f64,
 }
 
@@ -61,7 +61,7 @@ impl Binning {
     }
 
     /// Fill `forcing` for a dense step `dt` and the share of its mass every particle gives
-    /// away (`take[p]`, in particle order). Returns the snow handed over [kg], summed in cell
+    /// away (`take\[p\]`, in particle order). Returns the snow handed over \[kg\], summed in cell
     /// order of first touch (the same every run).
     pub fn hand_over(&mut self, grid: &CloudGrid, p: &PsaParams, d: &DenseView, dt: f64, forcing: &mut Forcing, take: &mut Vec<f64>) -> f64 {
         forcing.clear();

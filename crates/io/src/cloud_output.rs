@@ -22,9 +22,9 @@ pub fn cloud_name(dense_name: &str) -> String {
     }
 }
 
-/// Write the cloud's peak rasters into `dir/peakFiles/`: peak dynamic pressure [kPa], height
-/// [m], speed along the terrain [m/s], excess density [kg/m³] (NaN, written as -9999, where the
-/// cloud never was) and the settled snow [kg/m²] (NaN where none settled).
+/// Write the cloud's peak rasters into `dir/peakFiles/`: peak dynamic pressure \[kPa\], height
+/// \[m\], speed along the terrain \[m/s\], excess density \[kg/m³\] (NaN, written as -9999, where the
+/// cloud never was) and the settled snow \[kg/m²\] (NaN where none settled).
 pub fn write_cloud_peak_files(dir: &Path, dense_name: &str, ext: &str, crs: &Crs, cloud: &Cloud) -> Result<Vec<PathBuf>, IoError> {
     let peak = dir.join("peakFiles");
     std::fs::create_dir_all(&peak).map_err(|cause| IoError::Write { path: peak.clone(), cause })?;
@@ -73,7 +73,7 @@ pub fn write_coupled_mass_log(path: &Path, r: &SimResult, log: &[CloudRecord]) -
     write_atomic(path, s.as_bytes())
 }
 
-/// `energy_<simName>.txt` of a coupled run: `time, kinetic_energy, cloud_kinetic_energy` [s, J, J].
+/// `energy_<simName>.txt` of a coupled run: `time, kinetic_energy, cloud_kinetic_energy` \[s, J, J\].
 pub fn write_coupled_energy_log(path: &Path, r: &SimResult, log: &[CloudRecord]) -> Result<(), IoError> {
     let mut s = String::from("time, kinetic_energy, cloud_kinetic_energy\n");
     for (k, c) in log.iter().enumerate() {

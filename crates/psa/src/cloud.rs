@@ -21,9 +21,9 @@ const MARGIN: usize = 3;
 /// the ground (its horizontal velocity is the bed's), and how much snow it hands over.
 #[derive(Clone, Debug)]
 pub struct Forcing {
-    /// horizontal dense velocity of covered cells [m/s]
+    /// horizontal dense velocity of covered cells \[m/s\]
     bed: Vec<[f64; 2]>,
-    /// snow handed over this step [kg/m²] (NaN marks a cell that is not covered)
+    /// snow handed over this step \[kg/m²\] (NaN marks a cell that is not covered)
     snow: Vec<f64>,
     touched: Vec<usize>,
     window: Window,
@@ -51,7 +51,7 @@ impl Forcing {
         self.window = Window::default();
     }
     /// The dense flow covers cell `k` with horizontal velocity `bed` and hands over `snow`
-    /// [kg/m²] (0 for none); several calls for one cell add the snow, the last velocity counts.
+    /// \[kg/m²\] (0 for none); several calls for one cell add the snow, the last velocity counts.
     pub fn set(&mut self, k: usize, bed: [f64; 2], snow: f64) {
         if self.snow[k].is_nan() {
             self.snow[k] = 0.0;
@@ -71,7 +71,7 @@ impl Forcing {
     pub fn bed(&self, k: usize) -> Option<[f64; 2]> {
         (!self.snow[k].is_nan()).then(|| self.bed[k])
     }
-    /// Snow handed over to cell `k` this step [kg/m²].
+    /// Snow handed over to cell `k` this step \[kg/m²\].
     #[inline]
     pub fn snow(&self, k: usize) -> f64 {
         let s = self.snow[k];
@@ -83,7 +83,7 @@ impl Forcing {
     }
 }
 
-/// The cloud's mass budget, cumulative [kg].
+/// The cloud's mass budget, cumulative \[kg\].
 #[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize)]
 pub struct Budget {
     /// snow handed over by the dense flow
@@ -111,30 +111,30 @@ pub struct Budget {
 /// Peak fields over the run, per cell (0 where the cloud never was).
 #[derive(Clone, Debug, Default)]
 pub struct Peaks {
-    /// cloud height [m]
+    /// cloud height \[m\]
     pub h: Vec<f64>,
-    /// speed along the terrain [m/s]
+    /// speed along the terrain \[m/s\]
     pub speed: Vec<f64>,
-    /// dynamic pressure ½ ρ |u|_t² [kPa]
+    /// dynamic pressure ½ ρ |u|_t² \[kPa\]
     pub pressure_kpa: Vec<f64>,
-    /// excess density Δρ [kg/m³]
+    /// excess density Δρ \[kg/m³\]
     pub drho: Vec<f64>,
 }
 
 /// Figures of the cloud after a step.
 #[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize)]
 pub struct CloudStep {
-    /// mixture mass in the cloud [kg]
+    /// mixture mass in the cloud \[kg\]
     pub mass: f64,
-    /// snow in the cloud [kg]
+    /// snow in the cloud \[kg\]
     pub snow: f64,
-    /// kinetic energy Σ ½ M |u|_t² A [J]
+    /// kinetic energy Σ ½ M |u|_t² A \[J\]
     pub kinetic_energy: f64,
     /// sub-steps taken in this step
     pub substeps: usize,
     /// wet cells
     pub wet_cells: usize,
-    /// largest speed along the terrain [m/s]
+    /// largest speed along the terrain \[m/s\]
     pub max_speed: f64,
 }
 
@@ -149,15 +149,15 @@ pub struct Cloud {
     /// conserved state per cell (M, S, Px, Py)
     pub state: Vec<Cell>,
     tmp: Vec<Cell>,
-    /// settled snow per cell [kg/m²]
+    /// settled snow per cell \[kg/m²\]
     pub deposit: Vec<f64>,
     /// peak fields
     pub peaks: Peaks,
-    /// cumulative budget [kg]
+    /// cumulative budget \[kg\]
     pub budget: Budget,
     /// the figures after the last step
     pub last: CloudStep,
-    /// time [s]
+    /// time \[s\]
     pub t: f64,
     /// cells held at a fixed state after every sub-step (an inflow boundary; empty in runs)
     pub held: Vec<(usize, Cell)>,
@@ -194,8 +194,8 @@ impl Cloud {
         }
     }
 
-    /// The conserved state of a cell of height `h` [m], excess density `drho` [kg/m³] and
-    /// horizontal velocity `u` [m/s].
+    /// The conserved state of a cell of height `h` \[m\], excess density `drho` \[kg/m³\] and
+    /// horizontal velocity `u` \[m/s\].
     pub fn cell_state(&self, h: f64, drho: f64, u: [f64; 2]) -> Cell {
         let s = drho * h / self.co.k;
         let m = (self.co.rho_a + drho) * h;
@@ -209,7 +209,7 @@ impl Cloud {
         self.wet = self.wet.union(&Window { i0: i, i1: i + 1, j0: j, j1: j + 1 });
     }
 
-    /// Height [m], excess density [kg/m³] and horizontal velocity [m/s] of cell `k`.
+    /// Height \[m\], excess density \[kg/m³\] and horizontal velocity \[m/s\] of cell `k`.
     pub fn primitive(&self, k: usize) -> (f64, f64, [f64; 2]) {
         let p = primitive(&self.mx, self.co.rho_i, &self.state[k], 0.0);
         (p[0], p[2], [p[3], p[4]])
@@ -226,7 +226,7 @@ impl Cloud {
         n * (2 * 32 + 5 * 8 + 8 * 4 + 8 + 1) + self.scratch.bytes()
     }
 
-    /// Total mixture and snow mass in the cloud [kg], summed in row order.
+    /// Total mixture and snow mass in the cloud \[kg\], summed in row order.
     pub fn totals(&self) -> (f64, f64) {
         let a = self.grid.area();
         let w = self.wet;
@@ -245,7 +245,7 @@ impl Cloud {
         (m * a, s * a)
     }
 
-    /// Advance the cloud by one dense-flow step `dt` [s] under `forcing`: the snow handed over
+    /// Advance the cloud by one dense-flow step `dt` \[s\] under `forcing`: the snow handed over
     /// enters first (with its air and the dense velocity), then CFL sub-steps fill `dt`
     /// exactly.
     pub fn step(&mut self, dt: f64, forcing: &Forcing) -> CloudStep {
@@ -301,7 +301,7 @@ impl Cloud {
         out
     }
 
-    /// Largest `|u| + sqrt(g_e Δρ h / ρ)` over the window [m/s].
+    /// Largest `|u| + sqrt(g_e Δρ h / ρ)` over the window \[m/s\].
     fn max_wave_speed(&self, w: Window) -> f64 {
         let (nx, mx, rho_i) = (self.grid.nx, self.mx, self.co.rho_i);
         let (st, ge) = (&self.state, &self.grid.ge);

@@ -14,22 +14,22 @@ pub struct CloudGrid {
     pub nx: usize,
     /// rows (row 0 at the south)
     pub ny: usize,
-    /// cell size [m]
+    /// cell size \[m\]
     pub dx: f64,
-    /// terrain elevation relative to [`CloudGrid::b_ref`] [m] (filled over nodata)
+    /// terrain elevation relative to [`CloudGrid::b_ref`] \[m\] (filled over nodata)
     pub b: Vec<f64>,
-    /// the elevation subtracted from `b` (the lowest valid one) [m]: keeps `h + b` exact to a
+    /// the elevation subtracted from `b` (the lowest valid one) \[m\]: keeps `h + b` exact to a
     /// smaller ulp
     pub b_ref: f64,
-    /// ∂b/∂x, ∂b/∂y [-]
+    /// ∂b/∂x, ∂b/∂y \[-\]
     pub grad: Vec<[f64; 2]>,
-    /// effective gravity g cos²θ [m/s²]
+    /// effective gravity g cos²θ \[m/s²\]
     pub ge: Vec<f64>,
-    /// cos θ of the terrain [-]
+    /// cos θ of the terrain \[-\]
     pub cos_t: Vec<f64>,
     /// cells over nodata (or outside the DEM): whatever flows in leaves the grid
     pub absorbing: Vec<bool>,
-    /// gravity g [m/s²]
+    /// gravity g \[m/s²\]
     pub g: f64,
 }
 
@@ -96,12 +96,12 @@ impl CloudGrid {
         self.len() == 0
     }
 
-    /// Cell area (horizontal) [m²].
+    /// Cell area (horizontal) \[m²\].
     pub fn area(&self) -> f64 {
         self.dx * self.dx
     }
 
-    /// The cell holding the point at local coordinates (x, y) [m] from the lower-left cell centre.
+    /// The cell holding the point at local coordinates (x, y) \[m\] from the lower-left cell centre.
     #[inline]
     pub fn cell_at_local(&self, x: f64, y: f64) -> Option<usize> {
         let fi = (x / self.dx + 0.5).floor();
@@ -114,7 +114,7 @@ impl CloudGrid {
     }
 
     /// True speed along the terrain squared for the horizontal velocity (u, v) in cell `k`:
-    /// `|u|_t² = u² + v² + (u ∂b/∂x + v ∂b/∂y)²` [m²/s²].
+    /// `|u|_t² = u² + v² + (u ∂b/∂x + v ∂b/∂y)²` \[m²/s²\].
     #[inline]
     pub fn speed_t2(&self, k: usize, u: f64, v: f64) -> f64 {
         let [gx, gy] = self.grad[k];

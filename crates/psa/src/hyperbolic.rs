@@ -11,14 +11,14 @@ use crate::grid::CloudGrid;
 use crate::riemann::{face_flux, FaceFlux, FaceState, Mixture};
 use rayon::prelude::*;
 
-/// Conserved variables of a cell: mixture mass M [kg/m²], snow S [kg/m²], momentum
-/// (Px, Py) [kg/(m s)].
+/// Conserved variables of a cell: mixture mass M \[kg/m²\], snow S \[kg/m²\], momentum
+/// (Px, Py) \[kg/(m s)\].
 pub type Cell = [f64; 4];
 
-/// Primitive variables of a cell: h [m], η = h + b [m], Δρ [kg/m³], u, v [m/s].
+/// Primitive variables of a cell: h \[m\], η = h + b \[m\], Δρ \[kg/m³\], u, v \[m/s\].
 pub type Prim = [f64; 5];
 
-/// Heights below this are dry in the reconstruction [m] (the dry rule empties cells far above it).
+/// Heights below this are dry in the reconstruction \[m\] (the dry rule empties cells far above it).
 pub const H_DRY: f64 = 1e-9;
 
 /// The part of the grid a sub-step updates: cells `[i0, i1) x [j0, j1)`.

@@ -1,6 +1,6 @@
 //! Every parameter of the powder-snow cloud (docs/model.md §7, `../shared/docs/psa.md`), with its
 //! default, unit and allowed range. Field names are the snake_case keys of `lawine.toml`
-//! (`psa = true` switches the cloud on; the `.ini` section `[PSA]` takes the same names).
+//! (`psa = true` switches the cloud on; the `.ini` section `\[PSA\]` takes the same names).
 
 use serde::{Deserialize, Serialize};
 
@@ -10,39 +10,39 @@ use serde::{Deserialize, Serialize};
 pub struct PsaParams {
     /// compute the powder-snow cloud beside the dense flow (key `psa`, default false)
     pub psa: bool,
-    /// cell size of the cloud grid [m] (default 10; at least the DEM's cell size)
+    /// cell size of the cloud grid \[m\] (default 10; at least the DEM's cell size)
     pub psa_cell_size: f64,
-    /// ambient air density rho_a [kg/m3] (default 1.0)
+    /// ambient air density rho_a \[kg/m3\] (default 1.0)
     pub psa_rho_air: f64,
-    /// density of ice rho_i [kg/m3] (default 917)
+    /// density of ice rho_i \[kg/m3\] (default 917)
     pub psa_rho_ice: f64,
-    /// dense-flow thickness above which a cloud cell counts as covered by the dense flow [m] (default 0.05)
+    /// dense-flow thickness above which a cloud cell counts as covered by the dense flow \[m\] (default 0.05)
     pub psa_h_min_dense: f64,
-    /// suspension coefficient c: Q = c rho_d max(0, |u_d| - u_crit) [-] (default 1e-4)
+    /// suspension coefficient c: Q = c rho_d max(0, |u_d| - u_crit) \[-\] (default 1e-4)
     pub psa_susp_coeff: f64,
-    /// dense speed below which no snow is suspended [m/s] (default 10)
+    /// dense speed below which no snow is suspended \[m/s\] (default 10)
     pub psa_susp_u_crit: f64,
-    /// share of the snow the dense front entrains that goes straight into the cloud [-] (default 0)
+    /// share of the snow the dense front entrains that goes straight into the cloud \[-\] (default 0)
     pub psa_entrained_fraction: f64,
-    /// excess density of the injected mixture [kg/m3] (default 10)
+    /// excess density of the injected mixture \[kg/m3\] (default 10)
     pub psa_rho_inj: f64,
-    /// settling velocity w_s of the suspended snow [m/s] (default 0.3)
+    /// settling velocity w_s of the suspended snow \[m/s\] (default 0.3)
     pub psa_settling_velocity: f64,
-    /// basal drag coefficient over the dense flow [-] (default 0.04)
+    /// basal drag coefficient over the dense flow \[-\] (default 0.04)
     pub psa_cd_dense: f64,
-    /// basal drag coefficient over bare ground [-] (default 0.008)
+    /// basal drag coefficient over bare ground \[-\] (default 0.008)
     pub psa_cd_ground: f64,
-    /// drag coefficient against the air above [-] (default 1e-4)
+    /// drag coefficient against the air above \[-\] (default 1e-4)
     pub psa_cd_top: f64,
-    /// maximum air-entrainment coefficient of Parker et al. (1987), e_w(0) [-] (default 0.075; 0 = no entrainment)
+    /// maximum air-entrainment coefficient of Parker et al. (1987), e_w(0) \[-\] (default 0.075; 0 = no entrainment)
     pub psa_ew_max: f64,
-    /// a cell whose excess density falls below this is emptied [kg/m3] (default 0.01)
+    /// a cell whose excess density falls below this is emptied \[kg/m3\] (default 0.01)
     pub psa_rho_min: f64,
-    /// a cell whose height falls below this is emptied [m] (default 0.1)
+    /// a cell whose height falls below this is emptied \[m\] (default 0.1)
     pub psa_h_min: f64,
     /// Courant number of the cloud's sub-steps, in (0, 1] (default 0.45)
     pub psa_cfl: f64,
-    /// at most this share of a cell's dense mass is suspended in one dense step [-] (default 0.5)
+    /// at most this share of a cell's dense mass is suspended in one dense step \[-\] (default 0.5)
     pub psa_max_take: f64,
 }
 
@@ -112,7 +112,7 @@ impl PsaParams {
     }
 
     /// Check every key against its physical range; the first one outside is the error.
-    /// `dem_cell_size` (the dense mesh's cell size [m]) bounds `psa_cell_size` from below.
+    /// `dem_cell_size` (the dense mesh's cell size \[m\]) bounds `psa_cell_size` from below.
     pub fn validate(&self, dem_cell_size: Option<f64>) -> Result<(), PsaParamError> {
         for (key, value, (lo, lo_in, hi, hi_in)) in self.ranges() {
             let ok = value.is_finite() && (value > lo || (lo_in && value == lo)) && (value < hi || (hi_in && value == hi));

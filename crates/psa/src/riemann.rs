@@ -12,38 +12,38 @@
 /// A reconstructed state at one side of a face (primitive variables).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct FaceState {
-    /// cloud height [m]
+    /// cloud height \[m\]
     pub h: f64,
-    /// surface elevation h + b [m]
+    /// surface elevation h + b \[m\]
     pub eta: f64,
-    /// excess density Δρ [kg/m³]
+    /// excess density Δρ \[kg/m³\]
     pub drho: f64,
-    /// velocity normal to the face (positive from left to right) [m/s]
+    /// velocity normal to the face (positive from left to right) \[m/s\]
     pub un: f64,
-    /// velocity along the face [m/s]
+    /// velocity along the face \[m/s\]
     pub ut: f64,
 }
 
-/// Fluxes through one face per metre of face [per second]; the normal momentum flux differs
+/// Fluxes through one face per metre of face \[per second\]; the normal momentum flux differs
 /// for the two cells by their hydrostatic corrections.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct FaceFlux {
-    /// mixture mass [kg/(m s)]
+    /// mixture mass \[kg/(m s)\]
     pub m: f64,
-    /// suspended snow [kg/(m s)]
+    /// suspended snow \[kg/(m s)\]
     pub s: f64,
-    /// normal momentum leaving the left cell [kg/s²]
+    /// normal momentum leaving the left cell \[kg/s²\]
     pub pn_left: f64,
-    /// normal momentum entering the right cell [kg/s²]
+    /// normal momentum entering the right cell \[kg/s²\]
     pub pn_right: f64,
-    /// tangential momentum [kg/s²]
+    /// tangential momentum \[kg/s²\]
     pub pt: f64,
 }
 
 /// Constants of the mixture the flux needs.
 #[derive(Clone, Copy, Debug)]
 pub struct Mixture {
-    /// ambient air density [kg/m³]
+    /// ambient air density \[kg/m³\]
     pub rho_a: f64,
     /// `1 - rho_a / rho_i`: Δρ h = S k
     pub k: f64,

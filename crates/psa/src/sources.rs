@@ -11,25 +11,25 @@ use crate::params::PsaParams;
 /// The coefficients the sources need, from [`PsaParams`] and gravity.
 #[derive(Clone, Copy, Debug)]
 pub struct Coeffs {
-    /// ambient air density [kg/m³]
+    /// ambient air density \[kg/m³\]
     pub rho_a: f64,
-    /// ice density [kg/m³]
+    /// ice density \[kg/m³\]
     pub rho_i: f64,
     /// 1 - rho_a / rho_i
     pub k: f64,
-    /// gravity [m/s²]
+    /// gravity \[m/s²\]
     pub g: f64,
-    /// e_w at Ri = 0 [-]
+    /// e_w at Ri = 0 \[-\]
     pub ew_max: f64,
-    /// settling velocity [m/s]
+    /// settling velocity \[m/s\]
     pub ws: f64,
-    /// drag coefficients: over the dense flow, over bare ground, at the top [-]
+    /// drag coefficients: over the dense flow, over bare ground, at the top \[-\]
     pub cd_dense: f64,
     /// bare ground
     pub cd_ground: f64,
     /// top
     pub cd_top: f64,
-    /// dry rule: minimum excess density [kg/m³] and height [m]
+    /// dry rule: minimum excess density \[kg/m³\] and height \[m\]
     pub rho_min: f64,
     /// minimum height
     pub h_min: f64,
@@ -54,7 +54,7 @@ impl Coeffs {
     }
 }
 
-/// What the sources of one cell moved in one sub-step [kg/m²].
+/// What the sources of one cell moved in one sub-step \[kg/m²\].
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct SourceSums {
     /// air entrained at the top
@@ -96,7 +96,7 @@ pub fn entrainment_coefficient(ew_max: f64, ri: f64) -> f64 {
     ew_max / (1.0 + 718.0 * ri.powf(2.4)).sqrt()
 }
 
-/// Snow left after settling for `dt` at constant air column `h_a` [m]: the root of
+/// Snow left after settling for `dt` at constant air column `h_a` \[m\]: the root of
 /// `h_a ln(S/S0) + (S - S0)/rho_i = -w_s dt` (exact for `dS/dt = -w_s S / h`,
 /// `h = h_a + S / rho_i`), by Newton's method from the exponential guess.
 pub fn settle(s0: f64, h_a: f64, rho_i: f64, ws: f64, dt: f64) -> f64 {
@@ -125,7 +125,7 @@ pub fn settle(s0: f64, h_a: f64, rho_i: f64, ws: f64, dt: f64) -> f64 {
 /// The sources of cell `k` for a sub-step `dt`; `bed` is the horizontal velocity of the dense
 /// flow when it covers the cell, `fed` whether the dense flow fed the cell in this dense step
 /// (exempt from the dry rule: a cloud must be able to start in a dry cell). Returns the snow
-/// settled to the deposit [kg/m²] inside `sums`.
+/// settled to the deposit \[kg/m²\] inside `sums`.
 #[inline]
 pub fn apply(c: &mut Cell, grid: &CloudGrid, k: usize, bed: Option<[f64; 2]>, fed: bool, dt: f64, co: &Coeffs, sums: &mut SourceSums) {
     let [mut m, mut s, mut px, mut py] = *c;

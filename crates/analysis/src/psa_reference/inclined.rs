@@ -2,20 +2,20 @@
 //! (docs/psa.md, verification set-up 4; Ellison & Turner 1959, Britter &
 //! Linden 1980, J. Fluid Mech. 99).
 //!
-//! A constant slope `theta`, bed `b(x) = -x tan(theta)` (x horizontal [m],
-//! the current flows towards +x), fed at `x = 0` with the height `h0` [m]
-//! (vertical), the horizontal velocity `u0` [m/s] and the excess density
-//! `drho0` [kg/m3]; no settling, no suspension, air entrainment and ground +
+//! A constant slope `theta`, bed `b(x) = -x tan(theta)` (x horizontal \[m\],
+//! the current flows towards +x), fed at `x = 0` with the height `h0` \[m\]
+//! (vertical), the horizontal velocity `u0` \[m/s\] and the excess density
+//! `drho0` \[kg/m3\]; no settling, no suspension, air entrainment and ground +
 //! top drag on. The steady form of *the same equations* as the cloud solver
 //! (horizontal coordinates, `|u|_t = u / cos(theta)`, `g_e = g cos^2(theta)`,
-//! `b_x = -tan(theta)`), with the volume flux `q = h u` [m2/s] and the
-//! conserved `F = drho h u` [kg/(m s)] (buoyancy flux `B = g F / rho_a`
-//! [m3/s3]), `rho = rho_a + F/q`:
+//! `b_x = -tan(theta)`), with the volume flux `q = h u` \[m2/s\] and the
+//! conserved `F = drho h u` \[kg/(m s)\] (buoyancy flux `B = g F / rho_a`
+//! \[m3/s3\]), `rho = rho_a + F/q`:
 //!
 //! ```text
 //! dq/dx = e_w(Ri) u / cos(theta),              Ri = g F cos^3(theta) / (rho_a u^3)
 //! dJ/dx = g_e F tan(theta) / u - (rho C_b + rho_a C_t) u^2 / cos(theta)
-//! J(q, u) = rho_a q u + F u + g_e F q / (2 u^2)   (M u^2 + g_e drho h^2 / 2) [kg/s2]
+//! J(q, u) = rho_a q u + F u + g_e F q / (2 u^2)   (M u^2 + g_e drho h^2 / 2) \[kg/s2\]
 //! ```
 //!
 //! `(q, J)` are integrated with RK4 in x; `u` is recovered from `J` by Newton
@@ -50,13 +50,13 @@ pub enum InclinedError {
     /// the inlet state is not supercritical
     #[error("the inlet is not supercritical (densimetric Froude number {froude})")]
     SubcriticalInlet {
-        /// inlet densimetric Froude number [-]
+        /// inlet densimetric Froude number \[-\]
         froude: f64,
     },
     /// the momentum flux fell below its minimum over u: no supercritical root
     #[error("the supercritical root is lost (hydraulic jump) near x = {x} m")]
     HydraulicJump {
-        /// horizontal position where it was detected [m]
+        /// horizontal position where it was detected \[m\]
         x: f64,
     },
     /// a parameter out of range
@@ -67,68 +67,68 @@ pub enum InclinedError {
 /// The inclined current: slope, inlet state and closures.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct InclinedCurrent {
-    /// slope angle theta [deg] (0 = flat)
+    /// slope angle theta \[deg\] (0 = flat)
     pub slope_deg: f64,
-    /// inlet height (vertical) [m]
+    /// inlet height (vertical) \[m\]
     pub h0: f64,
-    /// inlet horizontal velocity [m/s]
+    /// inlet horizontal velocity \[m/s\]
     pub u0: f64,
-    /// inlet excess density [kg/m3]
+    /// inlet excess density \[kg/m3\]
     pub delta_rho0: f64,
-    /// ground drag coefficient `C_b` [-] (`psa_cd_ground`, default 0.008)
+    /// ground drag coefficient `C_b` \[-\] (`psa_cd_ground`, default 0.008)
     pub c_b: f64,
-    /// top drag coefficient `C_t` [-] (`psa_cd_top`, default 1e-4)
+    /// top drag coefficient `C_t` \[-\] (`psa_cd_top`, default 1e-4)
     pub c_t: f64,
     /// air entrainment on (`e_w` of Parker et al.) or off (`e_w = 0`)
     pub entrainment: bool,
     /// entrainment and drag per unit terrain area (1/cos θ more per unit horizontal area, as
     /// lawine's cloud has them) or, `false`, per unit horizontal area as psa.md writes them
     pub per_terrain_area: bool,
-    /// ambient air density [kg/m3]
+    /// ambient air density \[kg/m3\]
     pub rho_a: f64,
-    /// gravity [m/s2]
+    /// gravity \[m/s2\]
     pub g: f64,
-    /// largest RK4 step in x [m]
+    /// largest RK4 step in x \[m\]
     pub dx: f64,
 }
 
 /// The steady state at one station.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct InclinedStation {
-    /// horizontal position [m]
+    /// horizontal position \[m\]
     pub x: f64,
-    /// horizontal velocity u [m/s]
+    /// horizontal velocity u \[m/s\]
     pub u: f64,
-    /// true speed along the terrain `u / cos(theta)` [m/s]
+    /// true speed along the terrain `u / cos(theta)` \[m/s\]
     pub speed: f64,
-    /// cloud height (vertical) [m]
+    /// cloud height (vertical) \[m\]
     pub h: f64,
-    /// excess density [kg/m3]
+    /// excess density \[kg/m3\]
     pub delta_rho: f64,
-    /// volume flux `q = h u` [m2/s]
+    /// volume flux `q = h u` \[m2/s\]
     pub q: f64,
-    /// momentum flux J [kg/s2]
+    /// momentum flux J \[kg/s2\]
     pub j: f64,
-    /// Parker's bulk Richardson number [-]
+    /// Parker's bulk Richardson number \[-\]
     pub ri: f64,
-    /// densimetric Froude number `u sqrt(rho / (g_e drho h))` [-]
+    /// densimetric Froude number `u sqrt(rho / (g_e drho h))` \[-\]
     pub froude: f64,
 }
 
 /// A balanced uniform flow: speed, Richardson number and entrainment.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct NormalFlow {
-    /// true speed along the terrain U [m/s]
+    /// true speed along the terrain U \[m/s\]
     pub speed: f64,
-    /// bulk Richardson number `B / U^3` [-]
+    /// bulk Richardson number `B / U^3` \[-\]
     pub ri: f64,
-    /// entrainment coefficient `e_w(Ri)` [-]
+    /// entrainment coefficient `e_w(Ri)` \[-\]
     pub e_w: f64,
 }
 
 impl InclinedCurrent {
-    /// A current on `slope_deg` [deg] fed with `h0` [m], horizontal `u0`
-    /// [m/s], `delta_rho0` [kg/m3]; default closures (C_b = 0.008,
+    /// A current on `slope_deg` \[deg\] fed with `h0` \[m\], horizontal `u0`
+    /// \[m/s\], `delta_rho0` \[kg/m3\]; default closures (C_b = 0.008,
     /// C_t = 1e-4, entrainment on), rho_a = 1 kg/m3, g = 9.81 m/s2, dx = 0.5 m.
     pub fn new(slope_deg: f64, h0: f64, u0: f64, delta_rho0: f64) -> Self {
         InclinedCurrent {
@@ -146,8 +146,8 @@ impl InclinedCurrent {
         }
     }
 
-    /// A current fed with the buoyancy flux `b` [m3/s3] at the excess density
-    /// `delta_rho0` [kg/m3] and the inlet true speed `speed0` [m/s] (default
+    /// A current fed with the buoyancy flux `b` \[m3/s3\] at the excess density
+    /// `delta_rho0` \[kg/m3\] and the inlet true speed `speed0` \[m/s\] (default
     /// closures as [`InclinedCurrent::new`]).
     pub fn from_buoyancy_flux(slope_deg: f64, b: f64, delta_rho0: f64, speed0: f64) -> Self {
         let u0 = speed0 * slope_deg.to_radians().cos();
@@ -161,38 +161,38 @@ impl InclinedCurrent {
     fn tan(&self) -> f64 {
         self.slope_deg.to_radians().tan()
     }
-    /// `g_e = g cos^2(theta)` [m/s2].
+    /// `g_e = g cos^2(theta)` \[m/s2\].
     pub fn g_e(&self) -> f64 {
         self.g * self.cos().powi(2)
     }
-    /// The conserved `F = drho0 h0 u0` [kg/(m s)].
+    /// The conserved `F = drho0 h0 u0` \[kg/(m s)\].
     pub fn f(&self) -> f64 {
         self.delta_rho0 * self.h0 * self.u0
     }
-    /// Buoyancy flux `B = g F / rho_a` [m3/s3].
+    /// Buoyancy flux `B = g F / rho_a` \[m3/s3\].
     pub fn buoyancy_flux(&self) -> f64 {
         self.g * self.f() / self.rho_a
     }
-    /// Total drag coefficient of the weak-density far field `C_b + C_t` [-].
+    /// Total drag coefficient of the weak-density far field `C_b + C_t` \[-\].
     pub fn c_d(&self) -> f64 {
         self.c_b + self.c_t
     }
 
-    /// Momentum flux `J(q, u) = rho_a q u + F u + g_e F q / (2 u^2)` [kg/s2]
-    /// for the volume flux `q` [m2/s] and the horizontal velocity `u` [m/s].
+    /// Momentum flux `J(q, u) = rho_a q u + F u + g_e F q / (2 u^2)` \[kg/s2\]
+    /// for the volume flux `q` \[m2/s\] and the horizontal velocity `u` \[m/s\].
     pub fn momentum_flux(&self, q: f64, u: f64) -> f64 {
         let f = self.f();
         (self.rho_a * q + f) * u + 0.5 * self.g_e() * f * q / (u * u)
     }
 
-    /// Critical horizontal velocity (Fr = 1, the minimum of `J` over u) [m/s]
-    /// for the volume flux `q` [m2/s].
+    /// Critical horizontal velocity (Fr = 1, the minimum of `J` over u) \[m/s\]
+    /// for the volume flux `q` \[m2/s\].
     pub fn critical_velocity(&self, q: f64) -> f64 {
         let f = self.f();
         (self.g_e() * f * q / (self.rho_a * q + f)).cbrt()
     }
 
-    /// The supercritical horizontal velocity u [m/s] with `J(q, u) = j`,
+    /// The supercritical horizontal velocity u \[m/s\] with `J(q, u) = j`,
     /// Newton from above (J is convex in u) with a bisection safeguard; None
     /// when `j` is below the minimum (no supercritical root).
     pub fn velocity_from_flux(&self, q: f64, j: f64) -> Option<f64> {
@@ -265,7 +265,7 @@ impl InclinedCurrent {
         }
     }
 
-    /// The steady state at the horizontal `stations` [m] (ascending, >= 0).
+    /// The steady state at the horizontal `stations` \[m\] (ascending, >= 0).
     pub fn solve(&self, stations: &[f64]) -> Result<Vec<InclinedStation>, InclinedError> {
         if !(self.h0 > 0.0 && self.u0 > 0.0 && self.delta_rho0 > 0.0 && self.dx > 0.0) {
             return Err(InclinedError::Invalid("h0, u0, delta_rho0 and dx must be > 0".into()));
@@ -337,30 +337,30 @@ fn balance(b: f64, slope_deg: f64, c_d: f64, k: f64, c: f64) -> Option<NormalFlo
 
 /// Pressure-neglected normal flow of *these* equations (horizontal
 /// coordinates): `U^3 = B sin(theta) / (cos(theta) (e_w + C_d))`, U the true
-/// speed [m/s], for the buoyancy flux `b` [m3/s3], the slope `slope_deg`
-/// [deg] (> 2.2) and the drag coefficient `c_d` [-] (`C_b + C_t` for weak
+/// speed \[m/s\], for the buoyancy flux `b` \[m3/s3\], the slope `slope_deg`
+/// \[deg\] (> 2.2) and the drag coefficient `c_d` \[-\] (`C_b + C_t` for weak
 /// drho). None without a solution.
 pub fn normal_flow(b: f64, slope_deg: f64, c_d: f64) -> Option<NormalFlow> {
     balance(b, slope_deg, c_d, 0.0, slope_deg.to_radians().cos())
 }
 
 /// The textbook pressure-neglected balance in terrain-following coordinates
-/// `U^3 = B sin(theta) / (e_w + C_d)` [m/s] (docs/psa.md; Ellison & Turner),
+/// `U^3 = B sin(theta) / (e_w + C_d)` \[m/s\] (docs/psa.md; Ellison & Turner),
 /// arguments as [`normal_flow`].
 pub fn normal_flow_classical(b: f64, slope_deg: f64, c_d: f64) -> Option<NormalFlow> {
     balance(b, slope_deg, c_d, 0.0, 1.0)
 }
 
 /// The exact self-similar far field of the steady ODE (pressure kept):
-/// `U^3 = B (sin(theta) - e_w/2) / (cos(theta) (e_w + C_d))` [m/s],
+/// `U^3 = B (sin(theta) - e_w/2) / (cos(theta) (e_w + C_d))` \[m/s\],
 /// arguments as [`normal_flow`].
 pub fn self_similar_flow(b: f64, slope_deg: f64, c_d: f64) -> Option<NormalFlow> {
     balance(b, slope_deg, c_d, 1.0, slope_deg.to_radians().cos())
 }
 
 /// Britter & Linden's (1980) laboratory front speed `U_f = 1.5 B^(1/3)`
-/// [m/s] with its band `(1.3, 1.7) B^(1/3)`, for the buoyancy flux `b`
-/// [m3/s3]: returns (U_f, lower, upper).
+/// \[m/s\] with its band `(1.3, 1.7) B^(1/3)`, for the buoyancy flux `b`
+/// \[m3/s3\]: returns (U_f, lower, upper).
 pub fn front_speed_britter_linden(b: f64) -> (f64, f64, f64) {
     let s = b.cbrt();
     (1.5 * s, 1.3 * s, 1.7 * s)

@@ -2,10 +2,10 @@
 //! `docs/psa.md`, computed here and never by the cloud solver itself.
 //!
 //! The cloud is a depth-averaged variable-density gravity current with the
-//! conserved variables (per unit *horizontal* area) `M = rho h` [kg/m2],
-//! `S` (suspended snow) [kg/m2] and `P = M u` [kg/(m s)], the height
-//! `h = (M - S)/rho_a + S/rho_i` [m] and the excess density
-//! `drho = S (1 - rho_a/rho_i) / h` [kg/m3].
+//! conserved variables (per unit *horizontal* area) `M = rho h` \[kg/m2\],
+//! `S` (suspended snow) \[kg/m2\] and `P = M u` \[kg/(m s)\], the height
+//! `h = (M - S)/rho_a + S/rho_i` \[m\] and the excess density
+//! `drho = S (1 - rho_a/rho_i) / h` \[kg/m3\].
 //!
 //! * [`ritter`]: Ritter's dam break with reduced gravity `g' = g drho / rho`
 //!   (verification set-up 1).
@@ -28,16 +28,16 @@ pub mod radial;
 pub mod ritter;
 pub mod settling;
 
-/// Density of ice `rho_i` [kg/m3] (docs/psa.md).
+/// Density of ice `rho_i` \[kg/m3\] (docs/psa.md).
 pub const RHO_ICE: f64 = 917.0;
-/// Default ambient air density `rho_a` [kg/m3] (docs/psa.md).
+/// Default ambient air density `rho_a` \[kg/m3\] (docs/psa.md).
 pub const RHO_AIR: f64 = 1.0;
-/// Gravity [m/s2], the value the rest of the crate uses.
+/// Gravity \[m/s2\], the value the rest of the crate uses.
 pub const G: f64 = 9.81;
 
 /// Parker, Fukushima & Pantin's (1986/1987) air-entrainment coefficient
-/// `e_w(Ri) = 0.075 / sqrt(1 + 718 Ri^2.4)` [-] for the bulk Richardson
-/// number `Ri` [-] (negative `Ri` is treated as 0).
+/// `e_w(Ri) = 0.075 / sqrt(1 + 718 Ri^2.4)` \[-\] for the bulk Richardson
+/// number `Ri` \[-\] (negative `Ri` is treated as 0).
 pub fn entrainment_coefficient(ri: f64) -> f64 {
     0.075 / (1.0 + 718.0 * ri.max(0.0).powf(2.4)).sqrt()
 }

@@ -1,7 +1,7 @@
 //! The axisymmetric collapse of a cylinder of heavy fluid on flat ground
 //! (docs/psa.md, verification set-up 5): a fine 1-D finite-volume solution of
-//! the shallow-water equations with reduced gravity `g'` [m/s2] in the radius
-//! r [m],
+//! the shallow-water equations with reduced gravity `g'` \[m/s2\] in the radius
+//! r \[m\],
 //!
 //! ```text
 //! h_t + (1/r) (r h u)_r = 0
@@ -10,7 +10,7 @@
 //!
 //! with `h = h0` for `r < r0` and dry beyond at t = 0, `u = 0`.
 //!
-//! Numerics: cells of equal width on `[0, R]`, the state stored as the
+//! Numerics: cells of equal width on `\[0, R\]`, the state stored as the
 //! volume and momentum per radian `V_i = A_i h_i`, `W_i = A_i h_i u_i` with
 //! `A_i = (r_{i+1/2}^2 - r_{i-1/2}^2) / 2`; HLL fluxes (dry-front wave speeds
 //! `u -+ 2c`, Toro) on MUSCL-minmod reconstructions of `h` and `u`; SSP-RK2
@@ -33,9 +33,9 @@ pub enum RadialError {
     /// the fluid reached the outer wall: use a larger `r_max`
     #[error("the front reached the outer boundary r = {r_max} m at t = {t} s")]
     FrontAtBoundary {
-        /// outer radius [m]
+        /// outer radius \[m\]
         r_max: f64,
-        /// time [s]
+        /// time \[s\]
         t: f64,
     },
     /// a parameter out of range
@@ -46,15 +46,15 @@ pub enum RadialError {
 /// The collapse set-up and the grid.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct RadialCollapse {
-    /// initial cylinder radius r0 [m]
+    /// initial cylinder radius r0 \[m\]
     pub r0: f64,
-    /// initial height h0 [m]
+    /// initial height h0 \[m\]
     pub h0: f64,
-    /// reduced gravity `g' = g drho / rho` [m/s2]
+    /// reduced gravity `g' = g drho / rho` \[m/s2\]
     pub g_reduced: f64,
-    /// outer radius of the grid R [m] (a wall)
+    /// outer radius of the grid R \[m\] (a wall)
     pub r_max: f64,
-    /// number of cells on [0, R]
+    /// number of cells on \[0, R\]
     pub cells: usize,
     /// Courant number (<= 0.5)
     pub cfl: f64,
@@ -67,22 +67,22 @@ pub struct RadialCollapse {
 /// The solution at one time.
 #[derive(Clone, Debug, PartialEq)]
 pub struct RadialSnapshot {
-    /// time [s]
+    /// time \[s\]
     pub t: f64,
-    /// cell width [m]
+    /// cell width \[m\]
     pub dr: f64,
-    /// cell centres [m]
+    /// cell centres \[m\]
     pub r: Vec<f64>,
-    /// cell-average height [m]
+    /// cell-average height \[m\]
     pub h: Vec<f64>,
-    /// velocity (radial) [m/s] (0 in dry cells)
+    /// velocity (radial) \[m/s\] (0 in dry cells)
     pub u: Vec<f64>,
     /// slab geometry (see [`RadialCollapse::planar`])
     pub planar: bool,
 }
 
 impl RadialSnapshot {
-    /// Linear interpolation of the cell values `v` at radius `r` [m]
+    /// Linear interpolation of the cell values `v` at radius `r` \[m\]
     /// (constant inside the first half cell, 0 beyond the grid).
     fn interp(&self, v: &[f64], r: f64) -> f64 {
         let s = r / self.dr - 0.5;
@@ -97,18 +97,18 @@ impl RadialSnapshot {
         (1.0 - w) * v[i] + w * v[i + 1]
     }
 
-    /// Height h [m] at radius `r` [m] (linear between cell centres).
+    /// Height h \[m\] at radius `r` \[m\] (linear between cell centres).
     pub fn h_at(&self, r: f64) -> f64 {
         self.interp(&self.h, r)
     }
 
-    /// Velocity u [m/s] at radius `r` [m] (linear between cell centres).
+    /// Velocity u \[m/s\] at radius `r` \[m\] (linear between cell centres).
     pub fn u_at(&self, r: f64) -> f64 {
         self.interp(&self.u, r)
     }
 
-    /// Volume `int 2 pi r h dr` [m3] (exact for the cell averages; in slab
-    /// geometry the area `int h dx` [m2]).
+    /// Volume `int 2 pi r h dr` \[m3\] (exact for the cell averages; in slab
+    /// geometry the area `int h dx` \[m2\]).
     pub fn volume(&self) -> f64 {
         if self.planar {
             return self.h.iter().sum::<f64>() * self.dr;
@@ -117,8 +117,8 @@ impl RadialSnapshot {
         std::f64::consts::PI * self.dr * self.dr * s
     }
 
-    /// Front radius [m]: the outermost radius where `h` (linear between cell
-    /// centres) falls to `h_threshold` [m]; 0 when nothing exceeds it.
+    /// Front radius \[m\]: the outermost radius where `h` (linear between cell
+    /// centres) falls to `h_threshold` \[m\]; 0 when nothing exceeds it.
     pub fn front_radius(&self, h_threshold: f64) -> f64 {
         match self.h.iter().rposition(|&h| h > h_threshold) {
             None => 0.0,
@@ -130,10 +130,10 @@ impl RadialSnapshot {
         }
     }
 
-    /// Front radius [m] extrapolated to h = 0: near a dry front on flat
+    /// Front radius \[m\] extrapolated to h = 0: near a dry front on flat
     /// ground the wave speed `sqrt(g' h)` falls linearly to 0 (as in Ritter's
     /// fan), so `sqrt(h)` is extrapolated linearly through the outermost
-    /// crossings of `4 h_threshold` and `h_threshold` [m] (exact for Ritter's
+    /// crossings of `4 h_threshold` and `h_threshold` \[m\] (exact for Ritter's
     /// profile): `2 r(h_threshold) - r(4 h_threshold)`. It skips the toe
     /// that numerical diffusion smears ahead of the front.
     pub fn front_radius_extrapolated(&self, h_threshold: f64) -> f64 {
@@ -162,8 +162,8 @@ fn minmod(a: f64, b: f64) -> f64 {
 }
 
 impl RadialCollapse {
-    /// A cylinder of radius `r0` [m], height `h0` [m] under reduced gravity
-    /// `g_reduced` [m/s2]; grid R = 4 r0 with 4000 cells, cfl 0.4.
+    /// A cylinder of radius `r0` \[m\], height `h0` \[m\] under reduced gravity
+    /// `g_reduced` \[m/s2\]; grid R = 4 r0 with 4000 cells, cfl 0.4.
     pub fn new(r0: f64, h0: f64, g_reduced: f64) -> Self {
         RadialCollapse {
             r0,
@@ -176,12 +176,12 @@ impl RadialCollapse {
         }
     }
 
-    /// Wave speed of the initial column `c0 = sqrt(g' h0)` [m/s].
+    /// Wave speed of the initial column `c0 = sqrt(g' h0)` \[m/s\].
     pub fn c0(&self) -> f64 {
         (self.g_reduced * self.h0).sqrt()
     }
 
-    /// Initial volume `pi r0^2 h0` [m3] (slab: `r0 h0` [m2]).
+    /// Initial volume `pi r0^2 h0` \[m3\] (slab: `r0 h0` \[m2\]).
     pub fn volume(&self) -> f64 {
         if self.planar {
             return self.r0 * self.h0;
@@ -189,7 +189,7 @@ impl RadialCollapse {
         std::f64::consts::PI * self.r0 * self.r0 * self.h0
     }
 
-    /// The solution at the `times` [s] (ascending, >= 0).
+    /// The solution at the `times` \[s\] (ascending, >= 0).
     pub fn solve(&self, times: &[f64]) -> Result<Vec<RadialSnapshot>, RadialError> {
         let h0 = self.h0;
         let init = |ra: f64, rb: f64| {
@@ -205,7 +205,7 @@ impl RadialCollapse {
     }
 
     /// As [`RadialCollapse::solve`] but from the initial height given as the
-    /// cell average `h_init(r_a, r_b)` [m] over each annulus [r_a, r_b] [m]
+    /// cell average `h_init(r_a, r_b)` \[m\] over each annulus \[r_a, r_b\] \[m\]
     /// (at rest); `r0` and `h0` only set the dry tolerance.
     pub fn solve_from(&self, times: &[f64], h_init: impl Fn(f64, f64) -> f64) -> Result<Vec<RadialSnapshot>, RadialError> {
         let n = self.cells;

@@ -13,20 +13,20 @@
 //! x > 2 c0 t:            h = 0,                          u = 0
 //! ```
 //!
-//! x [m], t [s], h [m], u [m/s].
+//! x \[m\], t \[s\], h \[m\], u \[m/s\].
 
 /// Ritter's solution for an initial depth `h0` behind the dam.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Ritter {
-    /// depth behind the dam [m]
+    /// depth behind the dam \[m\]
     pub h0: f64,
-    /// reduced gravity `g' = g drho / rho` [m/s2]
+    /// reduced gravity `g' = g drho / rho` \[m/s2\]
     pub g_reduced: f64,
 }
 
 impl Ritter {
-    /// The dam break of a cloud of excess density `delta_rho` [kg/m3] in air
-    /// of density `rho_a` [kg/m3]: `g' = g drho / (rho_a + drho)`, `g` [m/s2].
+    /// The dam break of a cloud of excess density `delta_rho` \[kg/m3\] in air
+    /// of density `rho_a` \[kg/m3\]: `g' = g drho / (rho_a + drho)`, `g` \[m/s2\].
     pub fn from_cloud(h0: f64, delta_rho: f64, rho_a: f64, g: f64) -> Self {
         Ritter {
             h0,
@@ -34,12 +34,12 @@ impl Ritter {
         }
     }
 
-    /// Wave speed of the undisturbed layer `c0 = sqrt(g' h0)` [m/s].
+    /// Wave speed of the undisturbed layer `c0 = sqrt(g' h0)` \[m/s\].
     pub fn c0(&self) -> f64 {
         (self.g_reduced * self.h0).sqrt()
     }
 
-    /// (h [m], u [m/s]) at position `x` [m] and time `t` [s] (t <= 0: the
+    /// (h \[m\], u \[m/s\]) at position `x` \[m\] and time `t` \[s\] (t <= 0: the
     /// initial state).
     pub fn h_u(&self, x: f64, t: f64) -> (f64, f64) {
         if t <= 0.0 {
@@ -56,12 +56,12 @@ impl Ritter {
         }
     }
 
-    /// Front position `2 c0 t` [m] at time `t` [s].
+    /// Front position `2 c0 t` \[m\] at time `t` \[s\].
     pub fn front(&self, t: f64) -> f64 {
         2.0 * self.c0() * t.max(0.0)
     }
 
-    /// Position of the rarefaction's tail `-c0 t` [m] at time `t` [s].
+    /// Position of the rarefaction's tail `-c0 t` \[m\] at time `t` \[s\].
     pub fn tail(&self, t: f64) -> f64 {
         -self.c0() * t.max(0.0)
     }

@@ -2,7 +2,7 @@
 //! (docs/psa.md, verification set-up 3).
 //!
 //! With `D = w_s S / h` and no other source, `dS/dt = -w_s S / h` and
-//! `dM/dt = -w_s S / h`, so the air column `h_a = (M - S)/rho_a` [m] stays
+//! `dM/dt = -w_s S / h`, so the air column `h_a = (M - S)/rho_a` \[m\] stays
 //! constant and `h = h_a + S/rho_i`. Separating the variables gives the exact
 //! implicit solution
 //!
@@ -10,7 +10,7 @@
 //! h_a ln(S/S0) + (S - S0)/rho_i = -w_s t
 //! ```
 //!
-//! solved for `S` [kg/m2] by Newton's method in `y = ln(S/S0)` with a
+//! solved for `S` \[kg/m2\] by Newton's method in `y = ln(S/S0)` with a
 //! bisection safeguard (the left side is increasing and convex in `y`). The
 //! plain exponential `S0 exp(-w_s t / h0)` ignores the shrinking of the
 //! ice volume and is off by about 1e-3 relative for the default numbers.
@@ -20,15 +20,15 @@ use super::{RHO_AIR, RHO_ICE};
 /// The settling cloud: initial state and settling velocity.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Settling {
-    /// initial cloud height `h0` [m]
+    /// initial cloud height `h0` \[m\]
     pub h0: f64,
-    /// initial excess density `drho0` [kg/m3]
+    /// initial excess density `drho0` \[kg/m3\]
     pub delta_rho0: f64,
-    /// settling velocity `w_s` [m/s] (`psa_settling_velocity`)
+    /// settling velocity `w_s` \[m/s\] (`psa_settling_velocity`)
     pub w_s: f64,
-    /// ambient air density `rho_a` [kg/m3]
+    /// ambient air density `rho_a` \[kg/m3\]
     pub rho_a: f64,
-    /// ice density `rho_i` [kg/m3]
+    /// ice density `rho_i` \[kg/m3\]
     pub rho_i: f64,
 }
 
@@ -46,22 +46,22 @@ impl Default for Settling {
 }
 
 impl Settling {
-    /// Initial suspended snow `S0 = drho0 h0 / (1 - rho_a/rho_i)` [kg/m2].
+    /// Initial suspended snow `S0 = drho0 h0 / (1 - rho_a/rho_i)` \[kg/m2\].
     pub fn s0(&self) -> f64 {
         self.delta_rho0 * self.h0 / (1.0 - self.rho_a / self.rho_i)
     }
 
-    /// Initial mixture mass `M0 = rho_a h_a + S0` [kg/m2].
+    /// Initial mixture mass `M0 = rho_a h_a + S0` \[kg/m2\].
     pub fn m0(&self) -> f64 {
         self.rho_a * self.h_air() + self.s0()
     }
 
-    /// Height of the air column `h_a = h0 - S0/rho_i` [m] (constant in time).
+    /// Height of the air column `h_a = h0 - S0/rho_i` \[m\] (constant in time).
     pub fn h_air(&self) -> f64 {
         self.h0 - self.s0() / self.rho_i
     }
 
-    /// Suspended snow `S(t)` [kg/m2] at time `t` [s] (t <= 0: `S0`), the root
+    /// Suspended snow `S(t)` \[kg/m2\] at time `t` \[s\] (t <= 0: `S0`), the root
     /// of `h_a ln(S/S0) + (S - S0)/rho_i + w_s t = 0` to 1e-14 relative.
     pub fn s_at(&self, t: f64) -> f64 {
         let s0 = self.s0();
@@ -97,27 +97,27 @@ impl Settling {
         s0 * y.exp()
     }
 
-    /// Cloud height `h(t) = h_a + S(t)/rho_i` [m].
+    /// Cloud height `h(t) = h_a + S(t)/rho_i` \[m\].
     pub fn h_at(&self, t: f64) -> f64 {
         self.h_air() + self.s_at(t) / self.rho_i
     }
 
-    /// Mixture mass `M(t) = rho_a h_a + S(t)` [kg/m2].
+    /// Mixture mass `M(t) = rho_a h_a + S(t)` \[kg/m2\].
     pub fn m_at(&self, t: f64) -> f64 {
         self.rho_a * self.h_air() + self.s_at(t)
     }
 
-    /// Excess density `drho(t) = S (1 - rho_a/rho_i) / h` [kg/m3].
+    /// Excess density `drho(t) = S (1 - rho_a/rho_i) / h` \[kg/m3\].
     pub fn delta_rho_at(&self, t: f64) -> f64 {
         self.s_at(t) * (1.0 - self.rho_a / self.rho_i) / self.h_at(t)
     }
 
-    /// Settled snow `S0 - S(t)` [kg/m2] (what goes to the deposit raster).
+    /// Settled snow `S0 - S(t)` \[kg/m2\] (what goes to the deposit raster).
     pub fn deposit_at(&self, t: f64) -> f64 {
         self.s0() - self.s_at(t)
     }
 
-    /// The plain exponential `S0 exp(-w_s t / h0)` [kg/m2] (constant height;
+    /// The plain exponential `S0 exp(-w_s t / h0)` \[kg/m2\] (constant height;
     /// an approximation, for comparison only).
     pub fn s_exponential(&self, t: f64) -> f64 {
         self.s0() * (-self.w_s * t.max(0.0) / self.h0).exp()
