@@ -53,3 +53,17 @@ pub struct SimOutput {
     /// the summary JSON as written
     pub summary: serde_json::Value,
 }
+
+impl SimOutput {
+    /// The peak raster of model `model` (`dfa`, `psa`) and result type `res` (`ppr`, ...), if
+    /// the simulation wrote one.
+    pub fn peak_file(&self, model: &str, res: &str) -> Option<PathBuf> {
+        self.files
+            .iter()
+            .find(|f| {
+                let n = f.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+                f.parent().and_then(|p| p.file_name()).is_some_and(|p| p == "peakFiles") && n.contains(&format!("_{model}_{res}."))
+            })
+            .cloned()
+    }
+}
