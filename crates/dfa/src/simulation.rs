@@ -334,8 +334,8 @@ impl Simulation {
     /// fraction `fraction[k]` (in `[0, 1]`) of its mass; its velocity is kept. A particle
     /// left without mass (fraction 1) is removed. Returns the mass removed [kg]: the sum,
     /// in particle order and fixed chunks (independent of the threads), of each particle's
-    /// exact decrease `m_before - m_after`. The per-particle normals stay valid; the fields
-    /// keep the values of the last field update until the next step's.
+    /// exact decrease `m_before - m_after`. The per-particle normals and the neighbour grid stay
+    /// valid; the fields keep the values of the last field update until the next step's.
     ///
     /// Panics when `fraction` has not one value per particle or a value is outside `[0, 1]`.
     pub fn take_mass(&mut self, fraction: &[f64]) -> f64 {
@@ -356,15 +356,22 @@ impl Simulation {
         }
         if keep.iter().any(|&k| !k) {
             self.particles.retain(&keep);
-            if self.nrm.len() == n {
+            let nrm = if self.nrm.len() == n {
                 let mut k = 0;
                 self.nrm.retain(|_| {
                     k += 1;
                     keep[k - 1]
                 });
+                Some(&mut self.nrm)
             } else {
                 self.nrm_valid = false;
-            }
+                None
+            };
+            // the neighbour grid's cells index the particles: sorted again (the order of the
+            // ones left, still sorted by cell, is kept: the sort is stable)
+            let pp = &mut self.particles;
+            self.grid.sort(&pp.x, &pp.y, &mut self.perm);
+            pp.permute(&self.perm, &mut self.scratch, nrm);
         }
         let total = crate::sum::sum_fixed(&taken);
         self.mass_taken += total;
@@ -475,4 +482,80 @@ fn with_pool_awake<R: Send>(enabled: bool, f: impl FnOnce() -> R + Send) -> R {
         },
     );
     r
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::params::Params;
+    use lawine_terrain::{topo, Mesh};
+
+    fn small() -> Simulation {
+        let dem = topo::parabola(600.0, 200.0, 5.0, 200.0, 450.0, 10.0);
+        let rel = topo::disc_release(&dem, 60.0, 100.0, 20.0, 1.5);
+        let p = Params {
+            t_end: 30.0,
+            ..Params::default()
+        };
+        Simulation::new(Scenario::null(Mesh::new(&dem), rel, p)).expect("valid scenario")
+    }
+
+    #[test]
+    fn take_mass_removes_exactly_what_it_reports_and_the_emptied_particles() {
+        let mut sim = small();
+        for _ in 0..5 {
+            assert!(sim.advance().is_none());
+        }
+        let n = sim.particles.len();
+        let fr: Vec<f64> = (0..n).map(|k| [0.0, 0.25, 0.75, 1.0, 0.1][k % 5]).collect();
+        let before = sim.particles.m.clone();
+        let ids: Vec<u32> = sim.particles.id.clone();
+        let mass0 = sim.particles.total_mass();
+        let taken = sim.take_mass(&fr);
+        // the survivors, in order, with their exact decrease
+        let kept: Vec<usize> = (0..n).filter(|&k| fr[k] < 1.0).collect();
+        assert_eq!(sim.particles.len(), kept.len());
+        assert_eq!(sim.nrm.len(), kept.len());
+        let dec: Vec<f64> = (0..n)
+            .map(|k| match kept.iter().position(|&j| j == k) {
+                Some(q) => {
+                    assert_eq!(sim.particles.id[q], ids[k]);
+                    before[k] - sim.particles.m[q]
+                }
+                None => before[k],
+            })
+            .collect();
+        assert_eq!(taken.to_bits(), crate::sum::sum_fixed(&dec).to_bits());
+        for (q, &k) in kept.iter().enumerate() {
+            assert_eq!(sim.particles.m[q], before[k] - before[k] * fr[k]);
+            // the decrease is exact: added back, it gives the mass before
+            let d = before[k] - sim.particles.m[q];
+            assert_eq!(sim.particles.m[q] + d, before[k], "exact decrease of particle {k}");
+        }
+        let mass1 = sim.particles.total_mass();
+        assert!(((mass0 - mass1) - taken).abs() <= 1e-12 * mass0);
+        assert_eq!(sim.mass_taken(), taken);
+        // the run goes on with valid normals
+        assert!(sim.advance().is_none());
+        assert_eq!(sim.take_mass(&vec![0.0; sim.particles.len()]), 0.0);
+    }
+
+    #[test]
+    fn advance_unstopped_reports_what_advance_decides() {
+        let (mut a, mut b) = (small(), small());
+        loop {
+            let ra = a.advance();
+            let rb = b.advance_unstopped();
+            assert_eq!(ra, rb.stop_reason());
+            assert_eq!(rb.kinetic_energy.to_bits(), b.ke_log().last().unwrap().to_bits());
+            assert_eq!(rb.dt, b.last_dt());
+            assert!(rb.dt > 0.0);
+            assert_eq!(rb.hard_stop().is_some(), rb.no_particles || rb.end_time);
+            if ra.is_some() {
+                break;
+            }
+        }
+        assert_eq!(a.ke_log(), b.ke_log());
+        assert!(a.ent_mass().is_none());
+    }
 }
