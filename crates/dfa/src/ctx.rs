@@ -49,7 +49,7 @@ pub(crate) struct StepCtx<'a> {
 /// viscosity goes back into the particle store.
 #[derive(Clone, Copy, Default)]
 pub(crate) struct ForceOut {
-    /// gravity, tangential part, plus the lateral pressure force once step 7 ran [N]
+    /// gravity, tangential part, plus the lateral pressure force once step 7 ran \[N\]
     pub(crate) f: [f64; 3],
     /// friction (and resistance) factor
     pub(crate) ff: f64,
@@ -58,10 +58,10 @@ pub(crate) struct ForceOut {
 /// Mass exchange demand of one particle (only with entrainment or resistance).
 #[derive(Clone, Copy, Default)]
 pub(crate) struct MassOut {
-    /// entrainment demand [kg] and the cell it is taken from
+    /// entrainment demand \[kg\] and the cell it is taken from
     pub(crate) dm_ent: f64,
     pub(crate) cell: usize,
-    /// detrained mass (<= 0) [kg]
+    /// detrained mass (<= 0) \[kg\]
     pub(crate) dm_det: f64,
     /// normal acceleration for the SPH pressure (sph_option 2), which runs after the exchange
     pub(crate) g3: f64,
@@ -70,11 +70,11 @@ pub(crate) struct MassOut {
 /// Sums of the position update over (a chunk of) the particles.
 #[derive(Clone, Copy, Default)]
 pub(crate) struct StepSums {
-    /// kinetic energy [J]
+    /// kinetic energy \[J\]
     pub(crate) ke: f64,
-    /// mass faster than u_flowing_threshold [kg]
+    /// mass faster than u_flowing_threshold \[kg\]
     pub(crate) flowing: f64,
-    /// mass of the particles that left the DEM [kg]
+    /// mass of the particles that left the DEM \[kg\]
     pub(crate) lost: f64,
     /// largest speed [m/s]
     pub(crate) umax: f64,

@@ -35,11 +35,13 @@ pub struct Dam {
 /// A dam as read from a shapefile, world coordinates.
 #[derive(Clone, Debug)]
 pub struct DamLine {
+    /// name of the dam (from the shapefile's attributes)
     pub name: String,
     /// crown line vertices (x, y, crest z)
     pub points: Vec<[f64; 3]>,
-    /// inclination of the upstream face [deg], (0, 90]
+    /// inclination of the upstream face \[deg\], (0, 90]
     pub slope_deg: f64,
+    /// restitution coefficient [-] (1 = elastic)
     pub restitution: f64,
 }
 
@@ -52,7 +54,7 @@ pub struct WallHit {
     pub u: [f64; 3],
     /// unit tangent of the wall segment
     pub tangent: [f64; 3],
-    /// crest height above the ground at the foot point [m]
+    /// crest height above the ground at the foot point \[m\]
     pub height: f64,
 }
 

@@ -7,9 +7,9 @@
 use crate::params::Params;
 use crate::state::Simulation;
 
-/// Entrainment demand (§4.5) [kg] of a particle of basal area `area` [m2], basal shear
-/// stress `tau` [Pa] and speed `um` [m/s] in a cell with `q` > 0 [kg/m2] of entrainable
-/// snow, over the time step `dt` [s]: erosion (`ent_ero_energy` > 0) or ploughing. Limited
+/// Entrainment demand (§4.5) \[kg\] of a particle of basal area `area` \[m2\], basal shear
+/// stress `tau` \[Pa\] and speed `um` [m/s] in a cell with `q` > 0 [kg/m2] of entrainable
+/// snow, over the time step `dt` \[s\]: erosion (`ent_ero_energy` > 0) or ploughing. Limited
 /// later by what the cell holds ([`Simulation::apply_mass_exchange`]).
 #[inline(always)]
 pub(crate) fn demand(p: &Params, q: f64, area: f64, tau: f64, um: f64, dt: f64) -> f64 {
@@ -24,7 +24,7 @@ impl Simulation {
     /// Entrainment and detrainment of this step: scales the entrainment
     /// demand of all particles in a cell so that together they never take
     /// more than the cell holds, updates masses and momentum (conserved:
-    /// `u <- u m/(m+dm)`), and returns (entrained, detrained) [kg].
+    /// `u <- u m/(m+dm)`), and returns (entrained, detrained) \[kg\].
     pub(crate) fn apply_mass_exchange(&mut self) -> (f64, f64) {
         let mut ent = 0.0;
         let mut det = 0.0;

@@ -3,7 +3,7 @@
 //!
 //! The bilinear scatter runs in parallel without atomics and without
 //! depending on the thread count: the particles (sorted by neighbour-grid
-//! cell, row by row) are cut into bands of [`BAND_ROWS`] neighbour-grid rows;
+//! cell, row by row) are cut into bands of `BAND_ROWS` neighbour-grid rows;
 //! the mesh rows a band writes to are known from its lowest and highest `y`,
 //! and bands two apart never share a mesh row. So all even bands scatter at
 //! once into disjoint slices of the grid, then all odd bands: each cell sums
@@ -59,7 +59,7 @@ const NO_SPAN: Span = (u32::MAX, 0);
 /// The current flow thickness and velocity rasters ([`Fields::current`]).
 #[derive(Clone, Debug)]
 pub struct CurrentFields {
-    /// flow thickness [m]
+    /// flow thickness \[m\]
     pub ft: Vec<f64>,
     /// flow velocity vector [m/s]
     pub v: [Vec<f64>; 3],
@@ -68,9 +68,11 @@ pub struct CurrentFields {
 /// Current and peak fields on the mesh.
 #[derive(Clone, Debug)]
 pub struct Fields {
+    /// number of columns of the mesh
     pub ncols: usize,
+    /// number of rows of the mesh
     pub nrows: usize,
-    /// flow mass per cell [kg]
+    /// flow mass per cell \[kg\]
     pub fm: Vec<f64>,
     /// scatter accumulators per cell: mass and the three momentum components
     acc: Vec<[f64; 4]>,
@@ -79,15 +81,15 @@ pub struct Fields {
     /// read one cell at a time with [`Fields::ft_at`] / [`Fields::v_at`], whole with
     /// [`Fields::current`])
     cur: Vec<[f64; 4]>,
-    /// peak flow thickness [m]
+    /// peak flow thickness \[m\]
     pub pft: Vec<f64>,
     /// peak flow velocity [m/s]
     pub pfv: Vec<f64>,
-    /// peak pressure [Pa]
+    /// peak pressure \[Pa\]
     pub ppr: Vec<f64>,
-    /// peak travel angle [deg]
+    /// peak travel angle \[deg\]
     pub pta: Vec<f64>,
-    /// detrained mass per cell, accumulated [kg]
+    /// detrained mass per cell, accumulated \[kg\]
     pub dm_det: Vec<f64>,
     /// per mesh row, the columns that can hold mass after the last accumulation
     span: Vec<Span>,
@@ -164,6 +166,7 @@ fn scatter<const ROWS: bool>(
 }
 
 impl Fields {
+    /// Empty fields (no flow, no peaks) on the cells of `mesh`.
     pub fn new(mesh: &Mesh) -> Self {
         let n = mesh.ncols * mesh.nrows;
         let z = || vec![0.0; n];
@@ -460,7 +463,7 @@ impl Fields {
         });
     }
 
-    /// Flow thickness of cell `c` [m].
+    /// Flow thickness of cell `c` \[m\].
     #[inline]
     pub fn ft_at(&self, c: usize) -> f64 {
         self.cur[c][3]

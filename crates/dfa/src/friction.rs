@@ -5,21 +5,34 @@ use crate::params::{FrictionModel, Params, SamosCoeffs};
 /// A friction law resolved for one run (samosATAuto already classified).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Friction {
+    /// samosAT with its calibration set
     SamosAT(SamosCoeffs),
+    /// Coulomb: `tau = mu sigma_b`
     Coulomb {
+        /// friction coefficient [-]
         mu: f64,
     },
+    /// Voellmy: `tau = mu sigma_b + rho g |u|^2 / xi`
     Voellmy {
+        /// friction coefficient [-]
         mu: f64,
+        /// turbulent friction coefficient \[m/s2\]
         xi: f64,
     },
+    /// Voellmy plus a minimum shear stress `tau0`
     VoellmyMinShear {
+        /// friction coefficient [-]
         mu: f64,
+        /// turbulent friction coefficient \[m/s2\]
         xi: f64,
+        /// minimum shear stress \[Pa\]
         tau0: f64,
     },
+    /// Coulomb plus a minimum shear stress `tau0`
     CoulombMinShear {
+        /// friction coefficient [-]
         mu: f64,
+        /// minimum shear stress \[Pa\]
         tau0: f64,
     },
     /// mu and xi per cell
@@ -27,7 +40,7 @@ pub enum Friction {
 }
 
 impl Friction {
-    /// Resolve the configured model; `release_volume` [m3] classifies samosATAuto.
+    /// Resolve the configured model; `release_volume` \[m3\] classifies samosATAuto.
     /// Returns the law and the name of the set used (e.g. `samosATSmall`).
     pub fn resolve(p: &Params, release_volume: f64) -> (Friction, FrictionModel) {
         let m = match p.frict_model {
@@ -65,8 +78,8 @@ impl Friction {
         (f, m)
     }
 
-    /// Basal shear stress `tau` [Pa] for normal stress `sigma_b` [Pa], speed
-    /// `u` [m/s], thickness `h` [m]; `mu_xi` are the cell's spatial values.
+    /// Basal shear stress `tau` \[Pa\] for normal stress `sigma_b` \[Pa\], speed
+    /// `u` [m/s], thickness `h` \[m\]; `mu_xi` are the cell's spatial values.
     #[inline]
     pub fn tau(&self, rho: f64, g: f64, sigma_b: f64, u: f64, h: f64, mu_xi: (f64, f64)) -> f64 {
         self.tau_with(rho, g, sigma_b, u, self.thickness_term(h), mu_xi)

@@ -9,12 +9,15 @@ use rand_pcg::Pcg64;
 
 /// Result of the initialisation.
 pub struct Initialised {
+    /// the particles placed in the release cells
     pub particles: Particles,
+    /// the target mass per particle \[kg\]
     pub mass_per_part: f64,
-    /// release volume `sum(A_cell h)` over release cells [m3]
+    /// release volume `sum(A_cell h)` over release cells \[m3\]
     pub release_volume: f64,
-    /// true release area `sum(A_cell)` [m2]
+    /// true release area `sum(A_cell)` \[m2\]
     pub release_area: f64,
+    /// number of release cells
     pub release_cells: usize,
 }
 
@@ -31,7 +34,7 @@ pub fn mass_per_particle(p: &Params, csz: f64, max_th: f64) -> (f64, f64) {
     }
 }
 
-/// Place particles in every cell with `thickness > 0` (slope-normal [m]).
+/// Place particles in every cell with `thickness > 0` (slope-normal \[m\]).
 /// With `polygons` (world coordinates) particles outside all of them (by
 /// more than `threshold_point_in_poly`) are dropped, as com1DFA does, so the
 /// released mass follows the polygon outline rather than the cell squares.

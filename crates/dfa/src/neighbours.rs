@@ -69,13 +69,17 @@ fn cell_of(inv_rk: f64, x: f64) -> i64 {
 /// Neighbour cells of the current particle order.
 #[derive(Clone, Debug, Default)]
 pub struct NeighbourGrid {
+    /// cell size of the grid: the kernel radius \[m\]
     pub rk: f64,
     /// `1 / rk`
     inv_rk: f64,
     /// window origin (cell indices) and size
     pub i0: i64,
+    /// (see `i0`)
     pub j0: i64,
+    /// window columns
     pub ni: usize,
+    /// window rows
     pub nj: usize,
     /// `start[c]..start[c+1]` are the particles of window cell `c`
     pub start: Vec<u32>,
@@ -85,6 +89,7 @@ pub struct NeighbourGrid {
 }
 
 impl NeighbourGrid {
+    /// An empty grid of cell size `rk` \[m\].
     pub fn new(rk: f64) -> Self {
         NeighbourGrid {
             rk,
@@ -98,13 +103,14 @@ impl NeighbourGrid {
         (self.start.capacity() + self.hist.iter().map(|h| h.capacity()).sum::<usize>()) * std::mem::size_of::<u32>()
     }
 
+    /// Grid cell index of the coordinate `x` (either axis, local coordinates) \[cells\].
     #[inline]
     pub fn cell_index(&self, x: f64) -> i64 {
         cell_of(self.inv_rk, x)
     }
 
     /// Counting-sort particles by cell. Returns the permutation
-    /// (new k = old perm[k]); particles within a cell keep their order.
+    /// (new `k` = old `perm[k]`); particles within a cell keep their order.
     ///
     /// Parallel in three passes over as many contiguous chunks of particles as
     /// there are threads: cell indices and the window (min / max), keys and one

@@ -7,24 +7,33 @@ use serde::{Deserialize, Serialize};
 /// Friction law (model.md §4.4). com1DFA `frictModel`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub enum FrictionModel {
+    /// samosAT, standard calibration
     #[serde(rename = "samosAT")]
     SamosAT,
+    /// samosAT, calibration for small avalanches
     #[serde(rename = "samosATSmall")]
     SamosATSmall,
+    /// samosAT, calibration for medium avalanches
     #[serde(rename = "samosATMedium")]
     SamosATMedium,
     /// small if release volume < `vol_class_small`, medium if < `vol_class_medium`, else standard
     #[serde(rename = "samosATAuto")]
     SamosATAuto,
+    /// Coulomb: `tau = mu sigma_b`
     Coulomb,
+    /// Voellmy: `tau = mu sigma_b + rho g |u|^2 / xi`
     Voellmy,
+    /// Voellmy plus the minimum shear stress `tau0`
     VoellmyMinShear,
+    /// Coulomb plus the minimum shear stress `tau0`
     CoulombMinShear,
+    /// Voellmy with mu and xi per cell (rasters)
     #[serde(rename = "spatialVoellmy")]
     SpatialVoellmy,
 }
 
 impl FrictionModel {
+    /// The model of a com1DFA `frictModel` name (case-insensitive).
     pub fn parse(s: &str) -> Option<Self> {
         Some(match s.to_ascii_lowercase().as_str() {
             "samosat" => Self::SamosAT,
@@ -39,6 +48,7 @@ impl FrictionModel {
             _ => return None,
         })
     }
+    /// The com1DFA name of the model.
     pub fn name(&self) -> &'static str {
         match self {
             Self::SamosAT => "samosAT",
@@ -67,6 +77,7 @@ pub enum PressureMethod {
 }
 
 impl PressureMethod {
+    /// The method of a name (`sph`; `grid`, `legacy` or `standard`; `none` or `off`; case-insensitive).
     pub fn parse(s: &str) -> Option<Self> {
         Some(match s.to_ascii_lowercase().as_str() {
             "sph" => Self::Sph,
@@ -77,6 +88,7 @@ impl PressureMethod {
     }
 }
 
+/// How the mass per particle is chosen (com1DFA `massPerParticleDeterminationMethod`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub enum MassPerParticleMethod {
     /// massPerPart = rho * csz^2 * deltaTh
@@ -88,6 +100,7 @@ pub enum MassPerParticleMethod {
 }
 
 impl MassPerParticleMethod {
+    /// The method of a com1DFA name (case-insensitive).
     pub fn parse(s: &str) -> Option<Self> {
         Some(match s.to_ascii_uppercase().as_str() {
             "MPPDH" => Self::MPPDH,
@@ -98,15 +111,20 @@ impl MassPerParticleMethod {
     }
 }
 
+/// How particles are placed in a release cell (com1DFA `initPartDistType`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum PartDistribution {
+    /// uniformly random positions
     Random,
+    /// a regular pattern
     Uniform,
+    /// a regular pattern with random offsets
     Semirandom,
 }
 
 impl PartDistribution {
+    /// The distribution of a com1DFA name (case-insensitive).
     pub fn parse(s: &str) -> Option<Self> {
         Some(match s.to_ascii_lowercase().as_str() {
             "random" => Self::Random,
@@ -117,15 +135,19 @@ impl PartDistribution {
     }
 }
 
+/// The measure of motion the stop criterion watches (com1DFA `stopCritType`, model.md §4.11).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub enum StopCritType {
+    /// total kinetic energy
     #[serde(rename = "kinEnergy")]
     KinEnergy,
+    /// mass moving faster than `u_flowing_threshold`
     #[serde(rename = "massFlowing")]
     MassFlowing,
 }
 
 impl StopCritType {
+    /// The measure of a com1DFA name (case-insensitive).
     pub fn parse(s: &str) -> Option<Self> {
         Some(match s.to_ascii_lowercase().as_str() {
             "kinenergy" => Self::KinEnergy,
@@ -138,11 +160,17 @@ impl StopCritType {
 /// One SamosAT calibration set.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct SamosCoeffs {
+    /// Coulomb friction coefficient [-]
     pub mu: f64,
+    /// minimum shear stress \[Pa\]
     pub tau0: f64,
+    /// `Rs0` [-]
     pub rs0: f64,
+    /// von Kármán constant `kappa` [-]
     pub kappa: f64,
+    /// roughness length `R` \[m\]
     pub r: f64,
+    /// `B` [-]
     pub b: f64,
 }
 
@@ -158,9 +186,9 @@ pub struct Params {
     /// gravity [m/s2] (`gravAcc`)
     pub grav_acc: f64,
     // --- time stepping
-    /// fixed time step [s] (`dt`)
+    /// fixed time step \[s\] (`dt`)
     pub dt: f64,
-    /// end time [s] (`tEnd`)
+    /// end time \[s\] (`tEnd`)
     pub t_end: f64,
     /// com1DFA's kernel-radius time step `dt = c_max * min(csz, r_k)` (`sphKernelRadiusTimeStepping`)
     pub cfl_time_stepping: bool,
@@ -175,20 +203,20 @@ pub struct Params {
     /// velocity above which mass counts as flowing [m/s] (`uFlowingThreshold`)
     pub u_flowing_threshold: f64,
     // --- mesh
-    /// computational cell size [m] (`meshCellSize`)
+    /// computational cell size \[m\] (`meshCellSize`)
     pub mesh_cell_size: f64,
-    /// resample the DEM when its cell size differs by more [m] (`meshCellSizeThreshold`)
+    /// resample the DEM when its cell size differs by more \[m\] (`meshCellSizeThreshold`)
     pub mesh_cell_size_threshold: f64,
     // --- particles
     /// (`massPerParticleDeterminationMethod`)
     pub mass_per_particle_method: MassPerParticleMethod,
-    /// mass per particle for MPPDIR [kg] (`massPerPart`)
+    /// mass per particle for MPPDIR \[kg\] (`massPerPart`)
     pub mass_per_part: f64,
-    /// release thickness per particle for MPPDH [m] (`deltaTh`)
+    /// release thickness per particle for MPPDH \[m\] (`deltaTh`)
     pub delta_th: f64,
     /// reference number of particles per kernel disc for MPPKR [-] (`nPPK0`)
     pub n_ppk0: f64,
-    /// reference kernel radius for MPPKR [m] (`sphKR0`)
+    /// reference kernel radius for MPPKR \[m\] (`sphKR0`)
     pub sph_kr0: f64,
     /// exponent for MPPKR [-] (`aPPK`)
     pub a_ppk: f64,
@@ -198,14 +226,14 @@ pub struct Params {
     pub seed: u64,
     /// split particles heavier than this times massPerPart [-] (`thresholdMassSplit`)
     pub threshold_mass_split: f64,
-    /// tolerance for points on polygon boundaries [m] (`thresholdPointInPoly`)
+    /// tolerance for points on polygon boundaries \[m\] (`thresholdPointInPoly`)
     pub threshold_point_in_poly: f64,
     // --- lateral pressure
     /// `sph` | `grid` (legacy) | `none`
     pub pressure_method: PressureMethod,
     /// SPH variant 1 (horizontal, g), 2 (3-D, g_eff), 3 (tangent plane) (`sphOption`; 0 = pressure off)
     pub sph_option: u8,
-    /// kernel radius [m]; 0 = mesh cell size (`sphKernelRadius`)
+    /// kernel radius \[m\]; 0 = mesh cell size (`sphKernelRadius`)
     pub sph_kernel_radius: f64,
     /// minimum distance as fraction of the kernel radius [-] (`minRKern`)
     pub min_r_kern: f64,
@@ -228,14 +256,14 @@ pub struct Params {
     pub reprojection_iterations: usize,
     /// minimum velocity magnitude [m/s] (`velMagMin`)
     pub vel_mag_min: f64,
-    /// minimum flow thickness in friction [m] (`depMin`)
+    /// minimum flow thickness in friction \[m\] (`depMin`)
     pub dep_min: f64,
     // --- friction
     /// (`frictModel`)
     pub frict_model: FrictionModel,
-    /// samosATAuto: small below this release volume [m3] (`volClassSmall`)
+    /// samosATAuto: small below this release volume \[m3\] (`volClassSmall`)
     pub vol_class_small: f64,
-    /// samosATAuto: medium below this release volume [m3] (`volClassMedium`)
+    /// samosATAuto: medium below this release volume \[m3\] (`volClassMedium`)
     pub vol_class_medium: f64,
     /// standard calibration (`musamosat`, `tau0samosat`, `Rs0samosat`, `kappasamosat`, `Rsamosat`, `Bsamosat`)
     pub samosat: SamosCoeffs,
@@ -251,13 +279,13 @@ pub struct Params {
     pub mu_voellmy_min_shear: f64,
     /// (`xsivoellmyminshear`) [m/s2]
     pub xsi_voellmy_min_shear: f64,
-    /// (`tau0voellmyminshear`) [Pa]
+    /// (`tau0voellmyminshear`) \[Pa\]
     pub tau0_voellmy_min_shear: f64,
     /// (`mucoulomb`)
     pub mu_coulomb: f64,
     /// (`mucoulombminshear`)
     pub mu_coulomb_min_shear: f64,
-    /// (`tau0coulombminshear`) [Pa]
+    /// (`tau0coulombminshear`) \[Pa\]
     pub tau0_coulomb_min_shear: f64,
     /// compute the peak travel angle field `pta` (com1DFA resType `pta`)
     pub travel_angle: bool,
@@ -268,12 +296,12 @@ pub struct Params {
     pub ent_shear_resistance: f64,
     /// energy to compact the entrained snow per mass [J/kg] (`entDefResistance`)
     pub ent_def_resistance: f64,
-    /// entrainable thickness where an ENT feature has none [m] (`entThIfMissingInShp`)
+    /// entrainable thickness where an ENT feature has none \[m\] (`entThIfMissingInShp`)
     pub ent_th_if_missing: f64,
     /// take each entrainment area's thickness from its `thickness` attribute (`entThFromFile`);
     /// false: `ent_th` for every area
     pub ent_th_from_file: bool,
-    /// entrainment thickness for every area with `ent_th_from_file = false` [m] (`entTh`); unset = none
+    /// entrainment thickness for every area with `ent_th_from_file = false` \[m\] (`entTh`); unset = none
     pub ent_th: Option<f64>,
     /// 0: split particles that grew too heavy; 1: split and merge to keep the particles per kernel disc (`splitOption`)
     pub split_option: u8,
@@ -293,15 +321,15 @@ pub struct Params {
     pub c_res_h: f64,
     /// detrainment on/off (`detrainment`)
     pub detrainment: bool,
-    /// detrainment coefficient K [Pa] (`detK`)
+    /// detrainment coefficient K \[Pa\] (`detK`)
     pub det_k: f64,
     /// below this flow velocity only detrainment acts [m/s] (`forestVMin`)
     pub forest_v_min: f64,
-    /// below this flow thickness only detrainment acts [m] (`forestThMin`)
+    /// below this flow thickness only detrainment acts \[m\] (`forestThMin`)
     pub forest_th_min: f64,
     /// above this flow velocity the forest has no effect [m/s] (`forestVMax`)
     pub forest_v_max: f64,
-    /// above this flow thickness the forest has no effect [m] (`forestThMax`)
+    /// above this flow thickness the forest has no effect \[m\] (`forestThMax`)
     pub forest_th_max: f64,
     // --- secondary release, dams, mountain snow cover
     /// use secondary release areas of Inputs/SECREL (`secRelArea`)
@@ -310,7 +338,7 @@ pub struct Params {
     /// false: `secondary_rel_th` for every area
     pub secondary_rel_th_from_file: bool,
     /// secondary release thickness where a feature has none, or for all with
-    /// `secondary_rel_th_from_file = false` [m] (`secondaryRelTh`); unset = none
+    /// `secondary_rel_th_from_file = false` \[m\] (`secondaryRelTh`); unset = none
     pub secondary_rel_th: Option<f64>,
     /// use the dam of Inputs/DAM (`dam`)
     pub dam: bool,
@@ -318,14 +346,14 @@ pub struct Params {
     pub restitution_coefficient: f64,
     /// flow over a dam loses the speed to climb it, up to sqrt(2 g H) (`dissDam`)
     pub diss_dam: bool,
-    /// MSC altitude model: snow cover thickness at the reference altitude (vertical) [m] (lawine)
+    /// MSC altitude model: snow cover thickness at the reference altitude (vertical) \[m\] (lawine)
     pub msc_ref_thickness: f64,
     /// MSC altitude model: reference altitude [m a.s.l.] (lawine)
     pub msc_ref_altitude: f64,
     /// MSC altitude model: thickness change per 100 m of altitude [m/100 m] (lawine)
     pub msc_gradient: f64,
     // --- release
-    /// release thickness when a feature has none [m] (`relTh`); unset = none configured
+    /// release thickness when a feature has none \[m\] (`relTh`); unset = none configured
     pub rel_th: Option<f64>,
     /// read thickness from the shapefile attribute (`relThFromFile`)
     pub rel_th_from_file: bool,
@@ -433,13 +461,16 @@ impl Default for Params {
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[error("parameter `{key}` = {value}: {why}")]
 pub struct ParamError {
+    /// the parameter's key
     pub key: &'static str,
+    /// the value given
     pub value: String,
+    /// what is wrong with it
     pub why: &'static str,
 }
 
 impl Params {
-    /// Kernel radius actually used [m].
+    /// Kernel radius actually used \[m\].
     pub fn kernel_radius(&self) -> f64 {
         if self.sph_kernel_radius > 0.0 {
             self.sph_kernel_radius

@@ -7,25 +7,31 @@ use rayon::prelude::*;
 /// Positions are local (lower-left cell centre = origin).
 #[derive(Clone, Debug, Default)]
 pub struct Particles {
+    /// x position, local coordinates \[m\]
     pub x: Vec<f64>,
+    /// y position, local coordinates \[m\]
     pub y: Vec<f64>,
+    /// elevation \[m\]
     pub z: Vec<f64>,
+    /// velocity, x component [m/s]
     pub ux: Vec<f64>,
+    /// velocity, y component [m/s]
     pub uy: Vec<f64>,
+    /// velocity, z component [m/s]
     pub uz: Vec<f64>,
-    /// mass [kg]
+    /// mass \[kg\]
     pub m: Vec<f64>,
-    /// flow thickness at the particle [m]
+    /// flow thickness at the particle \[m\]
     pub h: Vec<f64>,
     /// unique particle ids (the key of the per-id tables below)
     pub id: Vec<u32>,
     /// per id: the id of the particle it split from (its own id if none) [`Particles::parent`]
     parent_of: Vec<u32>,
-    /// per id: elevation at release (for the travel angle) [m] [`Particles::z0`]
+    /// per id: elevation at release (for the travel angle) \[m\] [`Particles::z0`]
     z0_of: Vec<f64>,
-    /// travelled horizontal distance [m]
+    /// travelled horizontal distance \[m\]
     pub s_xy: Vec<f64>,
-    /// travelled 3-D distance [m]
+    /// travelled 3-D distance \[m\]
     pub l_xyz: Vec<f64>,
 }
 
@@ -33,18 +39,26 @@ pub struct Particles {
 /// velocities (so that the other arrays can be permuted meanwhile).
 #[derive(Clone, Copy)]
 pub struct ScatterCols<'a> {
+    /// x positions \[m\]
     pub x: &'a [f64],
+    /// y positions \[m\]
     pub y: &'a [f64],
+    /// masses \[kg\]
     pub m: &'a [f64],
+    /// velocities, x [m/s]
     pub ux: &'a [f64],
+    /// velocities, y [m/s]
     pub uy: &'a [f64],
+    /// velocities, z [m/s]
     pub uz: &'a [f64],
 }
 
 impl ScatterCols<'_> {
+    /// Number of particles.
     pub fn len(&self) -> usize {
         self.x.len()
     }
+    /// Whether there is no particle.
     pub fn is_empty(&self) -> bool {
         self.x.is_empty()
     }
@@ -96,9 +110,11 @@ macro_rules! each_f64 {
 }
 
 impl Particles {
+    /// Number of particles.
     pub fn len(&self) -> usize {
         self.x.len()
     }
+    /// Whether there is no particle.
     pub fn is_empty(&self) -> bool {
         self.x.is_empty()
     }
@@ -132,6 +148,7 @@ impl Particles {
         }
     }
 
+    /// Total mass \[kg\], a deterministic sum ([`crate::sum_fixed`]).
     pub fn total_mass(&self) -> f64 {
         crate::sum::sum_fixed(&self.m)
     }
@@ -167,7 +184,7 @@ impl Particles {
         self.l_xyz.push(0.0);
     }
 
-    /// Elevation at release of particle `k` (of the particle it split from) [m].
+    /// Elevation at release of particle `k` (of the particle it split from) \[m\].
     #[inline]
     pub fn z0(&self, k: usize) -> f64 {
         self.z0_of[self.id[k] as usize]
@@ -186,7 +203,7 @@ impl Particles {
         self.z0_of[i] = self.z0_of[f];
     }
 
-    /// Reorder: new[k] = old[perm[k]], for every array and, when given, the
+    /// Reorder: `new[k] = old[perm[k]]`, for every array and, when given, the
     /// per-particle array `nrm` (the solver's normal cache; the solver runs
     /// the parts itself, without `h`: [`Particles::split_for_scatter`]). The arrays are
     /// gathered in parallel passes over chunks of `perm`, three arrays

@@ -9,9 +9,9 @@ use crate::state::Simulation;
 use lawine_terrain::norm;
 
 /// Resistance and detrainment (§4.6, the default model with thresholds) of a particle of
-/// mass `m` [kg], basal area `area` [m2] and speed `um` [m/s] in cell `cell` of the
+/// mass `m` \[kg\], basal area `area` \[m2\] and speed `um` [m/s] in cell `cell` of the
 /// resistance cells `rc`: adds the drag to the friction factor `ff` and returns the
-/// detrained mass (<= 0) [kg]. Without detrainment the resistance acts at every speed and
+/// detrained mass (<= 0) \[kg\]. Without detrainment the resistance acts at every speed and
 /// thickness, as in com1DFA.
 #[inline(always)]
 pub(crate) fn drag_and_detrainment(ctx: &StepCtx, rc: &[bool], cell: usize, m: f64, area: f64, um: f64, ff: &mut f64) -> f64 {

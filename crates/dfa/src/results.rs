@@ -11,12 +11,17 @@ use serde::Serialize;
 /// When a secondary release area was released.
 #[derive(Clone, Debug, Serialize)]
 pub struct SecondaryEvent {
+    /// name of the area
     pub name: String,
+    /// time of the release \[s\]
     pub t: f64,
+    /// mass released \[kg\]
     pub mass_kg: f64,
+    /// particles released
     pub particles: usize,
 }
 
+/// Why a run stopped.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum StopReason {
@@ -30,7 +35,7 @@ pub enum StopReason {
     NoParticles,
 }
 
-/// Wall time spent in each stage of the time step, summed over the run [s].
+/// Wall time spent in each stage of the time step, summed over the run \[s\].
 #[derive(Clone, Copy, Debug, Default, Serialize)]
 pub struct StageTimes {
     /// viscosity, curvature, gravity, friction (§4.1-4.4); in the one-pass step (no mass
@@ -54,7 +59,7 @@ pub struct StageTimes {
     pub field_parts: FieldPartTimes,
 }
 
-/// Time of each part of the field update on the thread that ran it, summed over the run [s].
+/// Time of each part of the field update on the thread that ran it, summed over the run \[s\].
 #[derive(Clone, Copy, Debug, Default, Serialize)]
 pub struct FieldPartTimes {
     /// counting sort by neighbour cell
@@ -82,51 +87,77 @@ impl FieldPartTimes {
 /// One line of the mass log.
 #[derive(Clone, Copy, Debug, Serialize)]
 pub struct MassRecord {
+    /// time after the step \[s\]
     pub t: f64,
+    /// mass of the particles after the step \[kg\]
     pub current: f64,
+    /// mass entrained in the step \[kg\] (>= 0)
     pub entrained: f64,
+    /// mass detrained in the step \[kg\] (<= 0)
     pub detrained: f64,
 }
 
 /// Progress of one step, for observers.
 #[derive(Clone, Copy, Debug)]
 pub struct StepInfo {
+    /// steps done
     pub step: usize,
+    /// simulated time \[s\]
     pub t: f64,
+    /// particles now
     pub n_particles: usize,
+    /// total kinetic energy after the last step \[J\]
     pub kinetic_energy: f64,
+    /// running maximum of the stop criterion's measure (kinetic energy \[J\] or flowing mass \[kg\])
     pub peak_kinetic_energy: f64,
+    /// mass of the particles \[kg\]
     pub mass: f64,
 }
 
 /// What a finished simulation hands back.
 #[derive(Clone, Debug)]
 pub struct SimResult {
+    /// current and peak fields at the end
     pub fields: Fields,
+    /// the mass log, one record per step
     pub mass_log: Vec<MassRecord>,
-    /// total kinetic energy after each step [J]
+    /// total kinetic energy after each step \[J\]
     pub ke_log: Vec<f64>,
+    /// why the run stopped
     pub stop_reason: StopReason,
+    /// steps done
     pub steps: usize,
+    /// simulated time at the end \[s\]
     pub t_end: f64,
+    /// particles at the start
     pub n_particles_start: usize,
+    /// particles at the end
     pub n_particles_end: usize,
+    /// mass at the start \[kg\]
     pub mass_initial: f64,
+    /// mass at the end \[kg\]
     pub mass_final: f64,
+    /// mass removed at the DEM border or at nodata \[kg\]
     pub mass_lost_border: f64,
-    /// total entrained mass [kg] (>= 0)
+    /// total entrained mass \[kg\] (>= 0)
     pub mass_entrained: f64,
-    /// total detrained mass [kg] (<= 0)
+    /// total detrained mass \[kg\] (<= 0)
     pub mass_detrained: f64,
-    /// mass released by secondary release areas [kg]
+    /// mass released by secondary release areas \[kg\]
     pub mass_secondary: f64,
+    /// the secondary releases, in order
     pub secondary_events: Vec<SecondaryEvent>,
-    /// wall time per solver stage [s]
+    /// wall time per solver stage \[s\]
     pub stage_times: StageTimes,
+    /// the configured friction model
     pub friction_model: FrictionModel,
+    /// volume of the primary release \[m3\]
     pub release_volume: f64,
+    /// true area of the primary release \[m2\]
     pub release_area: f64,
+    /// target mass per particle \[kg\]
     pub mass_per_part: f64,
+    /// the particles at the end (their `h` at the final positions)
     pub particles: Particles,
 }
 
@@ -134,11 +165,11 @@ pub struct SimResult {
 /// dense stop criterion and whether the run must stop.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct StepReport {
-    /// the time step of this step [s]
+    /// the time step of this step \[s\]
     pub dt: f64,
-    /// total kinetic energy of the dense flow after the step [J]
+    /// total kinetic energy of the dense flow after the step \[J\]
     pub kinetic_energy: f64,
-    /// mass moving faster than `u_flowing_threshold` after the step [kg]
+    /// mass moving faster than `u_flowing_threshold` after the step \[kg\]
     pub flowing_mass: f64,
     /// `Some(KineticEnergy)` or `Some(MassFlowing)` (after `stop_crit_type`) when the dense
     /// flow's own criterion is met at this step; never set when no particle is left

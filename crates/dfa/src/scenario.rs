@@ -13,13 +13,13 @@ pub struct Scenario {
     /// shared: the scenarios of one avalanche directory (release scenarios x
     /// simulation types) and their simulations use one mesh, not a copy each
     pub mesh: std::sync::Arc<Mesh>,
-    /// slope-normal release thickness per cell [m] (0 outside release areas)
+    /// slope-normal release thickness per cell \[m\] (0 outside release areas)
     pub release_thickness: Vec<f64>,
     /// release polygons in world coordinates; particles outside are dropped
     pub release_polygons: Option<Vec<MultiPolygon<f64>>>,
     /// per-cell (mu, xi) for `spatialVoellmy`
     pub mu_xi: Option<(Vec<f64>, Vec<f64>)>,
-    /// entrainable snow thickness per cell [m] (model.md §4.5); None = no entrainment
+    /// entrainable snow thickness per cell \[m\] (model.md §4.5); None = no entrainment
     pub entrainment_thickness: Option<Vec<f64>>,
     /// cells inside resistance (forest) areas (model.md §4.6); None = no resistance
     pub resistance: Option<Vec<bool>>,
@@ -27,14 +27,16 @@ pub struct Scenario {
     pub secondary: Vec<SecondaryRelease>,
     /// dams (crown lines)
     pub dams: Vec<crate::dam::DamLine>,
+    /// the simulation parameters
     pub params: Params,
 }
 
 /// A secondary release area (model.md §2).
 #[derive(Clone, Debug)]
 pub struct SecondaryRelease {
+    /// name of the area (from the shapefile)
     pub name: String,
-    /// slope-normal thickness [m]
+    /// slope-normal thickness \[m\]
     pub thickness: f64,
     /// mesh cells of the area
     pub cells: Vec<usize>,
@@ -59,14 +61,24 @@ impl Scenario {
     }
 }
 
+/// Why [`crate::Simulation::new`] refuses a scenario.
 #[derive(Debug, thiserror::Error)]
 pub enum SimError {
+    /// a parameter is out of range
     #[error("{0}")]
     Param(#[from] crate::params::ParamError),
+    /// the release thickness raster does not match the mesh
     #[error("the release thickness field has {got} cells but the mesh has {want}")]
-    ReleaseShape { got: usize, want: usize },
+    ReleaseShape {
+        /// cells of the release thickness field
+        got: usize,
+        /// cells of the mesh
+        want: usize,
+    },
+    /// the release produced no particle
     #[error("no particle could be created: the release areas are empty, outside the DEM or over nodata")]
     NoParticles,
+    /// `spatialVoellmy` without its mu and xi rasters
     #[error("frict_model spatialVoellmy needs mu and xi rasters (Inputs/RASTERS/*_mu, *_xi)")]
     MissingMuXi,
 }

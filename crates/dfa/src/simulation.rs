@@ -154,7 +154,7 @@ impl Simulation {
         Ok(sim)
     }
 
-    /// Entrainable snow mass still lying in the cells [kg].
+    /// Entrainable snow mass still lying in the cells \[kg\].
     pub fn entrainable_mass_left(&self) -> f64 {
         self.ent_mass
             .as_ref()
@@ -162,13 +162,14 @@ impl Simulation {
             .unwrap_or(0.0)
     }
 
+    /// Target mass per particle of the release \[kg\].
     pub fn mass_per_part(&self) -> f64 {
         self.init.mass_per_part
     }
+    /// Release volume of the primary release \[m3\].
     pub fn release_volume(&self) -> f64 {
         self.init.release_volume
     }
-    /// Mass removed at the DEM border or nodata so far [kg].
     /// Heap bytes of the per-cell arrays (mesh, fields, neighbour-grid cells,
     /// friction, entrainment and resistance rasters): what does not grow with
     /// the number of particles. `lawine bench` subtracts it from the peak heap.
@@ -199,14 +200,16 @@ impl Simulation {
         self.mass_log.capacity() * std::mem::size_of::<MassRecord>() + self.ke_log.capacity() * std::mem::size_of::<f64>()
     }
 
+    /// Mass removed at the DEM border or at nodata so far \[kg\].
     pub fn mass_lost(&self) -> f64 {
         self.mass_lost
     }
+    /// Mass of the particles at the start \[kg\].
     pub fn mass_initial(&self) -> f64 {
         self.mass_initial
     }
 
-    /// Current time step [s].
+    /// Current time step \[s\].
     fn current_dt(&self) -> f64 {
         if self.params.cfl > 0.0 && self.umax > 0.0 {
             self.dt.min(self.params.cfl * self.rk / self.umax)
@@ -332,7 +335,7 @@ impl Simulation {
     /// Take mass out of the particles, for a coupled layer (a powder-snow cloud fed by the
     /// dense flow): particle `k` (in the current order, `0..particles.len()`) loses the
     /// fraction `fraction[k]` (in `[0, 1]`) of its mass; its velocity is kept. A particle
-    /// left without mass (fraction 1) is removed. Returns the mass removed [kg]: the sum,
+    /// left without mass (fraction 1) is removed. Returns the mass removed \[kg\]: the sum,
     /// in particle order and fixed chunks (independent of the threads), of each particle's
     /// exact decrease `m_before - m_after`. The per-particle normals and the neighbour grid stay
     /// valid; the fields keep the values of the last field update until the next step's.
@@ -378,12 +381,12 @@ impl Simulation {
         total
     }
 
-    /// Mass taken out by [`Simulation::take_mass`] so far [kg].
+    /// Mass taken out by [`Simulation::take_mass`] so far \[kg\].
     pub fn mass_taken(&self) -> f64 {
         self.mass_taken
     }
 
-    /// The time step of the last step [s] (0 before the first).
+    /// The time step of the last step \[s\] (0 before the first).
     pub fn last_dt(&self) -> f64 {
         self.last_dt
     }
@@ -394,6 +397,7 @@ impl Simulation {
         self.ent_mass.as_deref()
     }
 
+    /// Progress of the run after the last step, for observers.
     pub fn info(&self) -> StepInfo {
         StepInfo {
             step: self.step,
@@ -422,7 +426,7 @@ impl Simulation {
         &self.mass_log
     }
 
-    /// Total kinetic energy after each step so far [J].
+    /// Total kinetic energy after each step so far \[J\].
     pub fn ke_log(&self) -> &[f64] {
         &self.ke_log
     }

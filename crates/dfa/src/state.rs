@@ -35,28 +35,39 @@ pub(crate) use step_ctx;
 
 /// A running simulation.
 pub struct Simulation {
+    /// the terrain (shared with the scenario and other simulations)
     pub mesh: std::sync::Arc<Mesh>,
+    /// the parameters of the run
     pub params: Params,
+    /// the friction law resolved for this run
     pub friction: Friction,
+    /// the configured friction model (samosATAuto before classification)
     pub friction_model: FrictionModel,
     /// The particles. Their thickness `h` is the one the last forces pass
     /// interpolated (at the positions before the last move); after a step,
     /// [`Simulation::refresh_particle_h`] gives the thickness at the current
     /// positions (the exports and [`Simulation::into_result`] call it).
     pub particles: Particles,
+    /// current and peak fields on the mesh (as of the last field update)
     pub fields: Fields,
+    /// simulated time \[s\]
     pub t: f64,
+    /// steps done
     pub step: usize,
+    /// the dense flow's stop criterion (its running maximum)
     pub stop: StopCriterion,
     pub(crate) mu_xi: Option<(Vec<f64>, Vec<f64>)>,
     /// entrainable mass per area left [kg/m2]
     pub(crate) ent_mass: Option<Vec<f64>>,
     /// resistance cells
     pub(crate) res_cells: Option<Vec<bool>>,
-    /// cumulative entrained / detrained mass [kg]
+    /// cumulative entrained mass \[kg\] (>= 0)
     pub mass_entrained: f64,
+    /// cumulative detrained mass \[kg\] (<= 0)
     pub mass_detrained: f64,
+    /// mass released by secondary release areas \[kg\]
     pub mass_secondary: f64,
+    /// the secondary releases so far
     pub secondary_events: Vec<SecondaryEvent>,
     pub(crate) n_particles_start: usize,
     /// wall time per stage, summed over the steps
@@ -98,14 +109,14 @@ pub struct Simulation {
     pub(crate) h_fresh: bool,
     /// particle still on the DEM after the position update
     pub(crate) keep: Vec<bool>,
-    /// travel angle per particle [deg] (only with travel_angle)
+    /// travel angle per particle \[deg\] (only with travel_angle)
     pub(crate) ta: Vec<f64>,
     /// sums of the position update per chunk (reused between steps)
     pub(crate) chunk_sums: Vec<StepSums>,
     /// largest particle speed of the last step [m/s] (for the CFL time step)
     pub(crate) umax: f64,
-    /// time step of the last step [s] (0 before the first)
+    /// time step of the last step \[s\] (0 before the first)
     pub(crate) last_dt: f64,
-    /// mass taken out by `take_mass` so far [kg]
+    /// mass taken out by `take_mass` so far \[kg\]
     pub(crate) mass_taken: f64,
 }

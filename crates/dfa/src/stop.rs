@@ -4,15 +4,19 @@
 
 use crate::params::StopCritType;
 
+/// The stop criterion of one flow layer: the measure's running maximum and the fraction.
 #[derive(Clone, Debug)]
 pub struct StopCriterion {
+    /// which measure (kinetic energy or flowing mass)
     pub kind: StopCritType,
+    /// stop at or below this fraction of the running maximum [-]
     pub fraction: f64,
     /// running maximum of the measure
     pub peak: f64,
 }
 
 impl StopCriterion {
+    /// A criterion of `kind` stopping at `fraction` of the running maximum, with no maximum yet.
     pub fn new(kind: StopCritType, fraction: f64) -> Self {
         StopCriterion { kind, fraction, peak: 0.0 }
     }

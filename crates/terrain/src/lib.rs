@@ -1,5 +1,12 @@
-//! lawine-terrain: rasters, georeferencing, interpolation, normals and
-//! polygon rasterising. No file I/O.
+//! lawine-terrain: rasters, georeferencing, interpolation on the terrain mesh, normals,
+//! reprojection onto the surface, polygon rasterising and generated test topographies.
+//! No file I/O.
+//!
+//! Depends on general-purpose crates only, never on another lawine crate. Everything that
+//! works on terrain may depend on it: the dense-flow solver `lawine-dfa`, a future
+//! powder-snow crate `lawine-psa`, the I/O, cli and analysis crates. It must never depend
+//! on any of them (the flow models share it as their common ground).
+#![warn(missing_docs)]
 
 pub mod raster;
 

@@ -12,8 +12,11 @@ use rayon::prelude::*;
 /// `w = [w00, w10, w01, w11]` (x index first).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Stencil {
+    /// column of the lower-left cell of the square
     pub i0: usize,
+    /// row of the lower-left cell of the square
     pub j0: usize,
+    /// bilinear weights `[w00, w10, w01, w11]` (sum 1)
     pub w: [f64; 4],
 }
 
@@ -25,6 +28,7 @@ impl Stencil {
         let k = self.j0 * ncols + self.i0;
         (&v[k..k + 2], &v[k + ncols..k + ncols + 2])
     }
+    /// The bilinear interpolation of the per-cell field `v` (`ncols` columns) at the point.
     #[inline]
     pub fn scalar(&self, ncols: usize, v: &[f64]) -> f64 {
         let (lo, hi) = self.rows(ncols, v);
@@ -59,14 +63,18 @@ impl Stencil {
 /// Terrain prepared for the solver.
 #[derive(Clone, Debug)]
 pub struct Mesh {
+    /// number of columns (x)
     pub ncols: usize,
+    /// number of rows (y)
     pub nrows: usize,
+    /// cell size \[m\]
     pub csz: f64,
     /// `1 / csz`: positions are turned into cell units by a multiplication
     /// (a division is 3-4 times the latency, on the critical path of every stencil).
     pub inv_csz: f64,
     /// World coordinates of the lower-left cell centre.
     pub xll: f64,
+    /// y of the lower-left cell centre \[m\], world coordinates
     pub yll: f64,
     /// Elevation per cell (NaN = nodata), row 0 south.
     pub z: Vec<f64>,
@@ -74,14 +82,16 @@ pub struct Mesh {
     /// normalise (the interpolated vector is the one com1DFA normalises).
     /// `nz` is 1 everywhere (`normal` relies on it).
     pub nx: Vec<f64>,
+    /// y component of the non-normalised cell normals (see `nx`)
     pub ny: Vec<f64>,
+    /// z component of the non-normalised cell normals: 1
     pub nz: Vec<f64>,
     /// `(z, nx, ny, out)` per cell, interleaved (a copy of `z`, `nx`, `ny` and
     /// of `out` as 1 / 0): the normal of a stencil in one interpolation
     /// ([`Mesh::normal_raw`]); the elevation and the nodata check of a stencil
     /// read the same two cache lines ([`Mesh::elevation`], [`Mesh::valid_stencil_at`]).
     pub zn: Vec<[f64; 4]>,
-    /// True surface area of each cell `csz^2 / n_z` [m2].
+    /// True surface area of each cell `csz^2 / n_z` \[m2\].
     pub area: Vec<f64>,
     /// Cell is nodata ("out of DEM").
     pub out: Vec<bool>,
@@ -203,6 +213,7 @@ impl Mesh {
             + self.sq_n.capacity() * 3 * f
     }
 
+    /// The grid geometry of the mesh (world coordinates of the lower-left cell centre).
     pub fn geom(&self) -> GridGeom {
         GridGeom::new(self.ncols, self.nrows, self.xll, self.yll, self.csz)
     }
@@ -386,11 +397,13 @@ impl Mesh {
     }
 }
 
+/// Euclidean length of `v`.
 #[inline]
 pub fn norm(v: [f64; 3]) -> f64 {
     (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt()
 }
 
+/// `v / |v|`, or the zero vector for `v = 0`.
 #[inline]
 pub fn normalize(v: [f64; 3]) -> [f64; 3] {
     let n = norm(v);
@@ -403,11 +416,13 @@ pub fn normalize(v: [f64; 3]) -> [f64; 3] {
     }
 }
 
+/// Dot product `a . b`.
 #[inline]
 pub fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
     a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 }
 
+/// Cross product `a x b`.
 #[inline]
 pub fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
     [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]

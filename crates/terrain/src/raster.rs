@@ -10,17 +10,20 @@
 /// remeshes).
 #[derive(Clone, Debug, PartialEq)]
 pub struct GridGeom {
+    /// number of columns (x)
     pub ncols: usize,
+    /// number of rows (y, row 0 south)
     pub nrows: usize,
-    /// x of the centre of the lower-left cell [m]
+    /// x of the centre of the lower-left cell \[m\]
     pub xll: f64,
-    /// y of the centre of the lower-left cell [m]
+    /// y of the centre of the lower-left cell \[m\]
     pub yll: f64,
-    /// cell size [m]
+    /// cell size \[m\]
     pub csz: f64,
 }
 
 impl GridGeom {
+    /// A grid of `ncols` x `nrows` cells of size `csz` \[m\] whose lower-left cell centre is (`xll`, `yll`).
     pub fn new(ncols: usize, nrows: usize, xll: f64, yll: f64, csz: f64) -> Self {
         Self {
             ncols,
@@ -30,12 +33,15 @@ impl GridGeom {
             csz,
         }
     }
+    /// Number of cells.
     pub fn len(&self) -> usize {
         self.ncols * self.nrows
     }
+    /// Whether the grid has no cell.
     pub fn is_empty(&self) -> bool {
         self.len() == 0
     }
+    /// Row-major index of cell (column `i`, row `j`).
     #[inline]
     pub fn idx(&self, i: usize, j: usize) -> usize {
         j * self.ncols + i
@@ -49,6 +55,7 @@ impl GridGeom {
     pub fn xll_corner(&self) -> f64 {
         self.xll - 0.5 * self.csz
     }
+    /// y of the lower-left *corner* of the grid (ESRI `yllcorner`).
     pub fn yll_corner(&self) -> f64 {
         self.yll - 0.5 * self.csz
     }
@@ -103,6 +110,7 @@ pub struct Crs {
 }
 
 impl Crs {
+    /// Neither a WKT nor GeoKeys is known.
     pub fn is_unknown(&self) -> bool {
         self.wkt.is_none() && self.geokeys.is_none()
     }
@@ -112,32 +120,41 @@ impl Crs {
 /// copied through to GeoTIFF outputs.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct GeoKeys {
+    /// GeoKeyDirectoryTag (34735)
     pub directory: Vec<u16>,
+    /// GeoDoubleParamsTag (34736)
     pub doubles: Vec<f64>,
+    /// GeoAsciiParamsTag (34737)
     pub ascii: String,
 }
 
 /// A raster of values on a [`GridGeom`]. Missing values are `NaN` for floats.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Raster<T> {
+    /// the grid the values lie on
     pub geom: GridGeom,
+    /// one value per cell, row-major, row 0 south
     pub data: Vec<T>,
 }
 
 impl<T: Copy> Raster<T> {
+    /// A raster on `geom` with every cell `v`.
     pub fn filled(geom: GridGeom, v: T) -> Self {
         let n = geom.len();
         Self { geom, data: vec![v; n] }
     }
+    /// Value of cell (column `i`, row `j`).
     #[inline]
     pub fn get(&self, i: usize, j: usize) -> T {
         self.data[self.geom.idx(i, j)]
     }
+    /// Set cell (column `i`, row `j`) to `v`.
     #[inline]
     pub fn set(&mut self, i: usize, j: usize, v: T) {
         let k = self.geom.idx(i, j);
         self.data[k] = v;
     }
+    /// A raster on the same grid with `f` applied to every value.
     pub fn map<U: Copy>(&self, f: impl Fn(T) -> U) -> Raster<U> {
         Raster {
             geom: self.geom.clone(),
@@ -147,6 +164,7 @@ impl<T: Copy> Raster<T> {
 }
 
 impl Raster<f64> {
+    /// Largest finite value (`-inf` if none).
     pub fn max(&self) -> f64 {
         self.data
             .iter()
@@ -158,6 +176,7 @@ impl Raster<f64> {
     pub fn count_above(&self, thr: f64) -> usize {
         self.data.iter().filter(|v| **v > thr).count()
     }
+    /// Whether some cell is nodata (not finite).
     pub fn has_nodata(&self) -> bool {
         self.data.iter().any(|v| !v.is_finite())
     }

@@ -15,7 +15,7 @@ fn grid(nc: usize, nr: usize, csz: f64, f: impl Fn(f64, f64) -> f64) -> Raster<f
     r
 }
 
-/// Plane inclined by `slope_deg`, descending in +x; `len` x `width` [m].
+/// Plane inclined by `slope_deg`, descending in +x; `len` x `width` \[m\].
 pub fn inclined(len: f64, width: f64, csz: f64, slope_deg: f64) -> Raster<f64> {
     let t = slope_deg.to_radians().tan();
     let nc = (len / csz).round() as usize + 1;
@@ -30,7 +30,7 @@ pub fn flat(len: f64, width: f64, csz: f64) -> Raster<f64> {
 
 /// Parabolic track: `z = drop (1 - x/l_track)^2` for `x < l_track`, flat
 /// beyond, over a total length `len`; with `channel` > 0 a parabolic
-/// cross-section of that depth [m] at 50 m from the axis (y = width/2).
+/// cross-section of that depth \[m\] at 50 m from the axis (y = width/2).
 pub fn parabola(len: f64, width: f64, csz: f64, drop: f64, l_track: f64, channel: f64) -> Raster<f64> {
     let nc = (len / csz).round() as usize + 1;
     let nr = (width / csz).round() as usize + 1;

@@ -8,7 +8,7 @@
 
 use lawine_terrain::Stencil;
 
-/// Force `-m g grad h` [N] (horizontal components; reprojected later) from the
+/// Force `-m g grad h` \[N\] (horizontal components; reprojected later) from the
 /// flow thickness `ft` at the four cells of the stencil `s` (in the order of `Stencil::cells`).
 #[inline]
 pub fn force(m: f64, g: f64, s: &Stencil, csz: f64, ft: [f64; 4]) -> [f64; 3] {

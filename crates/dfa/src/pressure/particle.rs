@@ -54,7 +54,7 @@ pub(crate) struct PressureCtx<'a> {
 
 impl<'a> PressureCtx<'a> {
     /// The context of this step's pressure force; `pts` only where the sum reads the f64
-    /// arrays (sphOption 3), `rk` the kernel radius [m].
+    /// arrays (sphOption 3), `rk` the kernel radius \[m\].
     pub(crate) fn new(
         p: &Params,
         pts: Option<pressure::sph::SphPoints<'a>>,

@@ -4,7 +4,7 @@
 //!
 //! The neighbour sum of options 1 and 2 runs over contiguous slices of
 //! single-precision copies of the sorted positions (relative to an origin near
-//! the flow) and masses ([`SphPoints32`]) in groups of [`LANES`] candidates with
+//! the flow) and masses ([`SphPoints32`]) in groups of `LANES` (8) candidates with
 //! one partial sum per lane (one AVX2 vector per group); the lanes are added in
 //! f64 in a fixed order at the end, so the result depends only on the particle
 //! order, never on the thread count.
@@ -14,12 +14,19 @@ use lawine_terrain::{cross, normalize};
 
 /// Inputs of the SPH force for one particle order.
 pub struct SphInput<'a> {
+    /// x positions \[m\]
     pub x: &'a [f64],
+    /// y positions \[m\]
     pub y: &'a [f64],
+    /// elevations \[m\]
     pub z: &'a [f64],
+    /// velocities, x [m/s]
     pub ux: &'a [f64],
+    /// velocities, y [m/s]
     pub uy: &'a [f64],
+    /// velocities, z [m/s]
     pub uz: &'a [f64],
+    /// masses \[kg\]
     pub m: &'a [f64],
     /// gravity used per particle (g or effective normal gravity)
     pub g3: &'a [f64],
@@ -30,9 +37,13 @@ pub struct SphInput<'a> {
 /// Sorted particle positions and masses: what the neighbour sum reads.
 #[derive(Clone, Copy)]
 pub struct SphPoints<'a> {
+    /// x positions \[m\]
     pub x: &'a [f64],
+    /// y positions \[m\]
     pub y: &'a [f64],
+    /// elevations \[m\]
     pub z: &'a [f64],
+    /// masses \[kg\]
     pub m: &'a [f64],
 }
 
@@ -44,9 +55,13 @@ pub struct SphPoints<'a> {
 /// difference of two nearby f32 positions is exact.
 #[derive(Clone, Copy)]
 pub struct SphPoints32<'a> {
+    /// x positions relative to the origin \[m\]
     pub x: &'a [f32],
+    /// y positions relative to the origin \[m\]
     pub y: &'a [f32],
+    /// elevations relative to the origin \[m\]
     pub z: &'a [f32],
+    /// masses \[kg\]
     pub m: &'a [f32],
 }
 
@@ -101,7 +116,7 @@ impl<'a> SphPoints32<'a> {
 /// Kernel constants of one run.
 #[derive(Clone, Copy, Debug)]
 pub struct Kernel {
-    /// kernel radius r_k [m]
+    /// kernel radius r_k \[m\]
     pub rk: f64,
     rk2: f64,
     /// distances below this are clamped (minRKern * r_k)
@@ -111,6 +126,7 @@ pub struct Kernel {
 }
 
 impl Kernel {
+    /// The spiky kernel of radius `rk` \[m\]; distances below `min_r_kern rk` are clamped.
     pub fn new(rk: f64, min_r_kern: f64) -> Self {
         Kernel {
             rk,
@@ -428,7 +444,7 @@ fn gradient_sum_tangent(
     s
 }
 
-/// Force on particle `k` [N] for `sphOption` `option`, with its position and mass
+/// Force on particle `k` \[N\] for `sphOption` `option`, with its position and mass
 /// `own = [x, y, m]` (f64; the position finds its neighbour cells), effective gravity
 /// `g3`, unit normal `n` and velocity `u` (the last two for option 3). Options 1 and 2
 /// read the neighbours in `p32`, option 3 in `pts` (the f64 arrays of all particles; it
@@ -459,7 +475,7 @@ pub fn force_at(
     [s[0] * f, s[1] * f, s[2] * f]
 }
 
-/// Force on particle `k` [N]: `F = -m_k g_3 grad h_k` with
+/// Force on particle `k` \[N\]: `F = -m_k g_3 grad h_k` with
 /// `grad h_k = (1/rho) sum_l m_l dW/dr(r_kl) (x_k - x_l)/r_kl`. Makes the
 /// single-precision copies of all particles on every call (for tests; the solver
 /// keeps them per step and calls [`force_at`]).
