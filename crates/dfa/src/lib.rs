@@ -9,7 +9,8 @@
 //!
 //! # Layering
 //!
-//! The files form layers; a file uses only files of the layers below it (no import circles):
+//! The files form layers; a file uses only files of the layers below it, and in layer 4 the
+//! files noted (no import circles):
 //!
 //! 1. `sum.rs` (deterministic sums); the data and physics modules `params.rs`,
 //!    `friction.rs`, `stop.rs`, `particles.rs`, `neighbours.rs`, `fields.rs`, `init.rs`,

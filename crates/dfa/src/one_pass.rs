@@ -3,14 +3,16 @@
 //! Why a second path exists: the forces (steps 1-7) and the position update (step 8) of a
 //! block of particles read and write the same arrays, so running both while the block is
 //! in the cache saves a whole pass over memory per step (the forces never go to `fout`):
-//! it is the step of every run without mass exchange. It is exact only when no mass
+//! it is the step of the runs without mass exchange. It is exact only when no mass
 //! changes between the forces and the pressure (no entrainment, no resistance) and the
 //! pressure reads no neighbour that moves meanwhile (sphOption 3 reads the f64 positions;
 //! options 1 and 2 read the single-precision copies made before the pass): then the
-//! results are bit for bit those of the two-pass path (`forces.rs`, `entrainment.rs`,
-//! `pressure/stage.rs`, `position.rs`), which a test checks. Both paths run the same
-//! per-block kernels, [`forces_block`] and [`position_block`], over the same chunks
-//! ([`move_chunks`]); only the order of the passes differs.
+//! particles come out bit for bit as from the two-pass path (`forces.rs`, `entrainment.rs`,
+//! `pressure/stage.rs`, `position.rs`), and the step's sums too below 4 096 particles, where
+//! both sum per 256 particles (a test checks it). Both paths run the same per-block
+//! kernels, [`forces_block`] and [`position_block`], on the same chunk and block views
+//! ([`move_chunks`], [`ForceBlock::new`]); only the order of the passes and the chunk sizes
+//! differ.
 
 use crate::ctx::{blocks, ForceOut, MassOut, StepSums, FORCE_BLOCK, FORCE_CHUNK};
 use crate::forces::{forces_block, ForceBlock};
