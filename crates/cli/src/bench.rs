@@ -3,7 +3,9 @@
 //! solver stage. Speed is measured here, never in tests.
 
 use anyhow::{Context, Result};
+use lawine_coupling::Avalanche;
 use lawine_dfa::{Params, Scenario, Simulation, StageTimes};
+use lawine_psa::PsaParams;
 use lawine_terrain::{topo, Mesh};
 use std::path::Path;
 use std::time::Instant;
@@ -38,21 +40,33 @@ pub struct BenchRow {
     pub bytes_per_particle: f64,
     /// heap allocations per time step in the loop (the engine aims at none)
     pub allocs_per_step: f64,
-    /// wall time per solver stage
+    /// wall time per solver stage (the dense flow's)
     pub stages: StageTimes,
+    /// wall time of the powder-snow cloud and its hand-over \[s\] (0 without the cloud)
+    pub cloud_s: f64,
+    /// cloud sub-steps per dense step (0 without the cloud)
+    pub cloud_substeps_per_step: f64,
 }
 
 /// Time one run; the scenario is built by `make` inside the heap measurement.
 /// Memory per particle is the peak heap of the time loop less the per-cell
 /// arrays (mesh, fields, grids, release raster) and the per-step logs, over the
 /// largest particle count: everything else the loop holds counts as particle memory.
-fn time_sim(case: &str, make: impl FnOnce() -> Scenario + Send, steps: Option<usize>, threads: usize) -> Result<BenchRow> {
+/// With `psa` (its `psa = true`), the avalanche of both parts is timed, the cloud's share apart.
+fn time_sim(
+    case: &str,
+    make: impl FnOnce() -> Scenario + Send,
+    steps: Option<usize>,
+    threads: usize,
+    psa: Option<&PsaParams>,
+) -> Result<BenchRow> {
     let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build()?;
     pool.install(|| {
         let heap0 = crate::alloc::current();
         crate::alloc::reset_peak();
         let sc = make();
-        let mut sim = Simulation::new(sc)?;
+        let sim = Simulation::new(sc)?;
+        let mut av = Avalanche::new(sim, psa.unwrap_or(&PsaParams::default())).map_err(|e| anyhow::anyhow!("configuration: {e}"))?;
         let init_peak = crate::alloc::peak().saturating_sub(heap0);
         crate::alloc::reset_peak();
         let allocs0 = crate::alloc::count();
@@ -61,20 +75,32 @@ fn time_sim(case: &str, make: impl FnOnce() -> Scenario + Send, steps: Option<us
         let mut n = 0;
         let mut max_particles = 0;
         loop {
-            particle_steps += sim.particles.len();
-            max_particles = max_particles.max(sim.particles.len());
+            particle_steps += av.dense.particles.len();
+            max_particles = max_particles.max(av.dense.particles.len());
             n += 1;
-            let stop = sim.advance();
+            let stop = av.advance();
             if stop.is_some() || steps.map(|s| n >= s).unwrap_or(false) {
                 break;
             }
         }
+        let (cloud_s, substeps) = av
+            .cloud
+            .as_ref()
+            .map(|c| {
+                (
+                    c.wall_s,
+                    c.log.iter().map(|r| r.substeps).sum::<usize>() as f64 / c.log.len().max(1) as f64,
+                )
+            })
+            .unwrap_or((0.0, 0.0));
+        let sim = &av.dense;
         let wall = t0.elapsed().as_secs_f64();
         let allocs = crate::alloc::count() - allocs0;
         let peak = crate::alloc::peak().saturating_sub(heap0);
         // a mesh shared with a scenario built before the measurement is not in its heap
         let mesh_outside = std::sync::Arc::strong_count(&sim.mesh) > 1;
-        let raster = sim.raster_bytes() - if mesh_outside { sim.mesh.heap_bytes() } else { 0 };
+        let cloud_bytes = av.cloud.as_ref().map(|c| c.heap_bytes()).unwrap_or(0);
+        let raster = sim.raster_bytes() + cloud_bytes - if mesh_outside { sim.mesh.heap_bytes() } else { 0 };
         let logs = sim.log_bytes();
         Ok(BenchRow {
             case: case.to_string(),
@@ -91,6 +117,8 @@ fn time_sim(case: &str, make: impl FnOnce() -> Scenario + Send, steps: Option<us
             bytes_per_particle: peak.saturating_sub(raster + logs) as f64 / max_particles.max(1) as f64,
             allocs_per_step: allocs as f64 / n.max(1) as f64,
             stages: sim.times,
+            cloud_s,
+            cloud_substeps_per_step: substeps,
         })
     })
 }
@@ -147,6 +175,15 @@ fn print_row(r: &BenchRow) {
         100.0 * s.fields / tot,
         100.0 * s.mass_exchange / tot,
     );
+    if r.cloud_s > 0.0 {
+        println!(
+            "{:<22} powder-snow cloud {:.3} s = {:.0} % of the run ({:.2} sub-steps per step)",
+            "",
+            r.cloud_s,
+            100.0 * r.cloud_s / r.wall_s.max(1e-12),
+            r.cloud_substeps_per_step
+        );
+    }
     // the parts of the field update, timed on the thread that ran each (two pairs run side by side)
     let f = &s.field_parts;
     println!(
@@ -155,19 +192,22 @@ fn print_row(r: &BenchRow) {
     );
 }
 
-/// Run the benchmark; `dir` times a real avalanche directory instead.
+/// Run the benchmark; `dir` times a real avalanche directory instead (with `psa = true` in its
+/// configuration or `set`, the dense-only and the coupled run of each scenario side by side).
 pub fn bench(
     particles: &[usize],
     steps: usize,
     threads: &[usize],
     dir: Option<&Path>,
     ini: Option<&Path>,
+    set: &[String],
     json: Option<&Path>,
 ) -> Result<()> {
     let mut rows = vec![];
     if let Some(d) = dir {
         let opts = crate::RunOpts {
             ini: ini.map(|p| p.to_path_buf()),
+            set: set.to_vec(),
             quiet: true,
             ..Default::default()
         };
@@ -178,15 +218,25 @@ pub fn bench(
             let (sc, _) = lawine_io::avadir::build_scenario(&ava.dem, &terrain, &rel, &cfg.params)?;
             for &t in threads {
                 let name = rel.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
-                let r = time_sim(&name, || sc.clone(), None, t).with_context(|| format!("{}", rel.display()))?;
+                let r = time_sim(&name, || sc.clone(), None, t, None).with_context(|| format!("{}", rel.display()))?;
                 print_row(&r);
-                rows.push(r);
+                if cfg.psa.psa {
+                    // the coupled run right after the dense one: the ratio of the two, side by side
+                    let c = time_sim(&format!("{name}+psa"), || sc.clone(), None, t, Some(&cfg.psa))
+                        .with_context(|| format!("{}", rel.display()))?;
+                    print_row(&c);
+                    println!("{:<22} coupled / dense-only wall time: {:.2}x", "", c.wall_s / r.wall_s.max(1e-12));
+                    rows.push(r);
+                    rows.push(c);
+                } else {
+                    rows.push(r);
+                }
             }
         }
     } else {
         for &n in particles {
             for &t in threads {
-                let r = time_sim(&format!("plane ~{n}"), || generated(n), Some(steps), t)?;
+                let r = time_sim(&format!("plane ~{n}"), || generated(n), Some(steps), t, None)?;
                 print_row(&r);
                 rows.push(r);
             }

@@ -70,6 +70,9 @@ enum Cmd {
         /// com1DFA .ini override for --dir
         #[arg(long)]
         ini: Option<PathBuf>,
+        /// `key=value` overrides for --dir (e.g. `--set psa=true`: the coupled run beside the dense one)
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
         /// also write the rows as JSON
         #[arg(long)]
         json: Option<PathBuf>,
@@ -109,8 +112,9 @@ fn main() {
             threads,
             dir,
             ini,
+            set,
             json,
-        } => lawine::bench::bench(&particles, steps, &threads, dir.as_deref(), ini.as_deref(), json.as_deref()),
+        } => lawine::bench::bench(&particles, steps, &threads, dir.as_deref(), ini.as_deref(), &set, json.as_deref()),
     };
     if let Err(e) = r {
         eprintln!("error: {e:#}");

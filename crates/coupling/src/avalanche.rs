@@ -67,6 +67,16 @@ pub struct CloudPart {
     pub wall_s: f64,
 }
 
+impl CloudPart {
+    /// Bytes held by the cloud and the coupling's buffers (not the log).
+    pub fn heap_bytes(&self) -> usize {
+        self.cloud.heap_bytes()
+            + self.binning.heap_bytes()
+            + self.forcing.heap_bytes()
+            + (self.take.capacity() + self.ent_prev.capacity()) * 8
+    }
+}
+
 /// The dense flow and, with `psa = true`, the powder-snow cloud.
 pub struct Avalanche {
     /// the dense flow
@@ -80,10 +90,12 @@ pub struct Avalanche {
 }
 
 impl Avalanche {
-    /// The avalanche of a dense simulation with the cloud parameters `psa` (checked here:
-    /// an out-of-range key is an error naming it).
+    /// The avalanche of a dense simulation with the cloud parameters `psa` (checked here when
+    /// `psa.psa` is on: an out-of-range key is an error naming it).
     pub fn new(dense: Simulation, psa: &PsaParams) -> Result<Self, PsaParamError> {
-        psa.validate(Some(dense.mesh.csz))?;
+        if psa.psa {
+            psa.validate(Some(dense.mesh.csz))?;
+        }
         let cloud = psa.psa.then(|| {
             let dem = Raster {
                 geom: dense.mesh.geom(),

@@ -52,6 +52,11 @@ impl Binning {
         }
     }
 
+    /// Bytes held: per cloud cell (sums, extra, share) and per particle (its cell).
+    pub fn heap_bytes(&self) -> usize {
+        self.sums.capacity() * 32 + (self.extra.capacity() + self.share.capacity() + self.cell_of.capacity() + self.touched.capacity()) * 8
+    }
+
     /// Add `kg` of snow the dense flow entrained at local (x, y) to the hand-over of that cell
     /// (the caller scales it by `psa_entrained_fraction`).
     pub fn add_entrained(&mut self, grid: &CloudGrid, x: f64, y: f64, kg: f64) {

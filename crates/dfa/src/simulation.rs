@@ -344,21 +344,29 @@ impl Simulation {
     pub fn take_mass(&mut self, fraction: &[f64]) -> f64 {
         let n = self.particles.len();
         assert_eq!(fraction.len(), n, "take_mass: one fraction per particle");
-        let mut taken = vec![0.0; n];
-        let mut keep = vec![true; n];
-        let m = &mut self.particles.m;
-        for k in 0..n {
-            let f = fraction[k];
+        for (k, &f) in fraction.iter().enumerate() {
             assert!((0.0..=1.0).contains(&f), "take_mass: fraction {f} of particle {k} outside [0, 1]");
-            let mk = m[k];
-            let mn = if f >= 1.0 { 0.0 } else { mk - mk * f };
-            // exact: Sterbenz when mn >= mk / 2, else mn = mk - mk f itself exact
-            taken[k] = mk - mn;
+        }
+        // what each particle keeps: exact (Sterbenz when it keeps at least half, else
+        // `mk - mk f` is itself the exact result)
+        let after = |mk: f64, f: f64| if f >= 1.0 { 0.0 } else { mk - mk * f };
+        // the sum first, in fixed chunks over the decreases (no buffer), then the masses
+        let total = {
+            let m = &self.particles.m;
+            crate::sum::sum_fixed_by(n, |k| m[k] - after(m[k], fraction[k]))
+        };
+        let m = &mut self.particles.m;
+        let keep = &mut self.keep;
+        keep.clear();
+        keep.resize(n, true);
+        for k in 0..n {
+            let mn = after(m[k], fraction[k]);
             m[k] = mn;
             keep[k] = mn > 0.0;
         }
+        let keep = &self.keep;
         if keep.iter().any(|&k| !k) {
-            self.particles.retain(&keep);
+            self.particles.retain(keep);
             let nrm = if self.nrm.len() == n {
                 let mut k = 0;
                 self.nrm.retain(|_| {
@@ -376,7 +384,6 @@ impl Simulation {
             self.grid.sort(&pp.x, &pp.y, &mut self.perm);
             pp.permute(&self.perm, &mut self.scratch, nrm);
         }
-        let total = crate::sum::sum_fixed(&taken);
         self.mass_taken += total;
         total
     }

@@ -287,11 +287,12 @@ impl ConfigBuilder {
             msg: format!("{} (value {})", e.why, e.value),
         })?;
         // the cloud's cells no finer than the dense mesh's (checked again against the mesh built)
-        psa.validate(Some(params.mesh_cell_size)).map_err(|e| ConfigError::Value {
-            source_name: "configuration".into(),
-            key: e.key.into(),
-            msg: format!("must be {} (value {})", e.range, e.value),
-        })?;
+        psa.validate(psa.psa.then_some(params.mesh_cell_size))
+            .map_err(|e| ConfigError::Value {
+                source_name: "configuration".into(),
+                key: e.key.into(),
+                msg: format!("must be {} (value {})", e.range, e.value),
+            })?;
         let strings = |v: Option<Value>, key: &str| -> Result<Vec<String>, ConfigError> {
             match v {
                 None => Ok(vec![]),

@@ -67,6 +67,11 @@ impl Forcing {
         self.snow[k] += snow;
         self.bed[k] = bed;
     }
+    /// Bytes held.
+    pub fn heap_bytes(&self) -> usize {
+        self.bed.capacity() * 16 + (self.snow.capacity() + self.touched.capacity()) * 8
+    }
+
     /// The covered cells, in the order they were set.
     pub fn cells(&self) -> &[usize] {
         &self.touched
@@ -168,6 +173,7 @@ pub struct Cloud {
     pub held: Vec<(usize, Cell)>,
     wet: Window,
     scratch: Scratch,
+    row_sums: Vec<RowSums>,
 }
 
 impl Cloud {
@@ -192,6 +198,7 @@ impl Cloud {
             held: vec![],
             wet: Window::default(),
             scratch: Scratch::default(),
+            row_sums: vec![],
             grid,
             params,
             co,
@@ -232,8 +239,10 @@ impl Cloud {
 
     /// Bytes held by the cloud's arrays.
     pub fn heap_bytes(&self) -> usize {
+        // state and its RK copy (2 x 32), deposit and four peaks (5 x 8), the grid's b, g_e,
+        // cos θ (3 x 8), slope (16) and nodata mask (1), per cell; the window's scratch
         let n = self.grid.len();
-        n * (2 * 32 + 5 * 8 + 8 * 4 + 8 + 1) + self.scratch.bytes()
+        n * (2 * 32 + 5 * 8 + 3 * 8 + 16 + 1) + self.scratch.bytes() + self.row_sums.capacity() * std::mem::size_of::<RowSums>()
     }
 
     /// Total mixture and snow mass in the cloud \[kg\], summed in row order.
@@ -386,8 +395,7 @@ impl Cloud {
         let pp = &mut pk.pressure_kpa[w.j0 * nx..w.j1 * nx];
         let pd = &mut pk.drho[w.j0 * nx..w.j1 * nx];
         let held = &self.held;
-        let per_row: Vec<RowSums> = rows
-            .par_chunks_mut(nx)
+        rows.par_chunks_mut(nx)
             .zip(deps.par_chunks_mut(nx))
             .zip(ph.par_chunks_mut(nx).zip(pv.par_chunks_mut(nx)))
             .zip(pp.par_chunks_mut(nx).zip(pd.par_chunks_mut(nx)))
@@ -431,7 +439,8 @@ impl Cloud {
                 }
                 rs
             })
-            .collect();
+            .collect_into_vec(&mut self.row_sums);
+        let per_row = &self.row_sums;
         let mut step = CloudStep::default();
         let mut src = SourceSums::default();
         let mut wet = Window::default();

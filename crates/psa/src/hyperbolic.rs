@@ -143,6 +143,8 @@ pub struct Scratch {
     /// x-faces: (w + 1) per window row; y-faces: w per face row, h + 1 rows
     fx: Vec<FaceFlux>,
     fy: Vec<FaceFlux>,
+    /// border outflow per window row
+    losses: Vec<(f64, f64)>,
 }
 
 impl Scratch {
@@ -279,8 +281,7 @@ pub fn stage(
     let (fx, fy) = (&sc.fx, &sc.fy);
     let r = dt / grid.dx;
     let rows = &mut dst[w.j0 * nx..w.j1 * nx];
-    let losses: Vec<(f64, f64)> = rows
-        .par_chunks_mut(nx)
+    rows.par_chunks_mut(nx)
         .enumerate()
         .map(|(wj, drow)| {
             let j = w.j0 + wj;
@@ -344,9 +345,9 @@ pub fn stage(
             }
             (lm, ls)
         })
-        .collect();
+        .collect_into_vec(&mut sc.losses);
     let (mut lm, mut ls) = (0.0, 0.0);
-    for (a, b) in losses {
+    for &(a, b) in &sc.losses {
         lm += a;
         ls += b;
     }
