@@ -49,7 +49,8 @@ fn reach(geom: &GridGeom, c: (f64, f64), reached: impl Fn(usize) -> bool) -> f64
     d
 }
 
-/// The cloud's figures for the summary JSON. The runouts are the farthest horizontal distances
+/// The cloud's figures for the summary JSON. The front speed is the largest growth over 2 s of
+/// the farthest distance of a wet cell from the release's centre of mass; the runouts are the farthest horizontal distances
 /// from the release's centre of mass that each part reached (dense: pft > 0; cloud: a peak
 /// height above zero, i.e. a cell the dry rule kept at least once).
 pub fn summary(sc: &Scenario, dem: &GridGeom, r: &SimResult, cp: &CloudPart) -> Value {
@@ -62,11 +63,24 @@ pub fn summary(sc: &Scenario, dem: &GridGeom, r: &SimResult, cp: &CloudPart) -> 
     let last = cp.log.last().copied().unwrap_or_default();
     let peak_mass = cp.log.iter().map(|l| l.snow).fold(0.0, f64::max);
     let worst = cp.log.iter().map(|l| l.snow_residual.abs()).fold(0.0, f64::max);
-    let front_speed = cp.log.iter().map(|l| l.max_speed).fold(0.0, f64::max);
+    let max_speed = cp.log.iter().map(|l| l.max_speed).fold(0.0, f64::max);
+    let (front_speed, front_t) = cp.front_speed(2.0);
+    // 99th percentiles over the cells the cloud reached (single cells over rock steps make the maxima)
+    let p99 = |v: &[f64]| {
+        let mut w: Vec<f64> = v.iter().zip(&c.peaks.h).filter(|(_, &h)| h > 0.0).map(|(&x, _)| x).collect();
+        w.sort_by(f64::total_cmp);
+        w.get(((w.len().max(1) - 1) as f64 * 0.99) as usize).copied().unwrap_or(0.0)
+    };
     json!({
         "cell_size_m": c.grid.dx,
         "max_height_m": max(&c.peaks.h),
-        "max_speed_ms": front_speed.max(max(&c.peaks.speed)),
+        "max_speed_ms": max_speed.max(max(&c.peaks.speed)),
+        "front_speed_ms": front_speed,
+        "front_speed_at_s": front_t,
+        "height_p99_m": p99(&c.peaks.h),
+        "speed_p99_ms": p99(&c.peaks.speed),
+        "pressure_p99_kpa": p99(&c.peaks.pressure_kpa),
+        "excess_density_p99_kgm3": p99(&c.peaks.drho),
         "max_pressure_kpa": max(&c.peaks.pressure_kpa),
         "max_excess_density_kgm3": max(&c.peaks.drho),
         "snow_suspended_kg": b.snow_in,

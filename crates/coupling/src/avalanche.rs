@@ -41,6 +41,8 @@ pub struct CloudRecord {
     pub mix_residual: f64,
     /// largest speed along the terrain in the cloud \[m/s\]
     pub max_speed: f64,
+    /// farthest distance of the cloud from the release's centre of mass \[m\]
+    pub front_distance: f64,
     /// sub-steps of the cloud in this step
     pub substeps: usize,
     /// the dense flow met its stop criterion at this step (or has no particles)
@@ -68,6 +70,26 @@ pub struct CloudPart {
 }
 
 impl CloudPart {
+    /// The cloud front's largest speed, the growth of [`CloudRecord::front_distance`] over
+    /// `window_s` seconds, and the time it was reached (at the end of the window) \[m/s, s\].
+    pub fn front_speed(&self, window_s: f64) -> (f64, f64) {
+        let mut best = (0.0, 0.0);
+        let mut k0 = 0;
+        for (k, r) in self.log.iter().enumerate() {
+            while self.log[k0].t < r.t - window_s {
+                k0 += 1;
+            }
+            let a = &self.log[k0];
+            if r.t - a.t >= 0.5 * window_s && a.front_distance > 0.0 {
+                let v = (r.front_distance - a.front_distance) / (r.t - a.t);
+                if v > best.0 {
+                    best = (v, r.t);
+                }
+            }
+        }
+        best
+    }
+
     /// Bytes held by the cloud and the coupling's buffers (not the log).
     pub fn heap_bytes(&self) -> usize {
         self.cloud.heap_bytes()
@@ -113,7 +135,18 @@ impl Avalanche {
                 ent_prev: dense.ent_mass().map(|e| e.to_vec()).unwrap_or_default(),
                 dense_stopped_at: None,
                 wall_s: 0.0,
-                cloud: Cloud::new(grid, psa.clone()),
+                cloud: {
+                    let mut c = Cloud::new(grid, psa.clone());
+                    // the front is measured from the release's centre of mass
+                    let p = &dense.particles;
+                    let m: f64 = p.m.iter().sum();
+                    if m > 0.0 {
+                        let x = p.x.iter().zip(&p.m).map(|(x, m)| x * m).sum::<f64>() / m;
+                        let y = p.y.iter().zip(&p.m).map(|(y, m)| y * m).sum::<f64>() / m;
+                        c.origin = (x, y);
+                    }
+                    c
+                },
             }
         });
         let t = dense.t;
@@ -243,6 +276,7 @@ fn log_cloud(cp: &mut CloudPart, dense: &Simulation, cs: &CloudStep, t: f64) {
         snow_residual: there - came,
         mix_residual: mix_there - mix_came,
         max_speed: cs.max_speed,
+        front_distance: cs.front_distance,
         substeps: cs.substeps,
         dense_below: false,
         cloud_below: false,

@@ -146,6 +146,8 @@ pub struct CloudStep {
     pub wet_cells: usize,
     /// largest speed along the terrain \[m/s\]
     pub max_speed: f64,
+    /// farthest horizontal distance of a wet cell's centre from [`Cloud::origin`] \[m\]
+    pub front_distance: f64,
 }
 
 /// The powder-snow cloud.
@@ -171,6 +173,9 @@ pub struct Cloud {
     pub t: f64,
     /// cells held at a fixed state after every sub-step (an inflow boundary; empty in runs)
     pub held: Vec<(usize, Cell)>,
+    /// the point the front distance is measured from, local coordinates \[m\] (the coupling
+    /// sets the release's centre of mass)
+    pub origin: (f64, f64),
     wet: Window,
     scratch: Scratch,
     row_sums: Vec<RowSums>,
@@ -196,6 +201,7 @@ impl Cloud {
             last: CloudStep::default(),
             t: 0.0,
             held: vec![],
+            origin: (0.0, 0.0),
             wet: Window::default(),
             scratch: Scratch::default(),
             row_sums: vec![],
@@ -395,6 +401,7 @@ impl Cloud {
         let pp = &mut pk.pressure_kpa[w.j0 * nx..w.j1 * nx];
         let pd = &mut pk.drho[w.j0 * nx..w.j1 * nx];
         let held = &self.held;
+        let (ox, oy, dx) = (self.origin.0, self.origin.1, grid.dx);
         rows.par_chunks_mut(nx)
             .zip(deps.par_chunks_mut(nx))
             .zip(ph.par_chunks_mut(nx).zip(pv.par_chunks_mut(nx)))
@@ -433,6 +440,8 @@ impl Cloud {
                         rs.ke += 0.5 * m * q2;
                         rs.max_speed = rs.max_speed.max(q2.sqrt());
                         rs.wet += 1;
+                        let (ex, ey) = (i as f64 * dx - ox, j as f64 * dx - oy);
+                        rs.front2 = rs.front2.max(ex * ex + ey * ey);
                         rs.i0 = rs.i0.min(i);
                         rs.i1 = rs.i1.max(i + 1);
                     }
@@ -453,6 +462,7 @@ impl Cloud {
             step.kinetic_energy += rs.ke;
             step.wet_cells += rs.wet;
             step.max_speed = step.max_speed.max(rs.max_speed);
+            step.front_distance = step.front_distance.max(rs.front2);
             if rs.wet > 0 {
                 let j = w.j0 + wj;
                 wet = wet.union(&Window {
@@ -468,6 +478,7 @@ impl Cloud {
         self.budget.settled += s.settled;
         self.budget.dissipated_snow += s.dissipated_snow;
         self.budget.dissipated_mix += s.dissipated_mix;
+        step.front_distance = step.front_distance.sqrt();
         step.mass *= a;
         step.snow *= a;
         step.kinetic_energy *= a;
@@ -495,6 +506,7 @@ struct RowSums {
     snow: f64,
     ke: f64,
     max_speed: f64,
+    front2: f64,
     wet: usize,
     i0: usize,
     i1: usize,
@@ -510,6 +522,7 @@ impl Default for RowSums {
             snow: 0.0,
             ke: 0.0,
             max_speed: 0.0,
+            front2: 0.0,
             wet: 0,
             i0: usize::MAX,
             i1: 0,

@@ -134,8 +134,8 @@ pub fn apply(c: &mut Cell, grid: &CloudGrid, k: usize, bed: Option<[f64; 2]>, fe
     }
     let h = (m - s) / co.rho_a + s / co.rho_i;
     if m > 0.0 && s >= 0.0 && h > 0.0 {
-        let (u, v) = (px / m, py / m);
-        let q2 = grid.speed_t2(k, u, v);
+        let (u0, v0) = (px / m, py / m);
+        let q2 = grid.speed_t2(k, u0, v0);
         // air entrainment at the top: mass without momentum
         if co.ew_max > 0.0 && q2 > 1e-24 {
             let q = q2.sqrt();
@@ -146,6 +146,8 @@ pub fn apply(c: &mut Cell, grid: &CloudGrid, k: usize, bed: Option<[f64; 2]>, fe
             m += dm;
             sums.air_entrained += dm;
         }
+        // the entrained air enters at rest: same momentum, more mass, a slower cloud
+        let (u, v) = (px / m, py / m);
         // settling: snow leaves with the cloud's velocity (u unchanged)
         if co.ws > 0.0 && s > 0.0 {
             let h_a = (m - s) / co.rho_a;
@@ -207,5 +209,29 @@ mod tests {
         let e = entrainment_coefficient(0.075, 1.0);
         assert!((e - 0.075 / 719f64.sqrt()).abs() < 1e-15);
         assert!(entrainment_coefficient(0.075, 10.0) < entrainment_coefficient(0.075, 0.5));
+    }
+
+    #[test]
+    fn entrained_air_enters_at_rest() {
+        use lawine_terrain::GridGeom;
+        let grid = CloudGrid::new(GridGeom::new(3, 3, 0.0, 0.0, 10.0), &[0.0; 9], 9.81);
+        let p = PsaParams {
+            psa_settling_velocity: 0.0,
+            psa_cd_ground: 0.0,
+            psa_cd_top: 0.0,
+            ..PsaParams::default()
+        };
+        let co = Coeffs::new(&p, 9.81);
+        // 10 m of cloud at 0.5 kg/m3, 5 m/s: Ri is small, the top entrains air
+        let (h, drho, u) = (10.0, 0.05, 5.0);
+        let (m, sn) = ((co.rho_a + drho) * h, drho * h / co.k);
+        let mut c = [m, sn, m * u, 0.0];
+        let mut sums = SourceSums::default();
+        apply(&mut c, &grid, 4, None, false, 0.1, &co, &mut sums);
+        assert!(sums.air_entrained > 0.0);
+        assert!((c[0] - (m + sums.air_entrained)).abs() < 1e-12);
+        // momentum unchanged, so the velocity drops by the mass ratio
+        assert!((c[2] - m * u).abs() < 1e-12 * m * u, "{} vs {}", c[2], m * u);
+        assert!(c[2] / c[0] < u);
     }
 }
