@@ -135,3 +135,33 @@ pub(super) fn energy_line_params(csz: f64, mu: f64) -> Params {
         ..coulomb(mu)
     }
 }
+
+/// The plain shallow-water cloud of the powder-snow set-ups: no entrainment, settling or
+/// drag, no dry rule (`psa_h_min = psa_rho_min = 0`).
+pub(super) fn psa_inviscid() -> lawine_psa::PsaParams {
+    lawine_psa::PsaParams {
+        psa: true,
+        psa_ew_max: 0.0,
+        psa_settling_velocity: 0.0,
+        psa_cd_dense: 0.0,
+        psa_cd_ground: 0.0,
+        psa_cd_top: 0.0,
+        psa_rho_min: 0.0,
+        psa_h_min: 0.0,
+        ..lawine_psa::PsaParams::default()
+    }
+}
+
+/// Advance a cloud without forcing to `t_end` [s] in steps of `dt` [s] (the last one shorter).
+pub(super) fn psa_run_to(cloud: &mut lawine_psa::Cloud, t_end: f64, dt: f64) {
+    let f = lawine_psa::Forcing::new(cloud.grid.nx, cloud.grid.ny);
+    while cloud.t < t_end - 1e-9 {
+        cloud.step(dt.min(t_end - cloud.t), &f);
+    }
+}
+
+/// A flat cloud grid of `nx` x `ny` cells of `dx` [m], lower-left cell centre (x0, y0), g = 9.81.
+pub(super) fn psa_flat_grid(nx: usize, ny: usize, x0: f64, y0: f64, dx: f64) -> lawine_psa::CloudGrid {
+    let geom = GridGeom::new(nx, ny, x0, y0, dx);
+    lawine_psa::CloudGrid::new(geom, &vec![100.0; nx * ny], 9.81)
+}

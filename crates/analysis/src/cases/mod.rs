@@ -18,6 +18,10 @@ mod common;
 mod dambreak;
 mod energyline;
 mod flatplane;
+mod psa_inclined;
+mod psa_lake;
+mod psa_ritter;
+mod psa_settling;
 mod rotation;
 mod similarity;
 
@@ -28,6 +32,10 @@ pub use energyline::{
     EL_COM1DFA_Z_ERR, EL_Z_THRESHOLD,
 };
 pub use flatplane::{flat_plane, four_fold_anisotropy, FP_ANISO_THRESHOLD, FP_DRIFT_THRESHOLD, FP_SLOPE_THRESHOLD, FP_UMAX_THRESHOLD};
+pub use psa_inclined::{psa_inclined, PSA_INCLINED_THRESHOLD};
+pub use psa_lake::{psa_lake, psa_lake_on, PSA_LAKE_DH_THRESHOLD, PSA_LAKE_U_THRESHOLD};
+pub use psa_ritter::{psa_ritter, PSA_RITTER_FRONT_CELLS, PSA_RITTER_L2_THRESHOLD};
+pub use psa_settling::{psa_settling, PSA_SETTLING_THRESHOLD};
 pub use rotation::{rotation, ROT_ANGLE_THRESHOLD, ROT_IOU_THRESHOLD, ROT_S_THRESHOLD, ROT_S_THRESHOLD_FAST};
 pub use similarity::{
     com1dfa_timing, run_similarity, run_similarity_with, similarity, similarity_convergence, SimiConfig, SimiRun, SIMI_COM1DFA_H_L2,
@@ -49,6 +57,10 @@ pub const REGISTRY: &[(&str, CaseFn)] = &[
     ("energyline", energy_line),
     ("flatplane", flat_plane),
     ("rotation", rotation),
+    ("psa_ritter", psa_ritter),
+    ("psa_lake", psa_lake),
+    ("psa_settling", psa_settling),
+    ("psa_inclined", psa_inclined),
 ];
 
 /// All case names, in the order `verify all` runs them (the names of [`REGISTRY`]).
