@@ -9,6 +9,20 @@ use lawine_analysis::cases::{self, CaseOutput, Level};
 use lawine_analysis::Record;
 use std::path::{Path, PathBuf};
 
+/// The DEM the powder-snow lake at rest is also checked over (relative to the working folder).
+pub const AVAKOT_DEM: &str = "../shared/data/avaKot/Inputs/avaKot.asc";
+
+/// The lake at rest over avaKot's DEM, None (with a note printed) when it is not there.
+fn lake_over_avakot(level: Level) -> Result<Option<CaseOutput>> {
+    let p = Path::new(AVAKOT_DEM);
+    if !p.exists() {
+        println!("{:<22} skipped: ../shared/data/avaKot not found", "psa_lake_avakot");
+        return Ok(None);
+    }
+    let (dem, _) = lawine_io::asc::read_asc(p).with_context(|| format!("reading {}", p.display()))?;
+    Ok(Some(cases::psa_lake_on(&dem, level).context("verification case `psa_lake_avakot`")?))
+}
+
 /// Which case to run.
 #[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
 pub enum VerifyCase {
@@ -22,6 +36,9 @@ pub enum VerifyCase {
     Flatplane,
     /// the same release at 0/120/225 deg in a bowl
     Rotation,
+    /// the seven powder-snow cloud set-ups (psa_ritter ... psa_joint_stop; psa_lake also over
+    /// avaKot when ../shared/data/avaKot is there)
+    Psa,
     /// every case
     All,
 }
@@ -34,6 +51,7 @@ impl VerifyCase {
             VerifyCase::Energyline => vec!["energyline"],
             VerifyCase::Flatplane => vec!["flatplane"],
             VerifyCase::Rotation => vec!["rotation"],
+            VerifyCase::Psa => cases::CASES.iter().copied().filter(|n| n.starts_with("psa_")).collect(),
             VerifyCase::All => cases::CASES.to_vec(),
         }
     }
@@ -143,6 +161,17 @@ pub fn verify(opts: &VerifyOpts) -> Result<Vec<Record>> {
             println!("{:<22} ({:.1} s)", "", t.elapsed().as_secs_f64());
             write_case(&opts.out, &c)?;
             all.extend(c.records);
+            if name == "psa_lake" {
+                let t = std::time::Instant::now();
+                if let Some(c) = lake_over_avakot(level)? {
+                    for r in &c.records {
+                        println!("{}", format_record(r));
+                    }
+                    println!("{:<22} ({:.1} s)", "", t.elapsed().as_secs_f64());
+                    write_case(&opts.out, &c)?;
+                    all.extend(c.records);
+                }
+            }
         }
         let p = opts.out.join("verify.json");
         cases::write_records(&p, &all).with_context(|| format!("writing {}", p.display()))?;

@@ -43,7 +43,7 @@ impl CaseOutput {
 #[derive(Debug, thiserror::Error)]
 pub enum CaseError {
     /// No case has this name.
-    #[error("unknown verification case `{0}` (known: similarity, dambreak, energyline, flatplane, rotation, all)")]
+    #[error("unknown verification case `{0}` (known: similarity, dambreak, energyline, flatplane, rotation, psa_ritter, psa_lake, psa_settling, psa_inclined, psa_radial, psa_budget, psa_joint_stop, psa, all)")]
     Unknown(String),
     /// The solver did not accept the scenario the case built.
     #[error("the solver refused the set-up: {0}")]

@@ -18,8 +18,11 @@ mod common;
 mod dambreak;
 mod energyline;
 mod flatplane;
+mod psa_budget;
 mod psa_inclined;
+mod psa_joint_stop;
 mod psa_lake;
+mod psa_radial;
 mod psa_ritter;
 mod psa_settling;
 mod rotation;
@@ -32,8 +35,11 @@ pub use energyline::{
     EL_COM1DFA_Z_ERR, EL_Z_THRESHOLD,
 };
 pub use flatplane::{flat_plane, four_fold_anisotropy, FP_ANISO_THRESHOLD, FP_DRIFT_THRESHOLD, FP_SLOPE_THRESHOLD, FP_UMAX_THRESHOLD};
+pub use psa_budget::{psa_budget, PSA_BUDGET_THRESHOLD};
 pub use psa_inclined::{psa_inclined, PSA_INCLINED_THRESHOLD};
+pub use psa_joint_stop::psa_joint_stop;
 pub use psa_lake::{psa_lake, psa_lake_on, PSA_LAKE_DH_THRESHOLD, PSA_LAKE_U_THRESHOLD};
+pub use psa_radial::{psa_radial, PSA_RADIAL_ANISO_THRESHOLD, PSA_RADIAL_L2_THRESHOLD};
 pub use psa_ritter::{psa_ritter, PSA_RITTER_FRONT_CELLS, PSA_RITTER_L2_THRESHOLD};
 pub use psa_settling::{psa_settling, PSA_SETTLING_THRESHOLD};
 pub use rotation::{rotation, ROT_ANGLE_THRESHOLD, ROT_IOU_THRESHOLD, ROT_S_THRESHOLD, ROT_S_THRESHOLD_FAST};
@@ -61,6 +67,9 @@ pub const REGISTRY: &[(&str, CaseFn)] = &[
     ("psa_lake", psa_lake),
     ("psa_settling", psa_settling),
     ("psa_inclined", psa_inclined),
+    ("psa_radial", psa_radial),
+    ("psa_budget", psa_budget),
+    ("psa_joint_stop", psa_joint_stop),
 ];
 
 /// All case names, in the order `verify all` runs them (the names of [`REGISTRY`]).
