@@ -3,12 +3,12 @@
 //! AIMEC-style comparison of two results along an avalanche path.
 //!
 //! Crate arrows (docs/design.md, "Crate arrows"): lawine-analysis depends on
-//! `lawine-dfa` and `lawine-terrain` only (its cases build a `Scenario` and
+//! `lawine-dfa`, `lawine-terrain`, `lawine-psa` and `lawine-coupling` (its cases build a `Scenario` and
 //! step a `Simulation` themselves); never on `lawine-io` or the cli. Only the
 //! cli (and tests) may depend on it: no solver crate (terrain, dfa, the coming
 //! `lawine-psa`, the coupling crate) and not `lawine-io`. The powder-snow
-//! verification cases (`cases/psa_*.rs`, to come) will add the psa or the
-//! coupling crate to its dependencies.
+//! verification cases (`cases/psa_*.rs`) drive the cloud of `lawine-psa` and
+//! the coupled run of `lawine-coupling`.
 //!
 //! * [`norms`]: relative L2 / Lmax error norms (com1DFA `analysisTools`).
 //! * [`simisol`]: similarity solution of Hutter et al. (1993).

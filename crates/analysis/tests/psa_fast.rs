@@ -7,7 +7,14 @@ fn run(name: &str) -> cases::CaseOutput {
     let t = std::time::Instant::now();
     let c = cases::run_case(name, Level::Fast).unwrap_or_else(|e| panic!("{name}: {e}"));
     for r in &c.records {
-        eprintln!("{:<16} {:<44} {:>14.6e} thr {:?} {}", r.test, r.metric, r.value, r.threshold, if r.passed() { "" } else { "FAIL" });
+        eprintln!(
+            "{:<16} {:<44} {:>14.6e} thr {:?} {}",
+            r.test,
+            r.metric,
+            r.value,
+            r.threshold,
+            if r.passed() { "" } else { "FAIL" }
+        );
     }
     eprintln!("{name}: {:.1} s", t.elapsed().as_secs_f64());
     assert!(c.passed(), "{name} misses a threshold");

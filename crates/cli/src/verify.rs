@@ -20,7 +20,9 @@ fn lake_over_avakot(level: Level) -> Result<Option<CaseOutput>> {
         return Ok(None);
     }
     let (dem, _) = lawine_io::asc::read_asc(p).with_context(|| format!("reading {}", p.display()))?;
-    Ok(Some(cases::psa_lake_on(&dem, level).context("verification case `psa_lake_avakot`")?))
+    Ok(Some(
+        cases::psa_lake_on(&dem, level).context("verification case `psa_lake_avakot`")?,
+    ))
 }
 
 /// Which case to run.

@@ -160,7 +160,11 @@ impl Avalanche {
             cp.dense_stopped_at = None;
         }
         if dense_below && cloud_below {
-            return Some(if self.dense_gone && cp.stop.peak == 0.0 { StopReason::NoParticles } else { StopReason::KineticEnergy });
+            return Some(if self.dense_gone && cp.stop.peak == 0.0 {
+                StopReason::NoParticles
+            } else {
+                StopReason::KineticEnergy
+            });
         }
         hard
     }
@@ -176,7 +180,8 @@ fn hand_over(cp: &mut CloudPart, dense: &mut Simulation, dt: f64) {
                 if before > after {
                     let (i, j) = (c % mesh.ncols, c / mesh.ncols);
                     let kg = (before - after) * mesh.area[c] * p.psa_entrained_fraction;
-                    cp.binning.add_entrained(&cp.cloud.grid, i as f64 * mesh.csz, j as f64 * mesh.csz, kg);
+                    cp.binning
+                        .add_entrained(&cp.cloud.grid, i as f64 * mesh.csz, j as f64 * mesh.csz, kg);
                 }
             }
             cp.ent_prev.clear();
@@ -193,7 +198,9 @@ fn hand_over(cp: &mut CloudPart, dense: &mut Simulation, dt: f64) {
         uz: &pp.uz,
         rho: dense.params.rho,
     };
-    let handed = cp.binning.hand_over(&cp.cloud.grid, &cp.cloud.params, &view, dt, &mut cp.forcing, &mut cp.take);
+    let handed = cp
+        .binning
+        .hand_over(&cp.cloud.grid, &cp.cloud.params, &view, dt, &mut cp.forcing, &mut cp.take);
     if handed > 0.0 {
         dense.take_mass(&cp.take);
     }
@@ -205,8 +212,7 @@ fn log_cloud(cp: &mut CloudPart, dense: &Simulation, cs: &CloudStep, t: f64) {
     let (mass, snow) = (cs.mass, cs.snow);
     let dense_mass = dense.particles.total_mass();
     // snow: everything that is there or left, against everything that came in
-    let there = dense_mass + dense.mass_lost() + dense.mass_detrained + snow + b.settled + b.dissipated_snow + b.lost_snow
-        - b.held_snow
+    let there = dense_mass + dense.mass_lost() + dense.mass_detrained + snow + b.settled + b.dissipated_snow + b.lost_snow - b.held_snow
         + (dense.mass_taken() - b.snow_in);
     let came = dense.mass_initial() + dense.mass_entrained + dense.mass_secondary;
     let mix_there = mass + b.settled + b.dissipated_mix + b.lost_mix - b.held_mix;

@@ -63,7 +63,15 @@ impl Binning {
     /// Fill `forcing` for a dense step `dt` and the share of its mass every particle gives
     /// away (`take[p]`, in particle order). Returns the snow handed over [kg], summed in cell
     /// order of first touch (the same every run).
-    pub fn hand_over(&mut self, grid: &CloudGrid, p: &PsaParams, d: &DenseView, dt: f64, forcing: &mut Forcing, take: &mut Vec<f64>) -> f64 {
+    pub fn hand_over(
+        &mut self,
+        grid: &CloudGrid,
+        p: &PsaParams,
+        d: &DenseView,
+        dt: f64,
+        forcing: &mut Forcing,
+        take: &mut Vec<f64>,
+    ) -> f64 {
         forcing.clear();
         let n = d.x.len();
         self.cell_of.clear();
@@ -105,7 +113,11 @@ impl Binning {
             forcing.set(k, [u, v], kg / a);
         }
         take.clear();
-        take.extend(self.cell_of.iter().map(|&k| if k == usize::MAX || grid.absorbing[k] { 0.0 } else { self.share[k] }));
+        take.extend(
+            self.cell_of
+                .iter()
+                .map(|&k| if k == usize::MAX || grid.absorbing[k] { 0.0 } else { self.share[k] }),
+        );
         for &k in &self.touched {
             self.sums[k] = [0.0; 4];
             self.share[k] = 0.0;

@@ -54,7 +54,12 @@ fn budgets_close_every_step_and_the_stop_waits_for_the_cloud() {
     for r in &cp.log {
         worst = worst.max(r.snow_residual.abs() / m0);
         let scale = (r.snow_in + r.air_entrained).max(1.0);
-        assert!(r.mix_residual.abs() <= 1e-9 * scale, "t {}: mixture residual {}", r.t, r.mix_residual);
+        assert!(
+            r.mix_residual.abs() <= 1e-9 * scale,
+            "t {}: mixture residual {}",
+            r.t,
+            r.mix_residual
+        );
     }
     let last = cp.log.last().unwrap();
     println!(
@@ -65,7 +70,11 @@ fn budgets_close_every_step_and_the_stop_waits_for_the_cloud() {
         last.settled
     );
     assert!(worst <= 1e-9, "snow budget residual {worst:e} of the release mass");
-    assert!(last.snow_in > 1e-4 * m0, "the dense flow suspended almost nothing: {}", last.snow_in);
+    assert!(
+        last.snow_in > 1e-4 * m0,
+        "the dense flow suspended almost nothing: {}",
+        last.snow_in
+    );
     assert_eq!(reason, StopReason::KineticEnergy);
     // the joint criterion: the run ends at the first step where both parts are below
     let both: Vec<bool> = cp.log.iter().map(|r| r.dense_below && r.cloud_below).collect();
@@ -98,7 +107,11 @@ fn a_cloud_that_runs_on_keeps_the_run_going_until_it_stops_too() {
     assert_eq!(reason, StopReason::KineticEnergy);
     // the dense flow (a little lighter than alone) met its criterion about when it would alone;
     // the cloud kept the run going for a while
-    assert!((log[first_dense].t - dense_alone).abs() < 5.0, "{} vs {dense_alone}", log[first_dense].t);
+    assert!(
+        (log[first_dense].t - dense_alone).abs() < 5.0,
+        "{} vs {dense_alone}",
+        log[first_dense].t
+    );
     assert!(stop > first_dense + 50, "the cloud stopped almost with the dense flow");
     assert!(log[first_dense..stop].iter().any(|r| !r.cloud_below));
     // exact: the end is the first step with both below, and there the cloud is below its fraction

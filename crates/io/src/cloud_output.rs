@@ -61,9 +61,15 @@ pub fn write_cloud_peak_files(dir: &Path, dense_name: &str, ext: &str, crs: &Crs
 /// cloud_lost, snow_residual`, kg; suspended and after cumulative). Steps after the dense
 /// flow left the DEM have zeros in its columns.
 pub fn write_coupled_mass_log(path: &Path, r: &SimResult, log: &[CloudRecord]) -> Result<(), IoError> {
-    let mut s = String::from("time, current, entrained, detrained, cloud_mass, cloud_snow, suspended, settled, dissipated, cloud_lost, snow_residual\n");
+    let mut s = String::from(
+        "time, current, entrained, detrained, cloud_mass, cloud_snow, suspended, settled, dissipated, cloud_lost, snow_residual\n",
+    );
     for (k, c) in log.iter().enumerate() {
-        let (cur, ent, det) = r.mass_log.get(k).map(|m| (m.current, m.entrained, m.detrained)).unwrap_or((0.0, 0.0, 0.0));
+        let (cur, ent, det) = r
+            .mass_log
+            .get(k)
+            .map(|m| (m.current, m.entrained, m.detrained))
+            .unwrap_or((0.0, 0.0, 0.0));
         let _ = writeln!(
             s,
             "{:.2},    {:.6},    {:.6},    {:.6},    {:.6},    {:.6},    {:.6},    {:.6},    {:.6},    {:.6},    {:.3e}",

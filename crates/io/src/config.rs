@@ -261,7 +261,11 @@ impl ConfigBuilder {
         let mut pt = self.table.clone();
         let sim = pt.remove("sim_type_list");
         let rel = pt.remove("release_scenario");
-        let psa_table: Table = pt.iter().filter(|(k, _)| is_psa_key(k)).map(|(k, v)| (k.clone(), v.clone())).collect();
+        let psa_table: Table = pt
+            .iter()
+            .filter(|(k, _)| is_psa_key(k))
+            .map(|(k, v)| (k.clone(), v.clone()))
+            .collect();
         pt.retain(|k, _| !is_psa_key(k));
         let psa: PsaParams = psa_table.try_into().map_err(|e: toml::de::Error| ConfigError::Value {
             source_name: "configuration".into(),
@@ -663,7 +667,13 @@ mod tests {
         let c = ConfigBuilder::new().build().unwrap();
         assert!(!c.psa.psa);
         assert!(c.table.keys().all(|k| !is_psa_key(k)));
-        let c = ConfigBuilder::new().set("psa=true").unwrap().set("psa_cell_size=20").unwrap().build().unwrap();
+        let c = ConfigBuilder::new()
+            .set("psa=true")
+            .unwrap()
+            .set("psa_cell_size=20")
+            .unwrap()
+            .build()
+            .unwrap();
         assert!(c.psa.psa);
         assert_eq!(c.psa.psa_cell_size, 20.0);
         assert_eq!(c.table.get("psa_cell_size"), Some(&Value::Float(20.0)));

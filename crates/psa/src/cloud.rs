@@ -57,7 +57,12 @@ impl Forcing {
             self.snow[k] = 0.0;
             self.touched.push(k);
             let (i, j) = (k % self.nx, k / self.nx);
-            self.window = self.window.union(&Window { i0: i, i1: i + 1, j0: j, j1: j + 1 });
+            self.window = self.window.union(&Window {
+                i0: i,
+                i1: i + 1,
+                j0: j,
+                j1: j + 1,
+            });
         }
         self.snow[k] += snow;
         self.bed[k] = bed;
@@ -206,7 +211,12 @@ impl Cloud {
     pub fn set_cell(&mut self, k: usize, c: Cell) {
         self.state[k] = c;
         let (i, j) = (k % self.grid.nx, k / self.grid.nx);
-        self.wet = self.wet.union(&Window { i0: i, i1: i + 1, j0: j, j1: j + 1 });
+        self.wet = self.wet.union(&Window {
+            i0: i,
+            i1: i + 1,
+            j0: j,
+            j1: j + 1,
+        });
     }
 
     /// Height [m], excess density [kg/m³] and horizontal velocity [m/s] of cell `k`.
@@ -284,7 +294,11 @@ impl Cloud {
             let w = self.wet.grown(MARGIN, nx, ny);
             let smax = self.max_wave_speed(w);
             let remaining = dt - elapsed;
-            let mut h = if smax > 0.0 { self.params.psa_cfl * self.grid.dx / smax } else { remaining };
+            let mut h = if smax > 0.0 {
+                self.params.psa_cfl * self.grid.dx / smax
+            } else {
+                remaining
+            };
             if h >= remaining * (1.0 - 1e-12) {
                 h = remaining;
             } else if remaining - h < 1e-6 * dt {
@@ -327,8 +341,28 @@ impl Cloud {
         let nx = self.grid.nx;
         let rho_i = self.co.rho_i;
         // transport: SSP-RK2 (Heun), U1 = U + dt L(U), U' = ½ U + ½ (U1 + dt L(U1))
-        let l1 = stage(&self.grid, &self.mx, rho_i, w, &self.state, &mut self.tmp, 0.0, dt, &mut self.scratch);
-        let l2 = stage(&self.grid, &self.mx, rho_i, w, &self.tmp, &mut self.state, 0.5, dt, &mut self.scratch);
+        let l1 = stage(
+            &self.grid,
+            &self.mx,
+            rho_i,
+            w,
+            &self.state,
+            &mut self.tmp,
+            0.0,
+            dt,
+            &mut self.scratch,
+        );
+        let l2 = stage(
+            &self.grid,
+            &self.mx,
+            rho_i,
+            w,
+            &self.tmp,
+            &mut self.state,
+            0.5,
+            dt,
+            &mut self.scratch,
+        );
         let a = self.grid.area();
         self.budget.lost_mix += 0.5 * (l1.0 + l2.0);
         self.budget.lost_snow += 0.5 * (l1.1 + l2.1);
@@ -412,7 +446,12 @@ impl Cloud {
             step.max_speed = step.max_speed.max(rs.max_speed);
             if rs.wet > 0 {
                 let j = w.j0 + wj;
-                wet = wet.union(&Window { i0: rs.i0, i1: rs.i1, j0: j, j1: j + 1 });
+                wet = wet.union(&Window {
+                    i0: rs.i0,
+                    i1: rs.i1,
+                    j0: j,
+                    j1: j + 1,
+                });
             }
         }
         let s = src.scaled(a);
@@ -425,7 +464,12 @@ impl Cloud {
         step.kinetic_energy *= a;
         for &(k, _) in &self.held {
             let (i, j) = (k % nx, k / nx);
-            wet = wet.union(&Window { i0: i, i1: i + 1, j0: j, j1: j + 1 });
+            wet = wet.union(&Window {
+                i0: i,
+                i1: i + 1,
+                j0: j,
+                j1: j + 1,
+            });
         }
         self.wet = wet;
         step

@@ -82,7 +82,11 @@ impl CloudGrid {
     /// com1DFA's remeshing rule (same lower-left cell centre) and bilinear resampling.
     pub fn over_dem(dem: &Raster<f64>, cell_size: f64, g: f64) -> Self {
         let geom = dem.geom.remeshed(cell_size);
-        let z = if geom.same_as(&dem.geom) { dem.clone() } else { resample::bilinear(dem, &geom) };
+        let z = if geom.same_as(&dem.geom) {
+            dem.clone()
+        } else {
+            resample::bilinear(dem, &geom)
+        };
         Self::new(geom, &z.data, g)
     }
 

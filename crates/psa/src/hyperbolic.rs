@@ -194,16 +194,20 @@ pub fn stage(
     sc.sx.resize(ww * wh, [0.0; 5]);
     sc.sy.resize(ww * wh, [0.0; 5]);
     let prim = &sc.prim;
-    sc.sx.par_chunks_mut(ww).zip(sc.sy.par_chunks_mut(ww)).enumerate().for_each(|(wj, (rx, ry))| {
-        let j = w.j0 + wj;
-        for wi in 0..ww {
-            let i = w.i0 + wi;
-            let q = (wj + 1) * pw + wi + 1;
-            let c = &prim[q];
-            rx[wi] = slopes(c, (i > 0).then(|| &prim[q - 1]), (i + 1 < nx).then(|| &prim[q + 1]));
-            ry[wi] = slopes(c, (j > 0).then(|| &prim[q - pw]), (j + 1 < ny).then(|| &prim[q + pw]));
-        }
-    });
+    sc.sx
+        .par_chunks_mut(ww)
+        .zip(sc.sy.par_chunks_mut(ww))
+        .enumerate()
+        .for_each(|(wj, (rx, ry))| {
+            let j = w.j0 + wj;
+            for wi in 0..ww {
+                let i = w.i0 + wi;
+                let q = (wj + 1) * pw + wi + 1;
+                let c = &prim[q];
+                rx[wi] = slopes(c, (i > 0).then(|| &prim[q - 1]), (i + 1 < nx).then(|| &prim[q + 1]));
+                ry[wi] = slopes(c, (j > 0).then(|| &prim[q - pw]), (j + 1 < ny).then(|| &prim[q + pw]));
+            }
+        });
     // 3: face fluxes. x-faces of window row wj: face f between columns i0+f-1 and i0+f
     sc.fx.resize((ww + 1) * wh, FaceFlux::default());
     sc.fy.resize(ww * (wh + 1), FaceFlux::default());

@@ -117,8 +117,16 @@ impl PsaParams {
         for (key, value, (lo, lo_in, hi, hi_in)) in self.ranges() {
             let ok = value.is_finite() && (value > lo || (lo_in && value == lo)) && (value < hi || (hi_in && value == hi));
             if !ok {
-                let l = if lo_in { format!("[{}", fmt_bound(lo)) } else { format!("({}", fmt_bound(lo)) };
-                let h = if hi_in { format!("{}]", fmt_bound(hi)) } else { format!("{})", fmt_bound(hi)) };
+                let l = if lo_in {
+                    format!("[{}", fmt_bound(lo))
+                } else {
+                    format!("({}", fmt_bound(lo))
+                };
+                let h = if hi_in {
+                    format!("{}]", fmt_bound(hi))
+                } else {
+                    format!("{})", fmt_bound(hi))
+                };
                 return Err(PsaParamError {
                     key,
                     value,
@@ -161,12 +169,48 @@ mod tests {
     #[test]
     fn out_of_range_values_name_the_key_and_range() {
         let bad = [
-            ("psa_settling_velocity", PsaParams { psa_settling_velocity: -0.1, ..Default::default() }),
-            ("psa_cfl", PsaParams { psa_cfl: 0.0, ..Default::default() }),
-            ("psa_cfl", PsaParams { psa_cfl: 1.2, ..Default::default() }),
-            ("psa_rho_air", PsaParams { psa_rho_air: -1.0, ..Default::default() }),
-            ("psa_rho_inj", PsaParams { psa_rho_inj: f64::NAN, ..Default::default() }),
-            ("psa_ew_max", PsaParams { psa_ew_max: 2.0, ..Default::default() }),
+            (
+                "psa_settling_velocity",
+                PsaParams {
+                    psa_settling_velocity: -0.1,
+                    ..Default::default()
+                },
+            ),
+            (
+                "psa_cfl",
+                PsaParams {
+                    psa_cfl: 0.0,
+                    ..Default::default()
+                },
+            ),
+            (
+                "psa_cfl",
+                PsaParams {
+                    psa_cfl: 1.2,
+                    ..Default::default()
+                },
+            ),
+            (
+                "psa_rho_air",
+                PsaParams {
+                    psa_rho_air: -1.0,
+                    ..Default::default()
+                },
+            ),
+            (
+                "psa_rho_inj",
+                PsaParams {
+                    psa_rho_inj: f64::NAN,
+                    ..Default::default()
+                },
+            ),
+            (
+                "psa_ew_max",
+                PsaParams {
+                    psa_ew_max: 2.0,
+                    ..Default::default()
+                },
+            ),
         ];
         for (key, p) in bad {
             let e = p.validate(None).unwrap_err();
@@ -175,8 +219,18 @@ mod tests {
             assert!(msg.contains(key) && msg.contains("must be"), "{msg}");
         }
         // CFL of exactly 1 is allowed, a cell smaller than the DEM's is not
-        PsaParams { psa_cfl: 1.0, ..Default::default() }.validate(None).unwrap();
-        let e = PsaParams { psa_cell_size: 4.0, ..Default::default() }.validate(Some(5.0)).unwrap_err();
+        PsaParams {
+            psa_cfl: 1.0,
+            ..Default::default()
+        }
+        .validate(None)
+        .unwrap();
+        let e = PsaParams {
+            psa_cell_size: 4.0,
+            ..Default::default()
+        }
+        .validate(Some(5.0))
+        .unwrap_err();
         assert_eq!(e.key, "psa_cell_size");
         assert!(e.to_string().contains("5 m"), "{e}");
     }

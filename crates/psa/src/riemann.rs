@@ -99,7 +99,11 @@ pub fn face_flux(mx: &Mixture, l: &FaceState, r: &FaceState, g_l: f64, g_r: f64)
                 (sr * fp_l - sl * fp_r + sl * sr * (fm_r - fm_l)) * inv,
             )
         };
-        let (c_up, ut_up) = if fm >= 0.0 { (mx.concentration(l.drho), l.ut) } else { (mx.concentration(r.drho), r.ut) };
+        let (c_up, ut_up) = if fm >= 0.0 {
+            (mx.concentration(l.drho), l.ut)
+        } else {
+            (mx.concentration(r.drho), r.ut)
+        };
         out.m = fm;
         out.s = fm * c_up;
         out.pt = fm * ut_up;
@@ -116,10 +120,19 @@ pub fn face_flux(mx: &Mixture, l: &FaceState, r: &FaceState, g_l: f64, g_r: f64)
 mod tests {
     use super::*;
 
-    const MX: Mixture = Mixture { rho_a: 1.0, k: 1.0 - 1.0 / 917.0 };
+    const MX: Mixture = Mixture {
+        rho_a: 1.0,
+        k: 1.0 - 1.0 / 917.0,
+    };
 
     fn st(h: f64, b: f64, drho: f64, un: f64) -> FaceState {
-        FaceState { h, eta: h + b, drho, un, ut: 0.0 }
+        FaceState {
+            h,
+            eta: h + b,
+            drho,
+            un,
+            ut: 0.0,
+        }
     }
 
     #[test]

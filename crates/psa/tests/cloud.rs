@@ -126,7 +126,13 @@ fn budgets_close_with_every_source_on() {
     let t30 = 30f64.to_radians().tan();
     let z: Vec<f64> = (0..nx * ny).map(|k| 2000.0 - t30 * (k % nx) as f64 * dx).collect();
     let grid = CloudGrid::new(geom, &z, 9.81);
-    let mut c = Cloud::new(grid, PsaParams { psa: true, ..Default::default() });
+    let mut c = Cloud::new(
+        grid,
+        PsaParams {
+            psa: true,
+            ..Default::default()
+        },
+    );
     let mut f = Forcing::new(nx, ny);
     let a = c.grid.area();
     for step in 0..400 {
@@ -145,7 +151,10 @@ fn budgets_close_with_every_source_on() {
         let mix = b.snow_in + b.air_in + b.air_entrained - b.settled - b.dissipated_mix - b.lost_mix;
         let scale = b.snow_in.max(a);
         assert!((s - snow).abs() <= 1e-9 * scale, "step {step}: snow {s} vs {snow}");
-        assert!((m - mix).abs() <= 1e-9 * (b.snow_in + b.air_in + b.air_entrained), "step {step}: mix {m} vs {mix}");
+        assert!(
+            (m - mix).abs() <= 1e-9 * (b.snow_in + b.air_in + b.air_entrained),
+            "step {step}: mix {m} vs {mix}"
+        );
     }
     let b = c.budget;
     println!("{b:?}");

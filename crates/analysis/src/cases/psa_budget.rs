@@ -42,7 +42,10 @@ struct BudgetRun {
 fn budget_run(csz: f64, t_end: f64, entrainment: bool) -> Result<BudgetRun, CaseError> {
     let dem = topo::parabola(2000.0, 400.0, csz, 500.0, 1200.0, 20.0);
     let rel = topo::disc_release(&dem, 150.0, 200.0, 40.0, 1.0);
-    let p = Params { t_end, ..Params::default() };
+    let p = Params {
+        t_end,
+        ..Params::default()
+    };
     let ent = entrainment.then(|| rel.iter().map(|&r| if r > 0.0 { 0.0 } else { 0.3 }).collect());
     let mut sc = Scenario::null(Mesh::new(&dem), rel, p);
     sc.entrainment_thickness = ent;
@@ -94,20 +97,64 @@ pub fn psa_budget(level: Level) -> Result<CaseOutput, CaseError> {
     let name = "psa_budget";
     let mut records = Vec::new();
     for (tag, r) in [("", &plain), ("_entrainment", &ent)] {
-        records.push(Record::new(name, &format!("snow_residual_max_rel{tag}"), r.snow, Some(PSA_BUDGET_THRESHOLD), None));
-        records.push(Record::new(name, &format!("mix_residual_max_rel{tag}"), r.mix, Some(PSA_BUDGET_THRESHOLD), None));
-        records.push(Record::new(name, &format!("suspended_share_of_release{tag}"), r.suspended / r.release, None, None));
+        records.push(Record::new(
+            name,
+            &format!("snow_residual_max_rel{tag}"),
+            r.snow,
+            Some(PSA_BUDGET_THRESHOLD),
+            None,
+        ));
+        records.push(Record::new(
+            name,
+            &format!("mix_residual_max_rel{tag}"),
+            r.mix,
+            Some(PSA_BUDGET_THRESHOLD),
+            None,
+        ));
+        records.push(Record::new(
+            name,
+            &format!("suspended_share_of_release{tag}"),
+            r.suspended / r.release,
+            None,
+            None,
+        ));
     }
-    records.push(Record::at_least(name, "snow_suspended_kg", plain.suspended, 1e-4 * plain.release, None));
+    records.push(Record::at_least(
+        name,
+        "snow_suspended_kg",
+        plain.suspended,
+        1e-4 * plain.release,
+        None,
+    ));
     records.push(Record::at_least(name, "snow_entrained_kg_entrainment", ent.entrained, 1.0, None));
     let mut p1 = Panel::new("snow budget of both parts", "t [s]", "|residual| / release mass [-]")
-        .with(Series::new("all sources", plain.series.iter().map(|s| (s.0, s.1)).collect(), COLORS[1], Style::Line))
-        .with(Series::new("with entrainment", ent.series.iter().map(|s| (s.0, s.1)).collect(), COLORS[2], Style::Dashed));
+        .with(Series::new(
+            "all sources",
+            plain.series.iter().map(|s| (s.0, s.1)).collect(),
+            COLORS[1],
+            Style::Line,
+        ))
+        .with(Series::new(
+            "with entrainment",
+            ent.series.iter().map(|s| (s.0, s.1)).collect(),
+            COLORS[2],
+            Style::Dashed,
+        ));
     p1.log_y = true;
     p1.hlines.push((PSA_BUDGET_THRESHOLD, COLORS[3]));
     let mut p2 = Panel::new("cloud mixture budget", "t [s]", "|residual| / (snow in + air entrained) [-]")
-        .with(Series::new("all sources", plain.series.iter().map(|s| (s.0, s.2)).collect(), COLORS[1], Style::Line))
-        .with(Series::new("with entrainment", ent.series.iter().map(|s| (s.0, s.2)).collect(), COLORS[2], Style::Dashed));
+        .with(Series::new(
+            "all sources",
+            plain.series.iter().map(|s| (s.0, s.2)).collect(),
+            COLORS[1],
+            Style::Line,
+        ))
+        .with(Series::new(
+            "with entrainment",
+            ent.series.iter().map(|s| (s.0, s.2)).collect(),
+            COLORS[2],
+            Style::Dashed,
+        ));
     p2.log_y = true;
     p2.hlines.push((PSA_BUDGET_THRESHOLD, COLORS[3]));
     let d = |r: &BudgetRun| {
@@ -117,7 +164,14 @@ pub fn psa_budget(level: Level) -> Result<CaseOutput, CaseError> {
     Ok(CaseOutput {
         name,
         records,
-        figures: vec![(name.into(), Figure::new(&format!("budgets of a coupled run, DEM {csz} m, every cloud source on"), vec![p1, p2], 2))],
+        figures: vec![(
+            name.into(),
+            Figure::new(
+                &format!("budgets of a coupled run, DEM {csz} m, every cloud source on"),
+                vec![p1, p2],
+                2,
+            ),
+        )],
         details: json!({"dem_m": csz, "t_end_s": t_end, "wall_s": r4(wall_s), "plain": d(&plain), "entrainment": d(&ent)}),
     })
 }

@@ -91,7 +91,13 @@ fn channel(slope: f64, dx: f64, len: f64, stations: &[f64], tune: impl Fn(&mut P
     let x_face = 1.5 * dx; // the inflow face, the reference's x = 0
     let f = Forcing::new(nx, ny);
     let row = nx; // centre row
-    let front_of = |c: &Cloud| (0..nx).rev().find(|&i| c.state[row + i][0] > 0.0).map(|i| i as f64 * dx - x_face).unwrap_or(0.0);
+    let front_of = |c: &Cloud| {
+        (0..nx)
+            .rev()
+            .find(|&i| c.state[row + i][0] > 0.0)
+            .map(|i| i as f64 * dx - x_face)
+            .unwrap_or(0.0)
+    };
     let sample = |c: &Cloud| -> Vec<(f64, f64)> {
         stations
             .iter()
@@ -133,7 +139,9 @@ fn channel(slope: f64, dx: f64, len: f64, stations: &[f64], tune: impl Fn(&mut P
             }
         }
         if c.t > t_max {
-            return Err(CaseError::Analysis(format!("{slope} deg: the front did not leave the channel in {t_max} s")));
+            return Err(CaseError::Analysis(format!(
+                "{slope} deg: the front did not leave the channel in {t_max} s"
+            )));
         }
     }
     let num = sample(&c);
@@ -186,23 +194,58 @@ pub fn psa_inclined(level: Level) -> Result<CaseOutput, CaseError> {
             eh = eh.max(((n.1 - r.h) / r.h).abs());
         }
         let s = slope as i64;
-        records.push(Record::new(name, &format!("speed_rel_err_{s}deg"), es, Some(PSA_INCLINED_THRESHOLD), None));
-        records.push(Record::new(name, &format!("h_rel_err_{s}deg"), eh, Some(PSA_INCLINED_THRESHOLD), None));
+        records.push(Record::new(
+            name,
+            &format!("speed_rel_err_{s}deg"),
+            es,
+            Some(PSA_INCLINED_THRESHOLD),
+            None,
+        ));
+        records.push(Record::new(
+            name,
+            &format!("h_rel_err_{s}deg"),
+            eh,
+            Some(PSA_INCLINED_THRESHOLD),
+            None,
+        ));
         records.push(Record::new(name, &format!("unsteadiness_last_25s_{s}deg"), ch.unsteady, None, None));
-        records.push(Record::new(name, &format!("body_speed_over_b13_{s}deg"), ch.num.last().map(|n| n.0).unwrap_or(f64::NAN) / scale, None, None));
-        records.push(Record::new(name, &format!("front_speed_over_b13_{s}deg"), ch.front_speed / scale, None, None));
+        records.push(Record::new(
+            name,
+            &format!("body_speed_over_b13_{s}deg"),
+            ch.num.last().map(|n| n.0).unwrap_or(f64::NAN) / scale,
+            None,
+            None,
+        ));
+        records.push(Record::new(
+            name,
+            &format!("front_speed_over_b13_{s}deg"),
+            ch.front_speed / scale,
+            None,
+            None,
+        ));
         runs.push(ch);
     }
     records.push(Record::new(name, "britter_linden_front_over_b13", uf_lab / scale, None, None));
     // sensitivity of the front on 20 deg
     let mut sens = Vec::new();
-    let variants: [(&str, f64, f64); 4] = [("h_min_0.01m", 0.01, 1.0), ("h_min_1m", 1.0, 1.0), ("cd_ground_half", 0.1, 0.5), ("cd_ground_double", 0.1, 2.0)];
+    let variants: [(&str, f64, f64); 4] = [
+        ("h_min_0.01m", 0.01, 1.0),
+        ("h_min_1m", 1.0, 1.0),
+        ("cd_ground_half", 0.1, 0.5),
+        ("cd_ground_double", 0.1, 2.0),
+    ];
     for (label, hmin, cdf) in variants {
         let ch = channel(20.0, dx, len, &stations[..1], |p| {
             p.psa_h_min = hmin;
             p.psa_cd_ground *= cdf;
         })?;
-        records.push(Record::new(name, &format!("front_speed_over_b13_20deg_{label}"), ch.front_speed / scale, None, None));
+        records.push(Record::new(
+            name,
+            &format!("front_speed_over_b13_20deg_{label}"),
+            ch.front_speed / scale,
+            None,
+            None,
+        ));
         sens.push(json!({"variant": label, "front_speed_m_s": ch.front_speed, "t_end_s": ch.t_end}));
     }
     let wall_s = start.elapsed().as_secs_f64();
@@ -211,21 +254,49 @@ pub fn psa_inclined(level: Level) -> Result<CaseOutput, CaseError> {
     let mut p3 = Panel::new("front position", "t [s]", "x_front [m]");
     for (k, ch) in runs.iter().enumerate() {
         let col = COLORS[k + 1];
-        let xs: Vec<f64> = (0..=(len / 5.0) as usize).map(|i| i as f64 * 5.0).filter(|&x| x <= len - 10.0).collect();
+        let xs: Vec<f64> = (0..=(len / 5.0) as usize)
+            .map(|i| i as f64 * 5.0)
+            .filter(|&x| x <= len - 10.0)
+            .collect();
         let full_ref = InclinedCurrent {
             per_terrain_area: true,
             dx: 0.5,
-            ..InclinedCurrent::from_buoyancy_flux(ch.slope, B, DRHO0, 1.2 * normal_flow(B, ch.slope, 0.008 + 1e-4).map(|n| n.speed).unwrap_or(1.0))
+            ..InclinedCurrent::from_buoyancy_flux(
+                ch.slope,
+                B,
+                DRHO0,
+                1.2 * normal_flow(B, ch.slope, 0.008 + 1e-4).map(|n| n.speed).unwrap_or(1.0),
+            )
         }
         .solve(&xs)
         .unwrap_or_default();
         let lbl = format!("{} deg", ch.slope);
         p1 = p1
-            .with(Series::new(&format!("{lbl} lawine"), ch.profile.iter().map(|p| (p.0, p.1)).collect(), col, Style::Line))
-            .with(Series::new(&format!("{lbl} ODE"), full_ref.iter().map(|s| (s.x, s.speed)).collect(), col, Style::Dashed));
+            .with(Series::new(
+                &format!("{lbl} lawine"),
+                ch.profile.iter().map(|p| (p.0, p.1)).collect(),
+                col,
+                Style::Line,
+            ))
+            .with(Series::new(
+                &format!("{lbl} ODE"),
+                full_ref.iter().map(|s| (s.x, s.speed)).collect(),
+                col,
+                Style::Dashed,
+            ));
         p2 = p2
-            .with(Series::new(&format!("{lbl} lawine"), ch.profile.iter().map(|p| (p.0, p.2)).collect(), col, Style::Line))
-            .with(Series::new(&format!("{lbl} ODE"), full_ref.iter().map(|s| (s.x, s.h)).collect(), col, Style::Dashed));
+            .with(Series::new(
+                &format!("{lbl} lawine"),
+                ch.profile.iter().map(|p| (p.0, p.2)).collect(),
+                col,
+                Style::Line,
+            ))
+            .with(Series::new(
+                &format!("{lbl} ODE"),
+                full_ref.iter().map(|s| (s.x, s.h)).collect(),
+                col,
+                Style::Dashed,
+            ));
         p3 = p3.with(Series::new(&lbl, ch.front.clone(), col, Style::Line));
     }
     Ok(CaseOutput {
@@ -233,7 +304,11 @@ pub fn psa_inclined(level: Level) -> Result<CaseOutput, CaseError> {
         records,
         figures: vec![(
             name.into(),
-            Figure::new(&format!("inclined gravity current, B = {B} m3/s3, drho0 = {DRHO0} kg/m3, dx = {dx} m"), vec![p1, p2, p3], 2),
+            Figure::new(
+                &format!("inclined gravity current, B = {B} m3/s3, drho0 = {DRHO0} kg/m3, dx = {dx} m"),
+                vec![p1, p2, p3],
+                2,
+            ),
         )],
         details: json!({"dx_m": dx, "channel_m": len, "buoyancy_flux_m3_s3": B, "delta_rho0": DRHO0, "wall_s": r4(wall_s),
             "runs": runs.iter().map(|ch| json!({"slope_deg": ch.slope, "dx_m": ch.dx, "t_end_s": ch.t_end, "front_speed_m_s": ch.front_speed,

@@ -58,7 +58,11 @@ pub fn psa_joint_stop(level: Level) -> Result<CaseOutput, CaseError> {
     let log = &cp.log;
     let end = log.len() - 1;
     let first_both = log.iter().position(|r| r.dense_below && r.cloud_below).unwrap_or(usize::MAX);
-    let off = if first_both == usize::MAX { f64::INFINITY } else { (end as f64 - first_both as f64).abs() };
+    let off = if first_both == usize::MAX {
+        f64::INFINITY
+    } else {
+        (end as f64 - first_both as f64).abs()
+    };
     let first_dense = log.iter().position(|r| r.dense_below);
     let dense_before = first_dense.map(|k| (end - k) as f64).unwrap_or(f64::NAN);
     let peak = log.iter().map(|r| r.kinetic_energy).fold(0.0, f64::max);
@@ -67,12 +71,28 @@ pub fn psa_joint_stop(level: Level) -> Result<CaseOutput, CaseError> {
     let records = vec![
         Record::new(name, "steps_after_first_joint_below", off, Some(0.0), None),
         Record::at_least(name, "dense_below_steps_before_end", dense_before, 1.0, None),
-        Record::new(name, "dense_below_time_before_end_s", first_dense.map(|k| log[end].t - log[k].t).unwrap_or(f64::NAN), None, None),
+        Record::new(
+            name,
+            "dense_below_time_before_end_s",
+            first_dense.map(|k| log[end].t - log[k].t).unwrap_or(f64::NAN),
+            None,
+            None,
+        ),
         Record::new(name, "cloud_ke_end_over_peak", ke_ratio, Some(STOP_CRIT), None),
-        Record::at_least(name, "stopped_by_kinetic_energy", f64::from(u8::from(reason == StopReason::KineticEnergy)), 1.0, None),
+        Record::at_least(
+            name,
+            "stopped_by_kinetic_energy",
+            f64::from(u8::from(reason == StopReason::KineticEnergy)),
+            1.0,
+            None,
+        ),
     ];
-    let mut p1 = Panel::new("kinetic energy of the cloud over its peak", "t [s]", "KE / max KE [-]")
-        .with(Series::new("cloud", log.iter().map(|r| (r.t, (r.kinetic_energy / peak).max(1e-8))).collect(), COLORS[1], Style::Line));
+    let mut p1 = Panel::new("kinetic energy of the cloud over its peak", "t [s]", "KE / max KE [-]").with(Series::new(
+        "cloud",
+        log.iter().map(|r| (r.t, (r.kinetic_energy / peak).max(1e-8))).collect(),
+        COLORS[1],
+        Style::Line,
+    ));
     p1.log_y = true;
     p1.hlines.push((STOP_CRIT, COLORS[3]));
     if let Some(k) = first_dense {
@@ -80,12 +100,29 @@ pub fn psa_joint_stop(level: Level) -> Result<CaseOutput, CaseError> {
     }
     p1.vlines.push((log[end].t, COLORS[0]));
     let p2 = Panel::new("parts below their criterion", "t [s]", "below (1) or not (0)")
-        .with(Series::new("dense", log.iter().map(|r| (r.t, f64::from(u8::from(r.dense_below)))).collect(), COLORS[2], Style::Line))
-        .with(Series::new("cloud", log.iter().map(|r| (r.t, 0.5 * f64::from(u8::from(r.cloud_below)))).collect(), COLORS[1], Style::Line));
+        .with(Series::new(
+            "dense",
+            log.iter().map(|r| (r.t, f64::from(u8::from(r.dense_below)))).collect(),
+            COLORS[2],
+            Style::Line,
+        ))
+        .with(Series::new(
+            "cloud",
+            log.iter().map(|r| (r.t, 0.5 * f64::from(u8::from(r.cloud_below)))).collect(),
+            COLORS[1],
+            Style::Line,
+        ));
     Ok(CaseOutput {
         name,
         records,
-        figures: vec![(name.into(), Figure::new(&format!("joint stop of both parts, stop_crit {STOP_CRIT}, DEM {csz} m"), vec![p1, p2], 2))],
+        figures: vec![(
+            name.into(),
+            Figure::new(
+                &format!("joint stop of both parts, stop_crit {STOP_CRIT}, DEM {csz} m"),
+                vec![p1, p2],
+                2,
+            ),
+        )],
         details: json!({"dem_m": csz, "steps": log.len(), "t_end_s": log[end].t, "reason": format!("{reason:?}"),
                         "dense_first_below_s": first_dense.map(|k| log[k].t), "cloud_peak_ke_j": peak, "wall_s": r4(wall_s)}),
     })

@@ -106,13 +106,17 @@ fn lake(name: &'static str, label: &str, grid: CloudGrid, eta: f64, dt: f64) -> 
             COLORS[1],
             Style::Line,
         ));
-    let mut p2 = Panel::new("largest speed over time", "t [s]", "max |u| [m/s]").with(Series::new("lawine", over_time, COLORS[1], Style::Line));
+    let mut p2 =
+        Panel::new("largest speed over time", "t [s]", "max |u| [m/s]").with(Series::new("lawine", over_time, COLORS[1], Style::Line));
     p2.log_y = true;
     p2.hlines.push((PSA_LAKE_U_THRESHOLD, COLORS[3]));
     Ok(CaseOutput {
         name,
         records,
-        figures: vec![(name.into(), Figure::new(&format!("lake at rest ({label}), drho = 2 kg/m3, 100 s"), vec![p1, p2], 2))],
+        figures: vec![(
+            name.into(),
+            Figure::new(&format!("lake at rest ({label}), drho = 2 kg/m3, 100 s"), vec![p1, p2], 2),
+        )],
         details: json!({"grid": [nx, ny], "cell_m": c.grid.dx, "wet_cells": wet, "max_depth_m": depth,
                         "surface_m": eta + c.grid.b_ref, "dense_dt_s": dt, "wall_s": r4(wall_s)}),
     })

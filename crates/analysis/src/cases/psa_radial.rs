@@ -128,7 +128,13 @@ fn evaluate(c: &Cloud, centre: f64, snap: &RadialSnapshot) -> RadialEval {
     let aniso = (2.0 / nr as f64) * c4.hypot(s4) / mean;
     let f3 = [front_along(0.0), front_along(45.0), front_along(90.0)];
     let spread = (f3.iter().copied().fold(f64::MIN, f64::max) - f3.iter().copied().fold(f64::MAX, f64::min)) / mean;
-    let reference = snap.r.iter().zip(&snap.h).filter(|p| *p.0 <= r_end).map(|(&r, &h)| (r, h)).collect();
+    let reference = snap
+        .r
+        .iter()
+        .zip(&snap.h)
+        .filter(|p| *p.0 <= r_end)
+        .map(|(&r, &h)| (r, h))
+        .collect();
     RadialEval {
         t: snap.t,
         l2: (e2 / n2).sqrt(),
@@ -155,7 +161,9 @@ pub fn psa_radial(level: Level) -> Result<CaseOutput, CaseError> {
     let t1 = R0 / refp.c0();
     let times = [T_COMPARE * t1, t1];
     let start = Instant::now();
-    let snaps = refp.solve(&times).map_err(|e| CaseError::Analysis(format!("radial reference: {e}")))?;
+    let snaps = refp
+        .solve(&times)
+        .map_err(|e| CaseError::Analysis(format!("radial reference: {e}")))?;
     let ref_s = start.elapsed().as_secs_f64();
     // grid: half-width 4 r0, centre on the corner between the four middle cells
     let half = (4.0 * R0 / dx).round() as usize;
@@ -202,7 +210,13 @@ pub fn psa_radial(level: Level) -> Result<CaseOutput, CaseError> {
     let mut records = vec![
         Record::new(name, "h_l2_rel_rays", e.l2, Some(PSA_RADIAL_L2_THRESHOLD), None),
         Record::new(name, "front_four_fold_anisotropy", e.aniso, Some(PSA_RADIAL_ANISO_THRESHOLD), None),
-        Record::new(name, "front_four_fold_anisotropy_t_r0_c0", e1.aniso, Some(PSA_RADIAL_ANISO_THRESHOLD), None),
+        Record::new(
+            name,
+            "front_four_fold_anisotropy_t_r0_c0",
+            e1.aniso,
+            Some(PSA_RADIAL_ANISO_THRESHOLD),
+            None,
+        ),
         Record::new(name, "h_l2_rel_rays_t_r0_c0", e1.l2, None, None),
         Record::new(name, "front_spread_0_45_90deg_rel", e.spread, None, None),
         Record::new(name, "front_spread_0_45_90deg_rel_t_r0_c0", e1.spread, None, None),
@@ -222,11 +236,25 @@ pub fn psa_radial(level: Level) -> Result<CaseOutput, CaseError> {
             Style::Line,
         ));
         for (k, prof) in ev.profiles.iter().enumerate().step_by(2) {
-            p1 = p1.with(Series::new(&format!("lawine {} deg", RAYS[k]), prof.clone(), COLORS[1 + k / 2], Style::Dashed));
+            p1 = p1.with(Series::new(
+                &format!("lawine {} deg", RAYS[k]),
+                prof.clone(),
+                COLORS[1 + k / 2],
+                Style::Dashed,
+            ));
         }
         p1.vlines.push((ev.front_ref, COLORS[3]));
-        let mut p2 = Panel::new(&format!("front radius (h = 1 % h0) by direction, t = {:.2} s", ev.t), "direction [deg]", "r_front [m]")
-            .with(Series::new("lawine", ev.fronts.iter().enumerate().map(|(k, &r)| (k as f64 * 5.0, r)).collect(), COLORS[1], Style::Line));
+        let mut p2 = Panel::new(
+            &format!("front radius (h = 1 % h0) by direction, t = {:.2} s", ev.t),
+            "direction [deg]",
+            "r_front [m]",
+        )
+        .with(Series::new(
+            "lawine",
+            ev.fronts.iter().enumerate().map(|(k, &r)| (k as f64 * 5.0, r)).collect(),
+            COLORS[1],
+            Style::Line,
+        ));
         p2.hlines.push((ev.front_ref, COLORS[0]));
         panels.push(p1);
         panels.push(p2);
@@ -237,7 +265,11 @@ pub fn psa_radial(level: Level) -> Result<CaseOutput, CaseError> {
         records,
         figures: vec![(
             name.into(),
-            Figure::new(&format!("collapse of a cloud cylinder, r0 = 100 m, h0 = 20 m, dx = {dx} m"), panels, 2),
+            Figure::new(
+                &format!("collapse of a cloud cylinder, r0 = 100 m, h0 = 20 m, dx = {dx} m"),
+                panels,
+                2,
+            ),
         )],
         details: json!({"dx_m": dx, "grid": [n, n], "times_s": times, "reference_cells": refp.cells,
                         "evaluations": evals.iter().map(|ev| json!({"t_s": ev.t, "h_l2_rel_rays": ev.l2, "front_reference_m": ev.front_ref,

@@ -116,7 +116,13 @@ pub fn psa_ritter(level: Level) -> Result<CaseOutput, CaseError> {
     let labels = ["5pct", "1pct", "0.1mm"];
     for (k, &(_, xf, xe)) in main.fronts.iter().enumerate() {
         let thr = (k == 0).then_some(PSA_RITTER_FRONT_CELLS);
-        records.push(Record::new(name, &format!("front_{}_offset_cells_dx2m", labels[k]), (xf - xe) / main.dx, thr, None));
+        records.push(Record::new(
+            name,
+            &format!("front_{}_offset_cells_dx2m", labels[k]),
+            (xf - xe) / main.dx,
+            thr,
+            None,
+        ));
     }
     for r in &runs {
         records.push(Record::new(name, &format!("h_l2_rel_dx{}m", r.dx), r.l2, None, None));
@@ -124,14 +130,24 @@ pub fn psa_ritter(level: Level) -> Result<CaseOutput, CaseError> {
     records.push(Record::new(name, "order_h_l2_4_2_1m", fit, None, None));
     records.push(Record::new(name, "mass_change_rel", main.mass_rel, Some(1e-12), None));
     let r = Ritter::from_cloud(H0, DRHO, 1.0, 9.81);
-    let pts = |k: usize| main.profile.iter().map(|p| (p.0, if k == 1 { p.1 } else { p.2 })).collect::<Vec<_>>();
+    let pts = |k: usize| {
+        main.profile
+            .iter()
+            .map(|p| (p.0, if k == 1 { p.1 } else { p.2 }))
+            .collect::<Vec<_>>()
+    };
     let mut p1 = Panel::new(&format!("cloud height at t = {t} s, dx = 2 m"), "x [m]", "h [m]")
         .with(Series::new("Ritter (exact)", pts(2), COLORS[0], Style::Line))
         .with(Series::new("lawine cloud", pts(1), COLORS[1], Style::Dashed));
     p1.vlines.push((r.front(t), COLORS[3]));
     p1.vlines.push((r.tail(t), COLORS[3]));
     let mut p2 = Panel::new("h L2 error against dx", "dx [m]", "relative L2 error [-]")
-        .with(Series::new("lawine", runs.iter().map(|r| (r.dx, r.l2)).collect(), COLORS[1], Style::Line))
+        .with(Series::new(
+            "lawine",
+            runs.iter().map(|r| (r.dx, r.l2)).collect(),
+            COLORS[1],
+            Style::Line,
+        ))
         .with(Series::new(
             "first order",
             runs.iter().map(|q| (q.dx, runs[2].l2 * q.dx / runs[2].dx)).collect(),
@@ -145,7 +161,11 @@ pub fn psa_ritter(level: Level) -> Result<CaseOutput, CaseError> {
         records,
         figures: vec![(
             name.into(),
-            Figure::new("dam break of a heavy cloud layer (Ritter), h0 = 20 m, drho = 2 kg/m3", vec![p1, p2], 2),
+            Figure::new(
+                "dam break of a heavy cloud layer (Ritter), h0 = 20 m, drho = 2 kg/m3",
+                vec![p1, p2],
+                2,
+            ),
         )],
         details: json!({"t_s": t, "h0_m": H0, "delta_rho": DRHO, "c0_m_s": r.c0(), "wall_s": r4(wall_s),
                         "runs": runs.iter().map(|q| json!({"dx_m": q.dx, "h_l2_rel": q.l2,

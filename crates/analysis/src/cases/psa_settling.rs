@@ -60,7 +60,13 @@ pub fn psa_settling(level: Level) -> Result<CaseOutput, CaseError> {
         Record::new(name, "exponential_rel_err_max_to_200s", err_exp, None, None),
     ];
     for r in &rows {
-        records.push(Record::new(name, &format!("s_rel_err_{}s", r.0.round()), (r.1 - r.2) / r.2, None, None));
+        records.push(Record::new(
+            name,
+            &format!("s_rel_err_{}s", r.0.round()),
+            (r.1 - r.2) / r.2,
+            None,
+            None,
+        ));
     }
     records.push(Record::new(name, "max_speed_m_s", umax, Some(1e-10), None));
     records.push(Record::new(name, "s_spread_over_cells_rel", spread, Some(1e-12), None));
@@ -89,7 +95,11 @@ pub fn psa_settling(level: Level) -> Result<CaseOutput, CaseError> {
         records,
         figures: vec![(
             name.into(),
-            Figure::new("settling of a uniform cloud, h0 = 50 m, drho = 2 kg/m3, w_s = 0.3 m/s", vec![p1, p2], 2),
+            Figure::new(
+                "settling of a uniform cloud, h0 = 50 m, drho = 2 kg/m3, w_s = 0.3 m/s",
+                vec![p1, p2],
+                2,
+            ),
         )],
         details: json!({"grid": [n, n], "dense_dt_s": dt, "wall_s": r4(wall_s), "s0_kg_m2": refr.s0(),
                         "samples": rows.iter().map(|r| json!({"t_s": r.0, "lawine": r.1, "exact": r.2, "exponential": r.3})).collect::<Vec<_>>()}),
