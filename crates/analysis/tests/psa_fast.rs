@@ -36,11 +36,8 @@ fn psa_settling_fast() {
     run("psa_settling");
 }
 
-/// The inclined current runs to a steady body; its 3 % comparison with the steady ODE is
-/// missed by the cloud solver as it stands (entrained air enters with the cloud's velocity,
-/// i.e. with momentum: `crates/psa/src/sources.rs`, reported to the solver's owner), so this
-/// test checks the run and the steadiness, and `psa_inclined_fast_meets_its_thresholds`
-/// (ignored until the fix) the thresholds.
+/// The inclined current on 10, 20 and 30 degrees: a steady body within 3 % of the steady ODE
+/// of the same equations (speed and height), and a front that moves.
 #[test]
 fn psa_inclined_fast() {
     let c = cases::run_case("psa_inclined", Level::Fast).unwrap();
@@ -50,15 +47,9 @@ fn psa_inclined_fast() {
     for deg in [10, 20, 30] {
         let v = |m: &str| c.value(&format!("{m}_{deg}deg")).unwrap();
         assert!(v("unsteadiness_last_25s") < 1e-3, "{deg} deg: the body is not steady");
-        assert!(v("speed_rel_err").is_finite() && v("h_rel_err").is_finite());
         assert!(v("front_speed_over_b13") > 1.0, "{deg} deg: no front speed");
     }
-}
-
-#[test]
-#[ignore = "crates/psa: entrained air enters with the cloud's momentum (36-56 % off the ODE); un-ignore when fixed"]
-fn psa_inclined_fast_meets_its_thresholds() {
-    run("psa_inclined");
+    assert!(c.passed(), "{:?}", c.records.iter().filter(|r| !r.passed()).collect::<Vec<_>>());
 }
 
 #[test]
