@@ -46,6 +46,8 @@ pub struct BenchRow {
     pub cloud_s: f64,
     /// cloud sub-steps per dense step (0 without the cloud)
     pub cloud_substeps_per_step: f64,
+    /// wet cells over the cells of the active window, summed over the steps
+    pub cloud_wet_share_of_window: f64,
 }
 
 /// Time one run; the scenario is built by `make` inside the heap measurement.
@@ -83,16 +85,16 @@ fn time_sim(
                 break;
             }
         }
-        let (cloud_s, substeps) = av
+        let (cloud_s, substeps, wet_share) = av
             .cloud
             .as_ref()
             .map(|c| {
-                (
-                    c.wall_s,
-                    c.log.iter().map(|r| r.substeps).sum::<usize>() as f64 / c.log.len().max(1) as f64,
-                )
+                let n = c.log.len().max(1) as f64;
+                let wet: usize = c.log.iter().map(|r| r.wet_cells).sum();
+                let win: usize = c.log.iter().map(|r| r.window_cells).sum();
+                (c.wall_s, c.log.iter().map(|r| r.substeps).sum::<usize>() as f64 / n, wet as f64 / win.max(1) as f64)
             })
-            .unwrap_or((0.0, 0.0));
+            .unwrap_or((0.0, 0.0, 0.0));
         let sim = &av.dense;
         let wall = t0.elapsed().as_secs_f64();
         let allocs = crate::alloc::count() - allocs0;
@@ -119,6 +121,7 @@ fn time_sim(
             stages: sim.times,
             cloud_s,
             cloud_substeps_per_step: substeps,
+            cloud_wet_share_of_window: wet_share,
         })
     })
 }
@@ -177,11 +180,12 @@ fn print_row(r: &BenchRow) {
     );
     if r.cloud_s > 0.0 {
         println!(
-            "{:<22} powder-snow cloud {:.3} s = {:.0} % of the run ({:.2} sub-steps per step)",
+            "{:<22} powder-snow cloud {:.3} s = {:.0} % of the run ({:.2} sub-steps per step, wet cells {:.0} % of the window)",
             "",
             r.cloud_s,
             100.0 * r.cloud_s / r.wall_s.max(1e-12),
-            r.cloud_substeps_per_step
+            r.cloud_substeps_per_step,
+            100.0 * r.cloud_wet_share_of_window
         );
     }
     // the parts of the field update, timed on the thread that ran each (two pairs run side by side)

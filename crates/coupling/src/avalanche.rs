@@ -45,6 +45,10 @@ pub struct CloudRecord {
     pub front_distance: f64,
     /// sub-steps of the cloud in this step
     pub substeps: usize,
+    /// wet cells of the cloud after the step
+    pub wet_cells: usize,
+    /// cells of the active window of the last sub-step
+    pub window_cells: usize,
     /// the dense flow met its stop criterion at this step (or has no particles)
     pub dense_below: bool,
     /// the cloud met its stop criterion at this step
@@ -278,6 +282,8 @@ fn log_cloud(cp: &mut CloudPart, dense: &Simulation, cs: &CloudStep, t: f64) {
         max_speed: cs.max_speed,
         front_distance: cs.front_distance,
         substeps: cs.substeps,
+        wet_cells: cs.wet_cells,
+        window_cells: cs.window_cells,
         dense_below: false,
         cloud_below: false,
     });

@@ -20,6 +20,8 @@ pub struct Binning {
     touched: Vec<usize>,
     /// share of its mass each touched cell gives away
     share: Vec<f64>,
+    /// cells with entrained snow to hand over
+    extra_touched: Vec<usize>,
 }
 
 /// The dense particles as the hand-over reads them (local coordinates, as in the dense mesh).
@@ -49,6 +51,7 @@ impl Binning {
             share: vec![0.0; grid.len()],
             cell_of: vec![],
             touched: vec![],
+            extra_touched: vec![],
         }
     }
 
@@ -61,6 +64,9 @@ impl Binning {
     /// (the caller scales it by `psa_entrained_fraction`).
     pub fn add_entrained(&mut self, grid: &CloudGrid, x: f64, y: f64, kg: f64) {
         if let Some(k) = grid.cell_at_local(x, y) {
+            if self.extra[k] == 0.0 {
+                self.extra_touched.push(k);
+            }
             self.extra[k] += kg;
         }
     }
@@ -130,9 +136,10 @@ impl Binning {
         }
         self.touched.clear();
         // entrained snow of cells without particles now stays with the dense flow
-        for v in self.extra.iter_mut().filter(|v| **v != 0.0) {
-            *v = 0.0;
+        for &k in &self.extra_touched {
+            self.extra[k] = 0.0;
         }
+        self.extra_touched.clear();
         total
     }
 }

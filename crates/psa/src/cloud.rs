@@ -148,6 +148,8 @@ pub struct CloudStep {
     pub max_speed: f64,
     /// farthest horizontal distance of a wet cell's centre from [`Cloud::origin`] \[m\]
     pub front_distance: f64,
+    /// cells of the window the last sub-step updated
+    pub window_cells: usize,
 }
 
 /// The powder-snow cloud.
@@ -320,6 +322,7 @@ impl Cloud {
                 h = 0.5 * remaining; // no sliver of a sub-step at the end
             }
             out = self.substep(w, h, forcing);
+            out.window_cells = w.width() * w.height();
             elapsed = if h == remaining { dt } else { elapsed + h };
             self.last.substeps += 1;
         }
