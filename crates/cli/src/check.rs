@@ -209,6 +209,8 @@ pub fn check_dir(dir: &Path, opts: &RunOpts) -> CheckReport {
         ));
         return rep;
     }
+    // symbolic links out of the avalanche directory (docs/cli.md, "Contained paths")
+    rep.problems.extend(lawine_io::avadir::escaping_paths(dir));
     // DEM
     let dems = files_with_ext(&inputs, &["asc", "tif", "tiff"]);
     let mut terrain = None;
@@ -346,6 +348,10 @@ pub fn check_dir(dir: &Path, opts: &RunOpts) -> CheckReport {
         if !found.is_empty() {
             rep.problems.extend(found);
             continue;
+        }
+        match lawine_io::avadir::release_slope_warnings(rel, &terrain, &p) {
+            Ok(w) => rep.warnings.extend(w),
+            Err(e) => rep.problems.push(e.to_string()),
         }
         // the same assembly as `lawine run`, for anything the feature checks above do not cover
         let sc = match build_scenario(dem, &terrain, rel, &p) {

@@ -102,6 +102,9 @@ pub fn run_dir(dir: &Path, opts: &RunOpts) -> Result<Vec<SimOutput>> {
     let mut jobs = vec![];
     for rel in &rels {
         let (sc, _area) = build_scenario(&ava.dem, &terrain, rel, p)?;
+        for w in lawine_io::avadir::release_slope_warnings(rel, &terrain, p)? {
+            eprintln!("warning: {w}");
+        }
         for ty in &types {
             let sc = lawine_io::processes::scenario_for(&sc, &inputs, ty, rel)?;
             // create particles once, with every input of the simulation type (e.g. the

@@ -63,6 +63,12 @@ pub enum InputError {
         /// what is wrong and what to do
         msg: String,
     },
+    /// A path of the avalanche directory resolves outside it ([`escaping_paths`]).
+    #[error("{msg}")]
+    Contained {
+        /// the whole message, naming the path and where it points
+        msg: String,
+    },
     /// Any other problem with an input file.
     #[error("{}: {msg}", path.display())]
     Other {
@@ -126,6 +132,9 @@ impl AvaDir {
         let inputs = root.join("Inputs");
         if !inputs.is_dir() {
             return Err(InputError::NoInputs { dir: root.into() });
+        }
+        if let Some(m) = escaping_paths(root).into_iter().next() {
+            return Err(InputError::Contained { msg: m });
         }
         let dems = files_with_ext(&inputs, &["asc", "tif", "tiff"]);
         let dem = match dems.len() {
@@ -232,6 +241,7 @@ pub fn read_terrain(path: &Path, p: &Params) -> Result<Terrain, InputError> {
             msg: "the DEM holds only nodata values — export it again with elevations".into(),
         });
     }
+    check_dem_plausible(path, &dem)?;
     if dem.geom.ncols < 3 || dem.geom.nrows < 3 {
         return Err(InputError::Other {
             path: path.into(),
@@ -252,6 +262,159 @@ pub fn read_terrain(path: &Path, p: &Params) -> Result<Terrain, InputError> {
         dem
     };
     Ok(Terrain { dem, crs, ext, notes })
+}
+
+/// Lowest plausible elevation of a DEM cell \[m\] (the Dead Sea shore is at -430 m).
+pub const MIN_ELEVATION: f64 = -500.0;
+/// Highest plausible elevation of a DEM cell \[m\] (Mount Everest: 8 849 m).
+pub const MAX_ELEVATION: f64 = 9000.0;
+/// Smallest DEM cell size lawine accepts \[m\].
+pub const MIN_CELL_SIZE: f64 = 0.1;
+/// Largest DEM cell size lawine accepts \[m\].
+pub const MAX_CELL_SIZE: f64 = 100.0;
+/// Slope over a release area above which lawine warns \[degrees\].
+pub const MAX_RELEASE_SLOPE_DEG: f64 = 85.0;
+
+/// Physical plausibility of a DEM as read (docs/cli.md, "Bad input lawine
+/// recognises"): cell size in [`MIN_CELL_SIZE`, `MAX_CELL_SIZE`], every
+/// elevation in [`MIN_ELEVATION`, `MAX_ELEVATION`] (nodata cells aside).
+pub fn check_dem_plausible(path: &Path, dem: &Raster<f64>) -> Result<(), InputError> {
+    let g = &dem.geom;
+    if !(MIN_CELL_SIZE..=MAX_CELL_SIZE).contains(&g.csz) {
+        return Err(InputError::Other {
+            path: path.into(),
+            msg: format!(
+                "cell size {} m is outside the plausible range {MIN_CELL_SIZE}..{MAX_CELL_SIZE} m — check the unit of the DEM (metres, a projected CRS) or resample it",
+                g.csz
+            ),
+        });
+    }
+    let bad = |v: f64| v.is_finite() && !(MIN_ELEVATION..=MAX_ELEVATION).contains(&v);
+    if let Some(k) = dem.data.iter().position(|&v| bad(v)) {
+        let n = dem.data.iter().filter(|&&v| bad(v)).count();
+        let (i, j) = (k % g.ncols, k / g.ncols);
+        let (x, y) = g.centre(i, j);
+        return Err(InputError::Other {
+            path: path.into(),
+            msg: format!(
+                "elevation {} m at row {}, column {} (from the top left, 1-based; x {x:.1}, y {y:.1}) is outside the plausible range {MIN_ELEVATION}..{MAX_ELEVATION} m ({n} such cell(s)) — fix the DEM there or declare the value as NODATA_value",
+                dem.data[k],
+                g.nrows - j,
+                i + 1
+            ),
+        });
+    }
+    Ok(())
+}
+
+/// Steepest slope of the terrain at cell `k` \[degrees\] (central differences
+/// where both neighbours are valid, else one-sided; `None` without any).
+fn cell_slope_deg(dem: &Raster<f64>, k: usize) -> Option<f64> {
+    let g = &dem.geom;
+    let (i, j) = (k % g.ncols, k / g.ncols);
+    let z = dem.data[k];
+    if !z.is_finite() {
+        return None;
+    }
+    let at = |ii: usize, jj: usize| Some(dem.data[g.idx(ii, jj)]).filter(|v| v.is_finite());
+    let diff = |lo: Option<f64>, hi: Option<f64>| -> Option<f64> {
+        match (lo, hi) {
+            (Some(a), Some(b)) => Some((b - a) / (2.0 * g.csz)),
+            (Some(a), None) => Some((z - a) / g.csz),
+            (None, Some(b)) => Some((b - z) / g.csz),
+            (None, None) => None,
+        }
+    };
+    let dx = diff(
+        i.checked_sub(1).and_then(|ii| at(ii, j)),
+        (i + 1 < g.ncols).then(|| at(i + 1, j)).flatten(),
+    );
+    let dy = diff(
+        j.checked_sub(1).and_then(|jj| at(i, jj)),
+        (j + 1 < g.nrows).then(|| at(i, j + 1)).flatten(),
+    );
+    if dx.is_none() && dy.is_none() {
+        return None;
+    }
+    Some(dx.unwrap_or(0.0).hypot(dy.unwrap_or(0.0)).atan().to_degrees())
+}
+
+/// Warnings for the features of a release shapefile that lie on terrain
+/// steeper than [`MAX_RELEASE_SLOPE_DEG`] (a cliff, or a spike in the DEM):
+/// one line each, naming the file, the feature, the slope and where.
+/// Raster releases have no features and give none.
+pub fn release_slope_warnings(rel: &Path, terrain: &Terrain, p: &Params) -> Result<Vec<String>, InputError> {
+    if is_raster_release(rel) {
+        return Ok(vec![]);
+    }
+    let (feats, _) = read_polygons(rel)?;
+    let g = &terrain.dem.geom;
+    let mut out = vec![];
+    for f in &feats {
+        let cells = polygon::rasterize(g, &f.polygon, p.threshold_point_in_poly);
+        let steepest = cells
+            .iter()
+            .filter_map(|&k| cell_slope_deg(&terrain.dem, k).map(|s| (s, k)))
+            .fold(None::<(f64, usize)>, |m, (s, k)| match m {
+                Some((ms, _)) if ms >= s => m,
+                _ => Some((s, k)),
+            });
+        if let Some((s, k)) = steepest.filter(|(s, _)| *s > MAX_RELEASE_SLOPE_DEG) {
+            let (x, y) = g.centre(k % g.ncols, k / g.ncols);
+            let name = f.name.clone().map(|n| format!(" `{n}`")).unwrap_or_default();
+            out.push(format!(
+                "{}: feature {}{name}: the terrain under the release is steeper than {MAX_RELEASE_SLOPE_DEG}° ({s:.1}° at x {x:.1}, y {y:.1}) — check the DEM there (a spike or a hole?) and the polygon",
+                rel.display(),
+                f.index
+            ));
+        }
+    }
+    Ok(out)
+}
+
+/// Containment (docs/cli.md, "Contained paths"): every entry of `root/Inputs`
+/// (and of its sub-folders), and `root/Outputs` with `Outputs/lawine` where
+/// they exist, must resolve to a place inside `root`. A symbolic link that
+/// points out of the avalanche directory is refused: one message per such
+/// entry (empty when all is contained).
+pub fn escaping_paths(root: &Path) -> Vec<String> {
+    let Ok(base) = root.canonicalize() else { return vec![] };
+    let mut out = vec![];
+    let mut check = |p: &Path| {
+        if std::fs::symlink_metadata(p).is_err() {
+            return;
+        }
+        // a dangling link resolves nowhere: its target is named as the link says
+        let target = p
+            .canonicalize()
+            .unwrap_or_else(|_| std::fs::read_link(p).map(|t| p.parent().unwrap_or(p).join(t)).unwrap_or_default());
+        if !target.starts_with(&base) {
+            out.push(format!(
+                "{}: points outside the avalanche directory (to {}) — lawine reads and writes only inside {}; copy the file or folder into it instead of linking",
+                p.display(),
+                target.display(),
+                root.display()
+            ));
+        }
+    };
+    let inputs = root.join("Inputs");
+    check(&inputs);
+    let mut dirs = vec![inputs];
+    while let Some(d) = dirs.pop() {
+        let Ok(rd) = std::fs::read_dir(&d) else { continue };
+        let mut entries: Vec<PathBuf> = rd.filter_map(|e| e.ok()).map(|e| e.path()).collect();
+        entries.sort();
+        for e in entries {
+            check(&e);
+            let is_real_dir = std::fs::symlink_metadata(&e).map(|m| m.is_dir()).unwrap_or(false);
+            if is_real_dir && dirs.len() < 64 {
+                dirs.push(e);
+            }
+        }
+    }
+    check(&root.join("Outputs"));
+    check(&root.join("Outputs").join("lawine"));
+    out
 }
 
 fn epsg_of_wkt(wkt: &str) -> Option<u32> {

@@ -185,6 +185,11 @@ pub(crate) fn prj_path(path: &Path) -> PathBuf {
 /// Runs `f`, turning a panic inside a third-party decoder into a
 /// [`IoError::Format`] (defence in depth: no input may panic the program).
 pub(crate) fn no_panic<T>(path: &Path, what: &str, f: impl FnOnce() -> Result<T, IoError>) -> Result<T, IoError> {
+    // the fuzz targets (crate::fuzz, fuzz/) run without the catch, so that a
+    // panic of a decoder is found and fixed instead of hidden
+    if cfg!(fuzzing) || !CATCH_PANICS.with(|c| c.get()) {
+        return f();
+    }
     match std::panic::catch_unwind(std::panic::AssertUnwindSafe(f)) {
         Ok(r) => r,
         Err(_) => Err(IoError::format(
@@ -192,4 +197,9 @@ pub(crate) fn no_panic<T>(path: &Path, what: &str, f: impl FnOnce() -> Result<T,
             format!("the {what} decoder failed on this file, it is corrupt or of an unsupported variant — re-export it"),
         )),
     }
+}
+
+thread_local! {
+    /// Whether [`no_panic`] catches panics on this thread (true but in the fuzz targets).
+    pub(crate) static CATCH_PANICS: std::cell::Cell<bool> = const { std::cell::Cell::new(true) };
 }

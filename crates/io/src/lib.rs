@@ -26,6 +26,7 @@ pub mod avadir;
 pub mod cloud_output;
 pub mod config;
 pub mod error;
+pub mod fuzz;
 pub mod geotiff;
 pub mod output;
 pub mod processes;
