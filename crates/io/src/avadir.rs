@@ -285,7 +285,7 @@ pub fn check_dem_plausible(path: &Path, dem: &Raster<f64>) -> Result<(), InputEr
             path: path.into(),
             msg: format!(
                 "cell size {} m is outside the plausible range {MIN_CELL_SIZE}..{MAX_CELL_SIZE} m — check the unit of the DEM (metres, a projected CRS) or resample it",
-                g.csz
+                short(g.csz)
             ),
         });
     }
@@ -298,13 +298,22 @@ pub fn check_dem_plausible(path: &Path, dem: &Raster<f64>) -> Result<(), InputEr
             path: path.into(),
             msg: format!(
                 "elevation {} m at row {}, column {} (from the top left, 1-based; x {x:.1}, y {y:.1}) is outside the plausible range {MIN_ELEVATION}..{MAX_ELEVATION} m ({n} such cell(s)) — fix the DEM there or declare the value as NODATA_value",
-                dem.data[k],
+                short(dem.data[k]),
                 g.nrows - j,
                 i + 1
             ),
         });
     }
     Ok(())
+}
+
+/// A number as written by people: `1e30`, `-11000`, `0.05`.
+fn short(v: f64) -> String {
+    if v.abs() >= 1e7 || (v != 0.0 && v.abs() < 1e-4) {
+        format!("{v:e}")
+    } else {
+        format!("{v}")
+    }
 }
 
 /// Steepest slope of the terrain at cell `k` \[degrees\] (central differences
@@ -352,13 +361,14 @@ pub fn release_slope_warnings(rel: &Path, terrain: &Terrain, p: &Params) -> Resu
     let mut out = vec![];
     for f in &feats {
         let cells = polygon::rasterize(g, &f.polygon, p.threshold_point_in_poly);
-        let steepest = cells
-            .iter()
-            .filter_map(|&k| cell_slope_deg(&terrain.dem, k).map(|s| (s, k)))
-            .fold(None::<(f64, usize)>, |m, (s, k)| match m {
-                Some((ms, _)) if ms >= s => m,
-                _ => Some((s, k)),
-            });
+        let steepest =
+            cells
+                .iter()
+                .filter_map(|&k| cell_slope_deg(&terrain.dem, k).map(|s| (s, k)))
+                .fold(None::<(f64, usize)>, |m, (s, k)| match m {
+                    Some((ms, _)) if ms >= s => m,
+                    _ => Some((s, k)),
+                });
         if let Some((s, k)) = steepest.filter(|(s, _)| *s > MAX_RELEASE_SLOPE_DEG) {
             let (x, y) = g.centre(k % g.ncols, k / g.ncols);
             let name = f.name.clone().map(|n| format!(" `{n}`")).unwrap_or_default();

@@ -276,10 +276,24 @@ impl ConfigBuilder {
         if !psa.psa {
             table.retain(|k, _| !is_psa_key(k));
         }
-        let params: Params = pt.clone().try_into().map_err(|e: toml::de::Error| ConfigError::Value {
-            source_name: "configuration".into(),
-            key: "?".into(),
-            msg: e.message().to_string(),
+        let params: Params = pt.clone().try_into().map_err(|e: toml::de::Error| {
+            // serde names no key for e.g. an unknown enum variant: find the key that fails alone
+            let mut base = default_table();
+            base.retain(|k, _| !is_psa_key(k) && k != "sim_type_list" && k != "release_scenario");
+            let key = pt
+                .iter()
+                .find(|(k, v)| {
+                    let mut t = base.clone();
+                    t.insert((*k).clone(), (*v).clone());
+                    t.try_into::<Params>().is_err()
+                })
+                .map(|(k, _)| k.clone())
+                .unwrap_or_else(|| "?".into());
+            ConfigError::Value {
+                source_name: "configuration".into(),
+                key,
+                msg: e.message().to_string(),
+            }
         })?;
         params.validate().map_err(|e| ConfigError::Value {
             source_name: "configuration".into(),

@@ -56,8 +56,25 @@ impl Rng {
 }
 
 const INTERESTING: &[&[u8]] = &[
-    b"0", b"-1", b"1e30", b"-1e308", b"nan", b"inf", b"99999999999", b"\xff\xff\xff\xff", b"\x00\x00\x00\x00", b"\x7f\xff\xff\xff",
-    b"\x80\x00\x00\x00", b"=", b"[", b"]", b"\"", b"\n", b" ", b".", b"@@LAWINE@@",
+    b"0",
+    b"-1",
+    b"1e30",
+    b"-1e308",
+    b"nan",
+    b"inf",
+    b"99999999999",
+    b"\xff\xff\xff\xff",
+    b"\x00\x00\x00\x00",
+    b"\x7f\xff\xff\xff",
+    b"\x80\x00\x00\x00",
+    b"=",
+    b"[",
+    b"]",
+    b"\"",
+    b"\n",
+    b" ",
+    b".",
+    b"@@LAWINE@@",
 ];
 
 /// One to four stacked mutations of `data` (bit flip, byte set, insert,
@@ -135,7 +152,11 @@ fn harness(target: &str, n: usize) {
         if r.is_err() {
             let dump = std::env::temp_dir().join(format!("lawine-fuzz-{target}-crash-{k}"));
             let _ = std::fs::write(&dump, &input);
-            panic!("target {target} panicked on mutation {k} of {} (input in {})", seeds[a].0, dump.display());
+            panic!(
+                "target {target} panicked on mutation {k} of {} (input in {})",
+                seeds[a].0,
+                dump.display()
+            );
         }
         slowest = slowest.max((t.elapsed(), k));
     }
@@ -146,7 +167,12 @@ fn harness(target: &str, n: usize) {
         slowest.0.as_secs_f64() * 1e3,
         slowest.1
     );
-    assert!(slowest.0 < Duration::from_secs(1), "target {target}: mutation {} took {:?}", slowest.1, slowest.0);
+    assert!(
+        slowest.0 < Duration::from_secs(1),
+        "target {target}: mutation {} took {:?}",
+        slowest.1,
+        slowest.0
+    );
 }
 
 const N: usize = 2000;
@@ -231,7 +257,11 @@ fn write_seed_corpus() {
         "seed_ok_center.asc",
         b"NCOLS 4\nNROWS 3\nXLLCENTER 0.5\nYLLCENTER -2.5\nCELLSIZE 1\nNODATA_value nan\n1 2 3 4\n5 nan 7 8\n9 10 11 12\n",
     );
-    put("asc", "seed_ok_oneline.asc", b"ncols 3\nnrows 3\nxllcorner 0\nyllcorner 0\ncellsize 2.5\n1 2 3 4 5 6 7 8 9\n");
+    put(
+        "asc",
+        "seed_ok_oneline.asc",
+        b"ncols 3\nnrows 3\nxllcorner 0\nyllcorner 0\ncellsize 2.5\n1 2 3 4 5 6 7 8 9\n",
+    );
     for (k, fmt) in [TifSampleFormat::F32, TifSampleFormat::F64].into_iter().enumerate() {
         let p = t.join(format!("d{k}.tif"));
         lawine_io::write_tif_as(&p, &dem, &Crs::default(), fmt).unwrap();
@@ -255,11 +285,23 @@ fn write_seed_corpus() {
         ]
     };
     let p = t.join("poly.shp");
-    lawine_io::write_polygons(&p, &[(square(1010.0, 2010.0, 15.0), attrs(1.0, "rel A")), (square(1030.0, 2012.0, 10.0), attrs(0.5, "b"))], Some(WKT))
-        .unwrap();
+    lawine_io::write_polygons(
+        &p,
+        &[
+            (square(1010.0, 2010.0, 15.0), attrs(1.0, "rel A")),
+            (square(1030.0, 2012.0, 10.0), attrs(0.5, "b")),
+        ],
+        Some(WKT),
+    )
+    .unwrap();
     put("shp", "seed_ok_polygons", &shp_parts(&p));
     let l = t.join("line.shp");
-    lawine_io::write_lines(&l, &[(vec![[0.0, 0.0, 1.0], [5.0, 5.0, 2.0], [9.0, 3.0, 0.0]], attrs(2.0, "dam"))], None).unwrap();
+    lawine_io::write_lines(
+        &l,
+        &[(vec![[0.0, 0.0, 1.0], [5.0, 5.0, 2.0], [9.0, 3.0, 0.0]], attrs(2.0, "dam"))],
+        None,
+    )
+    .unwrap();
     put("shp", "seed_ok_lines", &shp_parts(&l));
     let q = t.join("pts.shp");
     lawine_io::write_points(&q, &[([1.0, 2.0, 3.0], attrs(1.0, "p")), ([4.0, 5.0, 6.0], vec![])], None).unwrap();
@@ -271,8 +313,16 @@ fn write_seed_corpus() {
         b"frict_model = \"Voellmy\"\nmuvoellmy = 0.2\nxsivoellmy = 2000.0\nmesh_cell_size = 5.0\nstop_crit = 0.02\nsim_type_list = [\"null\", \"ent\"]\nrel_th = 1.5\n",
     );
     put("toml", "seed_ok_empty.toml", b"# nothing\n");
-    put("toml", "seed_ok_psa.toml", b"psa = true\nt_end = 120.0\nrelease_scenario = [\"rel\"]\n");
-    put("ini", "seed_ok_general.ini", b"[GENERAL]\nmuvoellmy = 0.2\nfrictModel = Voellmy\nrelTh = 1.0\nsimTypeList = null|ent\n\n[PSA]\npsa = True\n");
+    put(
+        "toml",
+        "seed_ok_psa.toml",
+        b"psa = true\nt_end = 120.0\nrelease_scenario = [\"rel\"]\n",
+    );
+    put(
+        "ini",
+        "seed_ok_general.ini",
+        b"[GENERAL]\nmuvoellmy = 0.2\nfrictModel = Voellmy\nrelTh = 1.0\nsimTypeList = null|ent\n\n[PSA]\npsa = True\n",
+    );
     // whole avalanche directories
     let ava_dem = inclined(24, 16, 5.0);
     lawine_io::write_asc(&t.join("ava.asc"), &ava_dem, &Crs::default()).unwrap();
@@ -290,6 +340,13 @@ fn write_seed_corpus() {
     put(
         "avadir",
         "seed_ok_tif",
-        &join_parts(&[&std::fs::read(t.join("ava.tif")).unwrap(), &rel("shp"), &rel("shx"), &rel("dbf"), &rel("prj"), b""]),
+        &join_parts(&[
+            &std::fs::read(t.join("ava.tif")).unwrap(),
+            &rel("shp"),
+            &rel("shx"),
+            &rel("dbf"),
+            &rel("prj"),
+            b"",
+        ]),
     );
 }
