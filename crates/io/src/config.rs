@@ -73,13 +73,19 @@ const OPTIONAL_KEYS: [&str; 3] = ["rel_th", "secondary_rel_th", "ent_th"];
 
 /// The default configuration as a TOML table.
 pub fn default_table() -> Table {
-    let mut t = Table::try_from(Params::default()).unwrap_or_default();
-    t.insert("sim_type_list".into(), Value::Array(vec![Value::String("available".into())]));
-    t.insert("release_scenario".into(), Value::Array(vec![]));
-    if let Ok(p) = Table::try_from(PsaParams::default()) {
-        t.extend(p);
-    }
-    t
+    // built once: serialising the defaults is the dearest part of a small configuration
+    static DEFAULTS: std::sync::OnceLock<Table> = std::sync::OnceLock::new();
+    DEFAULTS
+        .get_or_init(|| {
+            let mut t = Table::try_from(Params::default()).unwrap_or_default();
+            t.insert("sim_type_list".into(), Value::Array(vec![Value::String("available".into())]));
+            t.insert("release_scenario".into(), Value::Array(vec![]));
+            if let Ok(p) = Table::try_from(PsaParams::default()) {
+                t.extend(p);
+            }
+            t
+        })
+        .clone()
 }
 
 /// True for the keys of the powder-snow cloud ([`PsaParams`]).

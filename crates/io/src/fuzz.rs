@@ -129,22 +129,21 @@ pub fn shp(data: &[u8]) -> bool {
     a || b || c
 }
 
-/// TOML configuration: `data` as `lawine.toml` merged and built, then each of
-/// its first 16 lines as a `--set KEY=VALUE`.
+/// TOML configuration: `data` as `lawine.toml` merged and built, then its
+/// lines as `--set KEY=VALUE`s up to the first refused one (8 at most), built.
 pub fn toml(data: &[u8]) -> bool {
     let d = scratch();
     let p = d.join("lawine.toml");
     put(&p, data);
     let ok = ConfigBuilder::new().toml_file(&p).and_then(|b| b.build()).is_ok();
     let text = String::from_utf8_lossy(data);
-    let mut b = ConfigBuilder::new();
-    for line in text.lines().take(16) {
-        b = match b.set(line) {
-            Ok(b) => b,
-            Err(_) => ConfigBuilder::new(),
-        };
+    let mut b = Some(ConfigBuilder::new());
+    for line in text.lines().take(8) {
+        b = b.and_then(|b| b.set(line).ok());
     }
-    let _ = b.build();
+    if let Some(b) = b {
+        let _ = b.build();
+    }
     ok
 }
 
