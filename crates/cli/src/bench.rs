@@ -92,7 +92,11 @@ fn time_sim(
                 let n = c.log.len().max(1) as f64;
                 let wet: usize = c.log.iter().map(|r| r.wet_cells).sum();
                 let win: usize = c.log.iter().map(|r| r.window_cells).sum();
-                (c.wall_s, c.log.iter().map(|r| r.substeps).sum::<usize>() as f64 / n, wet as f64 / win.max(1) as f64)
+                (
+                    c.wall_s,
+                    c.log.iter().map(|r| r.substeps).sum::<usize>() as f64 / n,
+                    wet as f64 / win.max(1) as f64,
+                )
             })
             .unwrap_or((0.0, 0.0, 0.0));
         let sim = &av.dense;

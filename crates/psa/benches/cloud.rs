@@ -14,7 +14,13 @@ fn cloud(side: usize) -> (Cloud, Forcing) {
     let geom = GridGeom::new(nx, ny, 0.0, 0.0, 10.0);
     let t = 30f64.to_radians().tan();
     let z: Vec<f64> = (0..nx * ny).map(|k| 3000.0 - t * 10.0 * (k % nx) as f64).collect();
-    let mut c = Cloud::new(CloudGrid::new(geom, &z, 9.81), PsaParams { psa: true, ..Default::default() });
+    let mut c = Cloud::new(
+        CloudGrid::new(geom, &z, 9.81),
+        PsaParams {
+            psa: true,
+            ..Default::default()
+        },
+    );
     for j in 10..10 + side {
         for i in 10..10 + side {
             let st = c.cell_state(30.0, 1.0, [20.0, 0.0]);

@@ -7,15 +7,19 @@
 //! mixture in the cloud = injected snow and air + entrained air − settled − dissipated − lost.
 
 use crate::grid::CloudGrid;
-use crate::hyperbolic::{primitive, stage, Cell, Scratch, Window};
+use crate::hyperbolic::{primitive, stage, Cell, Scratch, Window, SPAN_MARGIN};
 use crate::params::PsaParams;
 use crate::riemann::Mixture;
 use crate::sources::{self, Coeffs, SourceSums};
 use rayon::prelude::*;
 
-/// Cells of margin around the wet cells: the two stages of a sub-step move a front by at most
-/// two cells (CFL <= 1), and the reconstruction reads one more.
-const MARGIN: usize = 3;
+/// Cells of margin of the window around the wet cells: the row spans' margin (the two stages
+/// of a sub-step move a front by at most two cells, CFL <= 1, the reconstruction reads one
+/// more, one to spare).
+const MARGIN: usize = SPAN_MARGIN;
+
+/// No wet cell in a row.
+const NO_SPAN: (usize, usize) = (usize::MAX, 0);
 
 /// What the dense flow does to the cloud over one dense step, per cloud cell: where it covers
 /// the ground (its horizontal velocity is the bed's), and how much snow it hands over.
@@ -175,10 +179,17 @@ pub struct Cloud {
     pub t: f64,
     /// cells held at a fixed state after every sub-step (an inflow boundary; empty in runs)
     pub held: Vec<(usize, Cell)>,
+    /// update every cell of the window, not only the row spans around the wet cells (for the
+    /// test that the spans skip only cells that stay dry; slower, same results)
+    pub full_window: bool,
     /// the point the front distance is measured from, local coordinates \[m\] (the coupling
     /// sets the release's centre of mass)
     pub origin: (f64, f64),
     wet: Window,
+    /// columns `[i0, i1)` of the wet cells of each grid row ([`NO_SPAN`]: none)
+    wet_rows: Vec<(usize, usize)>,
+    /// the sub-step's spans per window row (window-relative; see [`crate::hyperbolic::Spans`])
+    spans: Vec<(usize, usize)>,
     scratch: Scratch,
     row_sums: Vec<RowSums>,
 }
@@ -204,7 +215,10 @@ impl Cloud {
             t: 0.0,
             held: vec![],
             origin: (0.0, 0.0),
+            full_window: false,
             wet: Window::default(),
+            wet_rows: vec![NO_SPAN; grid.ny],
+            spans: vec![],
             scratch: Scratch::default(),
             row_sums: vec![],
             grid,
@@ -226,12 +240,43 @@ impl Cloud {
     pub fn set_cell(&mut self, k: usize, c: Cell) {
         self.state[k] = c;
         let (i, j) = (k % self.grid.nx, k / self.grid.nx);
+        self.mark_wet(i, j);
         self.wet = self.wet.union(&Window {
             i0: i,
             i1: i + 1,
             j0: j,
             j1: j + 1,
         });
+    }
+
+    /// Cell (i, j) may be wet: its row's span covers it.
+    fn mark_wet(&mut self, i: usize, j: usize) {
+        let r = &mut self.wet_rows[j];
+        *r = (r.0.min(i), r.1.max(i + 1));
+    }
+
+    /// The spans of the window's rows: the wet columns of the rows within [`SPAN_MARGIN`] grown
+    /// by as many columns, window-relative.
+    fn compute_spans(&mut self, w: Window) {
+        let ny = self.grid.ny;
+        self.spans.clear();
+        for j in w.j0..w.j1 {
+            let (mut lo, mut hi) = NO_SPAN;
+            for r in j.saturating_sub(SPAN_MARGIN)..(j + SPAN_MARGIN + 1).min(ny) {
+                let (a, b) = self.wet_rows[r];
+                if a < b {
+                    lo = lo.min(a);
+                    hi = hi.max(b);
+                }
+            }
+            self.spans.push(if self.full_window {
+                (0, w.width())
+            } else if lo < hi {
+                (lo.saturating_sub(SPAN_MARGIN).max(w.i0) - w.i0, (hi + SPAN_MARGIN).min(w.i1) - w.i0)
+            } else {
+                (0, 0)
+            });
+        }
     }
 
     /// Height \[m\], excess density \[kg/m³\] and horizontal velocity \[m/s\] of cell `k`.
@@ -286,6 +331,7 @@ impl Cloud {
                 let air = rho_a * (q * k / rho_inj - q / rho_i);
                 let add = q + air;
                 let bed = forcing.bed(c).unwrap_or([0.0; 2]);
+                self.mark_wet(c % self.grid.nx, c / self.grid.nx);
                 let st = &mut self.state[c];
                 st[0] += add;
                 st[1] += q;
@@ -309,6 +355,11 @@ impl Cloud {
         let mut elapsed = 0.0;
         while elapsed < dt {
             let w = self.wet.grown(MARGIN, nx, ny);
+            for i in 0..self.held.len() {
+                let k = self.held[i].0;
+                self.mark_wet(k % nx, k / nx);
+            }
+            self.compute_spans(w);
             let smax = self.max_wave_speed(w);
             let remaining = dt - elapsed;
             let mut h = if smax > 0.0 {
@@ -333,15 +384,16 @@ impl Cloud {
         out
     }
 
-    /// Largest `|u| + sqrt(g_e Δρ h / ρ)` over the window \[m/s\].
+    /// Largest `|u| + sqrt(g_e Δρ h / ρ)` over the window's spans \[m/s\].
     fn max_wave_speed(&self, w: Window) -> f64 {
         let (nx, mx, rho_i) = (self.grid.nx, self.mx, self.co.rho_i);
-        let (st, ge) = (&self.state, &self.grid.ge);
+        let (st, ge, spans) = (&self.state, &self.grid.ge, &self.spans);
         (w.j0..w.j1)
             .into_par_iter()
             .map(|j| {
                 let mut s: f64 = 0.0;
-                for i in w.i0..w.i1 {
+                let (lo, hi) = spans[j - w.j0];
+                for i in w.i0 + lo..w.i0 + hi {
                     let k = j * nx + i;
                     let p = primitive(&mx, rho_i, &st[k], 0.0);
                     if p[0] > 0.0 {
@@ -364,6 +416,7 @@ impl Cloud {
             &self.mx,
             rho_i,
             w,
+            &self.spans,
             &self.state,
             &mut self.tmp,
             0.0,
@@ -375,6 +428,7 @@ impl Cloud {
             &self.mx,
             rho_i,
             w,
+            &self.spans,
             &self.tmp,
             &mut self.state,
             0.5,
@@ -384,8 +438,11 @@ impl Cloud {
         let a = self.grid.area();
         self.budget.lost_mix += 0.5 * (l1.0 + l2.0);
         self.budget.lost_snow += 0.5 * (l1.1 + l2.1);
-        for j in w.j0..w.j1 {
-            self.tmp[j * nx + w.i0..j * nx + w.i1].iter_mut().for_each(|c| *c = [0.0; 4]);
+        for (wj, &(lo, hi)) in self.spans.iter().enumerate() {
+            let r = (w.j0 + wj) * nx + w.i0;
+            if lo < hi {
+                self.tmp[r + lo..r + hi].iter_mut().for_each(|c| *c = [0.0; 4]);
+            }
         }
         for &(k, c) in &self.held {
             let old = self.state[k];
@@ -404,6 +461,7 @@ impl Cloud {
         let pp = &mut pk.pressure_kpa[w.j0 * nx..w.j1 * nx];
         let pd = &mut pk.drho[w.j0 * nx..w.j1 * nx];
         let held = &self.held;
+        let spans = &self.spans;
         let (ox, oy, dx) = (self.origin.0, self.origin.1, grid.dx);
         rows.par_chunks_mut(nx)
             .zip(deps.par_chunks_mut(nx))
@@ -413,7 +471,8 @@ impl Cloud {
             .map(|(wj, (((row, dep), (ph, pv)), (pp, pd)))| {
                 let j = w.j0 + wj;
                 let mut rs = RowSums::default();
-                for i in w.i0..w.i1 {
+                let (lo, hi) = spans[wj];
+                for i in w.i0 + lo..w.i0 + hi {
                     let k = j * nx + i;
                     let c = &mut row[i];
                     if grid.absorbing[k] {
@@ -466,14 +525,17 @@ impl Cloud {
             step.wet_cells += rs.wet;
             step.max_speed = step.max_speed.max(rs.max_speed);
             step.front_distance = step.front_distance.max(rs.front2);
+            let j = w.j0 + wj;
             if rs.wet > 0 {
-                let j = w.j0 + wj;
                 wet = wet.union(&Window {
                     i0: rs.i0,
                     i1: rs.i1,
                     j0: j,
                     j1: j + 1,
                 });
+                self.wet_rows[j] = (rs.i0, rs.i1);
+            } else {
+                self.wet_rows[j] = NO_SPAN;
             }
         }
         let s = src.scaled(a);

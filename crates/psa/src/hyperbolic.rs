@@ -159,15 +159,41 @@ impl Scratch {
 /// the border faces: (mixture kg, snow kg).
 pub type BorderLoss = (f64, f64);
 
+/// The columns of each window row a stage works on, window-relative `[lo, hi)`: the wet cells
+/// of the nine rows around it grown by [`SPAN_MARGIN`] columns (empty: `lo >= hi`). A cell
+/// outside its row's span is dry and stays dry for the sub-step (a front moves at most two
+/// cells in the two stages), so its fluxes are zero and it is skipped.
+pub type Spans = [(usize, usize)];
+
+/// Rows and columns of margin around the wet cells of a span (two cells a front can move in a
+/// sub-step, one the reconstruction reads, one to spare).
+pub const SPAN_MARGIN: usize = 4;
+
+/// The hull of the spans of window rows `a..=b` (clipped to the window's rows).
+#[inline]
+fn hull(spans: &Spans, a: i64, b: i64) -> (usize, usize) {
+    let (mut lo, mut hi) = (usize::MAX, 0);
+    for r in a.max(0)..=b.min(spans.len() as i64 - 1) {
+        let (l, h) = spans[r as usize];
+        if l < h {
+            lo = lo.min(l);
+            hi = hi.max(h);
+        }
+    }
+    (lo, hi)
+}
+
 /// One forward-Euler stage over the window: `dst = base_weight * base + (1 - base_weight) *
-/// (src + dt L(src))`, cell by cell inside the window (cells outside are dry and untouched).
-/// `base` is read only where `base_weight > 0` (the last stage of SSP-RK2, `base = U^n`,
-/// weight ½); `src` and `dst` may not alias, `base` and `dst` may.
+/// (src + dt L(src))`, cell by cell inside the window's row spans (cells outside are dry and
+/// untouched). `base` is read only where `base_weight > 0` (the last stage of SSP-RK2,
+/// `base = U^n`, weight ½); `src` and `dst` may not alias, `base` and `dst` may. Every value a
+/// stage reads was written by it: the scratch arrays outside the spans are never read.
 pub fn stage(
     grid: &CloudGrid,
     mx: &Mixture,
     rho_i: f64,
     w: Window,
+    spans: &Spans,
     src: &[Cell],
     dst: &mut [Cell],
     base_weight: f64,
@@ -176,15 +202,26 @@ pub fn stage(
 ) -> BorderLoss {
     let (nx, ny) = (grid.nx, grid.ny);
     let (ww, wh) = (w.width(), w.height());
+    debug_assert_eq!(spans.len(), wh);
     let pw = ww + 2;
-    // 1: primitives over the window and its ring (the ring is dry by the window's margin,
-    // except at the grid border where it does not exist)
+    let in_span = |wj: usize, wi: usize| {
+        let (l, h) = spans[wj];
+        wi >= l && wi < h
+    };
+    // 1: primitives over the spans of the row and its two neighbours, grown by one column
+    // (prim row rj is window row rj - 1; the ring outside the grid is dry)
     sc.prim.resize(pw * (wh + 2), [0.0; 5]);
     sc.prim.par_chunks_mut(pw).enumerate().for_each(|(rj, row)| {
-        let j = w.j0 as i64 + rj as i64 - 1;
-        for (ri, p) in row.iter_mut().enumerate() {
+        let wj = rj as i64 - 1;
+        let (lo, hi) = hull(spans, wj - 1, wj + 1);
+        if lo >= hi {
+            return;
+        }
+        let j = w.j0 as i64 + wj;
+        // prim column ri is window column ri - 1
+        for ri in lo..(hi + 2).min(pw) {
             let i = w.i0 as i64 + ri as i64 - 1;
-            *p = if i < 0 || j < 0 || i >= nx as i64 || j >= ny as i64 {
+            row[ri] = if i < 0 || j < 0 || i >= nx as i64 || j >= ny as i64 {
                 [0.0; 5]
             } else {
                 let k = j as usize * nx + i as usize;
@@ -192,7 +229,7 @@ pub fn stage(
             };
         }
     });
-    // 2: limited slopes per window cell
+    // 2: limited slopes per cell of a span
     sc.sx.resize(ww * wh, [0.0; 5]);
     sc.sy.resize(ww * wh, [0.0; 5]);
     let prim = &sc.prim;
@@ -202,7 +239,8 @@ pub fn stage(
         .enumerate()
         .for_each(|(wj, (rx, ry))| {
             let j = w.j0 + wj;
-            for wi in 0..ww {
+            let (lo, hi) = spans[wj];
+            for wi in lo..hi {
                 let i = w.i0 + wi;
                 let q = (wj + 1) * pw + wi + 1;
                 let c = &prim[q];
@@ -210,35 +248,42 @@ pub fn stage(
                 ry[wi] = slopes(c, (j > 0).then(|| &prim[q - pw]), (j + 1 < ny).then(|| &prim[q + pw]));
             }
         });
-    // 3: face fluxes. x-faces of window row wj: face f between columns i0+f-1 and i0+f
+    const FLAT: Prim = [0.0; 5];
+    // 3: face fluxes. x-faces of window row wj: face f between columns i0+f-1 and i0+f, for
+    // the faces of the span's cells
     sc.fx.resize((ww + 1) * wh, FaceFlux::default());
     sc.fy.resize(ww * (wh + 1), FaceFlux::default());
     let (sx, sy) = (&sc.sx, &sc.sy);
     let ge = &grid.ge;
     sc.fx.par_chunks_mut(ww + 1).enumerate().for_each(|(wj, row)| {
         let j = w.j0 + wj;
-        for (f, out) in row.iter_mut().enumerate() {
+        let (lo, hi) = spans[wj];
+        if lo >= hi {
+            return;
+        }
+        let slope = |wi: usize| if in_span(wj, wi) { &sx[wj * ww + wi] } else { &FLAT };
+        for f in lo..=hi {
             let i = w.i0 + f; // the cell right of the face
             let (left, right) = (f.checked_sub(1), (f < ww).then_some(f));
-            *out = match (left, right) {
+            row[f] = match (left, right) {
                 (Some(l), Some(r)) => {
                     let (pl, pr) = (&prim[(wj + 1) * pw + l + 1], &prim[(wj + 1) * pw + r + 1]);
-                    let fl = face(pl, &sx[wj * ww + l], 0.5, 3);
-                    let fr = face(pr, &sx[wj * ww + r], -0.5, 3);
+                    let fl = face(pl, slope(l), 0.5, 3);
+                    let fr = face(pr, slope(r), -0.5, 3);
                     face_flux(mx, &fl, &fr, ge[j * nx + i - 1], ge[j * nx + i])
                 }
                 // the grid's west border: an open outflow (the ghost mirrors the face state,
                 // with no inflow)
                 (None, Some(r)) if w.i0 == 0 => {
                     let pr = &prim[(wj + 1) * pw + r + 1];
-                    let fr = face(pr, &sx[wj * ww + r], -0.5, 3);
+                    let fr = face(pr, slope(r), -0.5, 3);
                     let g = FaceState { un: fr.un.min(0.0), ..fr };
                     let k = j * nx + i;
                     face_flux(mx, &g, &g, ge[k], ge[k])
                 }
                 (Some(l), None) if w.i1 == nx => {
                     let pl = &prim[(wj + 1) * pw + l + 1];
-                    let fl = face(pl, &sx[wj * ww + l], 0.5, 3);
+                    let fl = face(pl, slope(l), 0.5, 3);
                     let g = FaceState { un: fl.un.max(0.0), ..fl };
                     let k = j * nx + i - 1;
                     face_flux(mx, &g, &g, ge[k], ge[k])
@@ -247,28 +292,34 @@ pub fn stage(
             };
         }
     });
+    // y-faces of face row fj (between window rows fj - 1 and fj): the columns of both spans
     sc.fy.par_chunks_mut(ww).enumerate().for_each(|(fj, row)| {
+        let (lo, hi) = hull(spans, fj as i64 - 1, fj as i64);
+        if lo >= hi {
+            return;
+        }
         let j = w.j0 + fj; // the row above the face
         let (below, above) = (fj.checked_sub(1), (fj < wh).then_some(fj));
-        for (wi, out) in row.iter_mut().enumerate() {
+        let slope = |wj: usize, wi: usize| if in_span(wj, wi) { &sy[wj * ww + wi] } else { &FLAT };
+        for wi in lo..hi {
             let i = w.i0 + wi;
-            *out = match (below, above) {
+            row[wi] = match (below, above) {
                 (Some(l), Some(r)) => {
                     let (pl, pr) = (&prim[(l + 1) * pw + wi + 1], &prim[(r + 1) * pw + wi + 1]);
-                    let fl = face(pl, &sy[l * ww + wi], 0.5, 4);
-                    let fr = face(pr, &sy[r * ww + wi], -0.5, 4);
+                    let fl = face(pl, slope(l, wi), 0.5, 4);
+                    let fr = face(pr, slope(r, wi), -0.5, 4);
                     face_flux(mx, &fl, &fr, ge[(j - 1) * nx + i], ge[j * nx + i])
                 }
                 (None, Some(r)) if w.j0 == 0 => {
                     let pr = &prim[(r + 1) * pw + wi + 1];
-                    let fr = face(pr, &sy[r * ww + wi], -0.5, 4);
+                    let fr = face(pr, slope(r, wi), -0.5, 4);
                     let g = FaceState { un: fr.un.min(0.0), ..fr };
                     let k = j * nx + i;
                     face_flux(mx, &g, &g, ge[k], ge[k])
                 }
                 (Some(l), None) if w.j1 == ny => {
                     let pl = &prim[(l + 1) * pw + wi + 1];
-                    let fl = face(pl, &sy[l * ww + wi], 0.5, 4);
+                    let fl = face(pl, slope(l, wi), 0.5, 4);
                     let g = FaceState { un: fl.un.max(0.0), ..fl };
                     let k = (j - 1) * nx + i;
                     face_flux(mx, &g, &g, ge[k], ge[k])
@@ -277,7 +328,7 @@ pub fn stage(
             };
         }
     });
-    // 4: the update, row by row; border losses per row, added in row order
+    // 4: the update, row by row over the spans; border losses per row, added in row order
     let (fx, fy) = (&sc.fx, &sc.fy);
     let r = dt / grid.dx;
     let rows = &mut dst[w.j0 * nx..w.j1 * nx];
@@ -285,7 +336,11 @@ pub fn stage(
         .enumerate()
         .map(|(wj, drow)| {
             let j = w.j0 + wj;
-            for wi in 0..ww {
+            let (lo, hi) = spans[wj];
+            if lo >= hi {
+                return (0.0, 0.0);
+            }
+            for wi in lo..hi {
                 let i = w.i0 + wi;
                 let k = j * nx + i;
                 let c = src[k];
@@ -318,27 +373,28 @@ pub fn stage(
                     *d = new;
                 }
             }
-            // outflow through the grid border in this row [kg per m of face per s]
+            // outflow through the grid border in this row [kg per m of face per s]; the
+            // border faces were computed where the span reaches the border
             let mut lm = 0.0;
             let mut ls = 0.0;
-            if w.i0 == 0 {
+            if w.i0 == 0 && lo == 0 {
                 let f = &fx[wj * (ww + 1)];
                 lm -= f.m;
                 ls -= f.s;
             }
-            if w.i1 == nx {
+            if w.i1 == nx && hi == ww {
                 let f = &fx[wj * (ww + 1) + ww];
                 lm += f.m;
                 ls += f.s;
             }
             if wj == 0 && w.j0 == 0 {
-                for wi in 0..ww {
+                for wi in lo..hi {
                     lm -= fy[wi].m;
                     ls -= fy[wi].s;
                 }
             }
             if wj + 1 == wh && w.j1 == ny {
-                for wi in 0..ww {
+                for wi in lo..hi {
                     lm += fy[wh * ww + wi].m;
                     ls += fy[wh * ww + wi].s;
                 }

@@ -162,3 +162,42 @@ fn budgets_close_with_every_source_on() {
     let dep: f64 = c.deposit.iter().sum::<f64>() * a;
     assert!((dep - b.settled).abs() <= 1e-9 * b.settled);
 }
+
+#[test]
+fn the_row_spans_skip_only_cells_that_stay_dry() {
+    // a cloud fed along a diagonal band, spreading over a 30 degree plane: the spans around the
+    // wet cells give the bits of the full window
+    let run = |full: bool| {
+        let (nx, ny, dx) = (90, 70, 10.0);
+        let geom = GridGeom::new(nx, ny, 0.0, 0.0, dx);
+        let t30 = 30f64.to_radians().tan();
+        let z: Vec<f64> = (0..nx * ny)
+            .map(|k| 2000.0 - t30 * (k % nx) as f64 * dx + 0.3 * ((k / nx) as f64).powi(2))
+            .collect();
+        let mut c = Cloud::new(
+            CloudGrid::new(geom, &z, 9.81),
+            PsaParams {
+                psa: true,
+                ..Default::default()
+            },
+        );
+        c.full_window = full;
+        let mut f = Forcing::new(nx, ny);
+        for step in 0..300 {
+            f.clear();
+            if step < 120 {
+                for d in 0..6 {
+                    let (i, j) = (8 + step / 8 + d, 20 + step / 10 + d);
+                    f.set(j * nx + i, [25.0, 4.0], 0.5);
+                }
+            }
+            c.step(0.1, &f);
+        }
+        (c.state, c.peaks.h, c.deposit, c.budget)
+    };
+    let (a, b) = (run(false), run(true));
+    let wet = a.1.iter().filter(|&&h| h > 0.0).count();
+    println!("cells reached: {wet}");
+    assert!(wet > 200, "the cloud spread too little to test anything: {wet} cells");
+    assert!(a.0 == b.0 && a.1 == b.1 && a.2 == b.2 && a.3 == b.3, "spans and full window differ");
+}
