@@ -49,8 +49,8 @@ fn reach(geom: &GridGeom, c: (f64, f64), reached: impl Fn(usize) -> bool) -> f64
     d
 }
 
-/// The cloud's figures for the summary JSON. The front speed is the largest growth over 2 s of
-/// the farthest distance of a wet cell from the release's centre of mass; the runouts are the farthest horizontal distances
+/// The cloud's figures for the summary JSON. The front speed is the largest growth over 5 s of
+/// the farthest distance from the release's centre of mass the cloud has reached; the runouts are the farthest horizontal distances
 /// from the release's centre of mass that each part reached (dense: pft > 0; cloud: a peak
 /// height above zero, i.e. a cell the dry rule kept at least once).
 pub fn summary(sc: &Scenario, dem: &GridGeom, r: &SimResult, cp: &CloudPart) -> Value {
@@ -64,7 +64,7 @@ pub fn summary(sc: &Scenario, dem: &GridGeom, r: &SimResult, cp: &CloudPart) -> 
     let peak_mass = cp.log.iter().map(|l| l.snow).fold(0.0, f64::max);
     let worst = cp.log.iter().map(|l| l.snow_residual.abs()).fold(0.0, f64::max);
     let max_speed = cp.log.iter().map(|l| l.max_speed).fold(0.0, f64::max);
-    let (front_speed, front_t) = cp.front_speed(2.0);
+    let (front_speed, front_t) = cp.front_speed(5.0);
     // 99th percentiles over the cells the cloud reached (single cells over rock steps make the maxima)
     let p99 = |v: &[f64]| {
         let mut w: Vec<f64> = v.iter().zip(&c.peaks.h).filter(|(_, &h)| h > 0.0).map(|(&x, _)| x).collect();

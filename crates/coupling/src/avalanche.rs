@@ -74,18 +74,26 @@ pub struct CloudPart {
 }
 
 impl CloudPart {
-    /// The cloud front's largest speed, the growth of [`CloudRecord::front_distance`] over
-    /// `window_s` seconds, and the time it was reached (at the end of the window) \[m/s, s\].
+    /// The cloud front's largest speed, the growth over `window_s` seconds of the farthest
+    /// distance the cloud has reached so far (the running maximum of
+    /// [`CloudRecord::front_distance`], so that cells emptied at the front and fed again do not
+    /// make jumps), and the time it was reached (at the end of the window) \[m/s, s\].
     pub fn front_speed(&self, window_s: f64) -> (f64, f64) {
+        let mut reach = Vec::with_capacity(self.log.len());
+        let mut far: f64 = 0.0;
+        for r in &self.log {
+            far = far.max(r.front_distance);
+            reach.push(far);
+        }
         let mut best = (0.0, 0.0);
         let mut k0 = 0;
         for (k, r) in self.log.iter().enumerate() {
             while self.log[k0].t < r.t - window_s {
                 k0 += 1;
             }
-            let a = &self.log[k0];
-            if r.t - a.t >= 0.5 * window_s && a.front_distance > 0.0 {
-                let v = (r.front_distance - a.front_distance) / (r.t - a.t);
+            let dt = r.t - self.log[k0].t;
+            if dt >= 0.5 * window_s && reach[k0] > 0.0 {
+                let v = (reach[k] - reach[k0]) / dt;
                 if v > best.0 {
                     best = (v, r.t);
                 }
