@@ -87,6 +87,22 @@ pub struct PsaParamError {
 type Range = (f64, bool, f64, bool);
 
 impl PsaParams {
+    /// The plain shallow-water cloud (on, but no entrainment, settling, drag or dry rule): the
+    /// verification set-ups that reduce the model to the shallow-water equations use it.
+    pub fn inviscid() -> Self {
+        PsaParams {
+            psa: true,
+            psa_ew_max: 0.0,
+            psa_settling_velocity: 0.0,
+            psa_cd_dense: 0.0,
+            psa_cd_ground: 0.0,
+            psa_cd_top: 0.0,
+            psa_rho_min: 0.0,
+            psa_h_min: 0.0,
+            ..PsaParams::default()
+        }
+    }
+
     /// Every numeric key with its value and allowed range, in the order of the docs.
     pub fn ranges(&self) -> Vec<(&'static str, f64, Range)> {
         let inf = f64::INFINITY;

@@ -6,17 +6,7 @@ use lawine_terrain::GridGeom;
 
 /// No sources, no dry rule: the plain shallow-water cloud.
 fn inviscid() -> PsaParams {
-    PsaParams {
-        psa: true,
-        psa_ew_max: 0.0,
-        psa_settling_velocity: 0.0,
-        psa_cd_dense: 0.0,
-        psa_cd_ground: 0.0,
-        psa_cd_top: 0.0,
-        psa_rho_min: 0.0,
-        psa_h_min: 0.0,
-        ..PsaParams::default()
-    }
+    PsaParams::inviscid()
 }
 
 fn run(cloud: &mut Cloud, t_end: f64, dt: f64) {

@@ -139,17 +139,7 @@ pub(super) fn energy_line_params(csz: f64, mu: f64) -> Params {
 /// The plain shallow-water cloud of the powder-snow set-ups: no entrainment, settling or
 /// drag, no dry rule (`psa_h_min = psa_rho_min = 0`).
 pub(super) fn psa_inviscid() -> lawine_psa::PsaParams {
-    lawine_psa::PsaParams {
-        psa: true,
-        psa_ew_max: 0.0,
-        psa_settling_velocity: 0.0,
-        psa_cd_dense: 0.0,
-        psa_cd_ground: 0.0,
-        psa_cd_top: 0.0,
-        psa_rho_min: 0.0,
-        psa_h_min: 0.0,
-        ..lawine_psa::PsaParams::default()
-    }
+    lawine_psa::PsaParams::inviscid()
 }
 
 /// Advance a cloud without forcing to `t_end` [s] in steps of `dt` [s] (the last one shorter).
