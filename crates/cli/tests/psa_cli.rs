@@ -66,7 +66,11 @@ fn without_the_cloud_nothing_of_it_is_written() {
     let o = &outs[0];
     assert!(o.summary.get("psa").is_none());
     assert!(o.files.iter().all(|f| !f.to_string_lossy().contains("_psa_")));
-    assert!(o.summary["configuration"].as_object().unwrap().keys().all(|k| !k.starts_with("psa")));
+    assert!(o.summary["configuration"]
+        .as_object()
+        .unwrap()
+        .keys()
+        .all(|k| !k.starts_with("psa")));
     let mass = std::fs::read_to_string(d.join(format!("Outputs/lawine/mass_{}.txt", o.name))).unwrap();
     assert_eq!(mass.lines().next().unwrap(), "time, current, entrained, detrained");
 }
@@ -91,5 +95,32 @@ fn a_cloud_key_out_of_range_is_refused_before_anything_is_written() {
         assert_eq!(lines.len(), 1, "{err}");
         assert!(lines[0].contains(key) && lines[0].contains("must be"), "{err}");
         assert!(!d.join("Outputs").exists(), "{kv}: something was written");
+    }
+}
+
+#[test]
+fn verify_psa_fast_writes_seven_cases_with_their_plots() {
+    let d = tempfile::tempdir().unwrap();
+    let out = d.path().join("v");
+    let o = Command::new(env!("CARGO_BIN_EXE_lawine"))
+        .args(["verify", "psa", "--fast", "--out", out.to_str().unwrap()])
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "{stdout}\n{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("verify.json")).unwrap()).unwrap();
+    let recs = v.as_array().unwrap();
+    for case in [
+        "psa_ritter",
+        "psa_lake",
+        "psa_settling",
+        "psa_inclined",
+        "psa_radial",
+        "psa_budget",
+        "psa_joint_stop",
+    ] {
+        let with_threshold = recs.iter().filter(|r| r["test"] == case && !r["threshold"].is_null()).count();
+        assert!(with_threshold > 0, "{case}: no figure with a threshold");
+        assert_eq!(&std::fs::read(out.join(format!("{case}.png"))).unwrap()[1..4], b"PNG", "{case}");
     }
 }
