@@ -453,6 +453,11 @@ fn cases() -> Vec<Case> {
             },
             ["dem.asc", "cell size 250 m", "0.1..100 m"]
         ),
+        case!(
+            "computational grid too large",
+            |d, r| set(&["mesh_cell_size=0.01"]),
+            ["dem.asc", "computational grid would have", "mesh_cell_size"]
+        ),
         // ---- the release ----
         case!(
             "truncated release shapefile",

@@ -251,7 +251,23 @@ pub fn read_terrain(path: &Path, p: &Params) -> Result<Terrain, InputError> {
     let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("asc").to_ascii_lowercase();
     let ext = if ext == "tiff" { "tif".to_string() } else { ext };
     let mut notes = vec![];
-    let dem = if (dem.geom.csz - p.mesh_cell_size).abs() > p.mesh_cell_size_threshold {
+    let resample = (dem.geom.csz - p.mesh_cell_size).abs() > p.mesh_cell_size_threshold;
+    // the size of the computational grid, before anything is allocated for it
+    let scale = if resample { dem.geom.csz / p.mesh_cell_size } else { 1.0 };
+    let cells = (dem.geom.ncols as f64 * scale) * (dem.geom.nrows as f64 * scale);
+    if !(cells <= MAX_GRID_CELLS as f64) {
+        return Err(InputError::Other {
+            path: path.into(),
+            msg: format!(
+                "the computational grid would have {cells:.2e} cells ({} x {} DEM cells of {} m on a mesh of {} m), more than the {MAX_GRID_CELLS:.0e} lawine allows — set a larger mesh_cell_size or crop the DEM to the avalanche path",
+                dem.geom.ncols,
+                dem.geom.nrows,
+                short(dem.geom.csz),
+                short(p.mesh_cell_size)
+            ),
+        });
+    }
+    let dem = if resample {
         let g = dem.geom.remeshed(p.mesh_cell_size);
         notes.push(format!(
             "DEM cell size {:.6} m differs from mesh_cell_size {} m: resampled bilinearly from {} x {} to {} x {} cells",
@@ -272,6 +288,9 @@ pub const MAX_ELEVATION: f64 = 9000.0;
 pub const MIN_CELL_SIZE: f64 = 0.1;
 /// Largest DEM cell size lawine accepts \[m\].
 pub const MAX_CELL_SIZE: f64 = 100.0;
+/// Most cells of the computational grid (the DEM on the mesh of `mesh_cell_size`):
+/// 5·10^7 cells, a 35 km x 35 km DEM at 5 m, some 8 GB for the solver's rasters.
+pub const MAX_GRID_CELLS: usize = 50_000_000;
 /// Slope over a release area above which lawine warns \[degrees\].
 pub const MAX_RELEASE_SLOPE_DEG: f64 = 85.0;
 
