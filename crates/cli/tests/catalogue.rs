@@ -750,8 +750,21 @@ fn an_outputs_folder_linked_outside_is_refused() {
     );
     assert_eq!(std::fs::read_dir(&elsewhere).unwrap().count(), 0, "nothing written outside");
     assert!(check_dir(&d, &quiet()).problems.iter().any(|p| p.contains("points outside")));
-    // a link that stays inside the avalanche directory is fine
+    // Outputs/lawine/peakFiles linked outside
     std::fs::remove_file(d.join("Outputs")).unwrap();
+    std::fs::create_dir_all(d.join("Outputs/lawine")).unwrap();
+    std::os::unix::fs::symlink(&elsewhere, d.join("Outputs/lawine/peakFiles")).unwrap();
+    let e = match run_dir(&d, &quiet()) {
+        Ok(_) => panic!("ran"),
+        Err(e) => format!("{e:#}"),
+    };
+    assert!(
+        e.contains("peakFiles") && e.contains("points outside the avalanche directory"),
+        "{e}"
+    );
+    assert_eq!(std::fs::read_dir(&elsewhere).unwrap().count(), 0, "nothing written outside");
+    std::fs::remove_dir_all(d.join("Outputs")).unwrap();
+    // a link that stays inside the avalanche directory is fine
     std::fs::create_dir_all(d.join("results")).unwrap();
     std::os::unix::fs::symlink(d.join("results"), d.join("Outputs")).unwrap();
     assert_eq!(run_dir(&d, &set(&["t_end=1"])).map(|o| o.len()).ok(), Some(1));

@@ -402,8 +402,8 @@ pub fn release_slope_warnings(rel: &Path, terrain: &Terrain, p: &Params) -> Resu
 }
 
 /// Containment (docs/cli.md, "Contained paths"): every entry of `root/Inputs`
-/// (and of its sub-folders), and `root/Outputs` with `Outputs/lawine` where
-/// they exist, must resolve to a place inside `root`. A symbolic link that
+/// (and of its sub-folders), and `root/Outputs`, `Outputs/lawine` and the
+/// entries of `Outputs/lawine` where they exist, must resolve to a place inside `root`. A symbolic link that
 /// points out of the avalanche directory is refused: one message per such
 /// entry (empty when all is contained).
 pub fn escaping_paths(root: &Path) -> Vec<String> {
@@ -441,8 +441,19 @@ pub fn escaping_paths(root: &Path) -> Vec<String> {
             }
         }
     }
+    let outputs = root.join("Outputs").join("lawine");
     check(&root.join("Outputs"));
-    check(&root.join("Outputs").join("lawine"));
+    check(&outputs);
+    // the folders lawine writes into (peakFiles, timeSteps, particles, plots) and
+    // any other entry: a file under a final name is replaced by the rename, never
+    // written through, but a linked folder would be
+    if let Ok(rd) = std::fs::read_dir(&outputs) {
+        let mut entries: Vec<PathBuf> = rd.filter_map(|e| e.ok()).map(|e| e.path()).collect();
+        entries.sort();
+        for e in entries {
+            check(&e);
+        }
+    }
     out
 }
 
