@@ -255,7 +255,7 @@ pub fn read_terrain(path: &Path, p: &Params) -> Result<Terrain, InputError> {
     // the size of the computational grid, before anything is allocated for it
     let scale = if resample { dem.geom.csz / p.mesh_cell_size } else { 1.0 };
     let cells = (dem.geom.ncols as f64 * scale) * (dem.geom.nrows as f64 * scale);
-    if !(cells <= MAX_GRID_CELLS as f64) {
+    if cells.is_nan() || cells > MAX_GRID_CELLS as f64 {
         return Err(InputError::Other {
             path: path.into(),
             msg: format!(
