@@ -14,11 +14,11 @@ use crate::export::{self, Schedule};
 pub use crate::job::{Ctx, Job, SimOutput};
 use anyhow::{Context, Result};
 use lawine_coupling::{Avalanche, CloudPart};
-use lawine_dfa::{SimResult, Simulation, StepInfo};
+use lawine_dfa::{SimResult, Simulation, StepInfo, StopReason};
 use lawine_io::output;
 use serde_json::json;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
 use std::time::Instant;
 
@@ -72,15 +72,16 @@ pub fn run_jobs(ctx: &Ctx, jobs: Vec<Job>) -> Result<Vec<SimOutput>> {
     let workers = ctx.opts.jobs.max(1).min(n.max(1));
     let results: Vec<Mutex<Option<Result<SimOutput>>>> = (0..n).map(|_| Mutex::new(None)).collect();
     let next = AtomicUsize::new(0);
-    let failed = AtomicBool::new(false);
+    // a simulation that fails (it blew up, a file could not be written) does not stop the
+    // others: each is reported, and the run fails at the end
     let work = || loop {
         let i = next.fetch_add(1, Ordering::SeqCst);
-        if i >= n || failed.load(Ordering::SeqCst) {
+        if i >= n {
             break;
         }
         let r = run_one(ctx, &jobs[i], &inputs_hash);
-        if r.is_err() {
-            failed.store(true, Ordering::SeqCst);
+        if let Err(e) = &r {
+            ctx.ui.line(&format!("failed: {e:#}"));
         }
         *results[i].lock().unwrap_or_else(|e| e.into_inner()) = Some(r);
     };
@@ -94,18 +95,27 @@ pub fn run_jobs(ctx: &Ctx, jobs: Vec<Job>) -> Result<Vec<SimOutput>> {
         });
     }
     let mut outs = vec![];
+    let mut errors = vec![];
     for r in results {
         match r.into_inner().unwrap_or_else(|e| e.into_inner()) {
             Some(Ok(o)) => outs.push(o),
-            Some(Err(e)) => return Err(e),
-            None => {} // not started because another simulation failed
+            Some(Err(e)) => errors.push(e),
+            None => {}
         }
     }
     if !ctx.opts.no_report && !outs.is_empty() {
         let path = crate::report::write_report(ctx, &outs)?;
         ctx.ui.line(&format!("report: {}", path.display()));
     }
-    Ok(outs)
+    match errors.len() {
+        0 => Ok(outs),
+        1 => Err(errors.remove(0)),
+        k => Err(anyhow::anyhow!(
+            "{k} of {n} simulations failed, the first: {:#} — the others' outputs are complete in {}",
+            errors[0],
+            ctx.out_dir.display()
+        )),
+    }
 }
 
 /// The outputs of a simulation when its summary says they are complete
@@ -150,6 +160,7 @@ fn run_one(ctx: &Ctx, job: &Job, inputs_hash: &str) -> Result<SimOutput> {
     };
     // several simulations at once share the pool: no thread waits busily for one of them
     sim.keep_pool_awake = ctx.opts.jobs <= 1;
+    sim.speed_guard = ctx.opts.speed_guard.unwrap_or(lawine_dfa::SPEED_GUARD_MS);
     let table_text = toml::to_string(&cfg.table).unwrap_or_default();
     let changed = cfg.params != lawine_dfa::Params::default();
     // like com1DFA's simHash: the configuration only (the inputs are in the skip fingerprint),
@@ -205,6 +216,40 @@ fn run_one(ctx: &Ctx, job: &Job, inputs_hash: &str) -> Result<SimOutput> {
     bar.finish();
     let wall_s = wall.elapsed().as_secs_f64();
     let cpu_s = cpu.elapsed().as_secs_f64();
+    // a run that blew up writes no result, only a summary that says so (without a
+    // fingerprint: a re-run redoes it)
+    if let Some(b) = r.blow_up.clone().or_else(|| cloud.as_ref().and_then(|c| c.blow_up.clone())) {
+        let summary = json!({
+            "simulation": name,
+            "release_scenario": stem,
+            "sim_type": ty,
+            "status": "failed",
+            "stop_reason": StopReason::BlowUp,
+            "error": b.message(),
+            "blow_up": b,
+            "steps": r.steps,
+            "simulated_time_s": r.t_end,
+            "wall_time_s": wall_s,
+            "configuration": serde_json::to_value(&cfg.table).unwrap_or_default(),
+        });
+        output::write_json(&summary_path, &summary)?;
+        anyhow::bail!("{}: {name}: {} (summary: {})", rel.display(), b.message(), summary_path.display());
+    }
+    // no figure that is not a finite number reaches a file: checked before the first is written
+    output::finite_or_err(
+        &summary_path,
+        "a mass figure of the summary",
+        &[
+            r.mass_initial,
+            r.mass_final,
+            r.mass_lost_border,
+            r.mass_entrained,
+            r.mass_detrained,
+            r.mass_secondary,
+            r.release_volume,
+        ],
+    )?;
+    output::finite_or_err(&out_dir.join(format!("energy_{name}.txt")), "the kinetic energy log", &r.ke_log)?;
     let t = ctx.terrain;
     let mut outs = output::write_peak_files(out_dir, &name, &t.ext, &t.dem.geom, &t.crs, &r)?;
     let mass = out_dir.join(format!("mass_{name}.txt"));
@@ -226,6 +271,7 @@ fn run_one(ctx: &Ctx, job: &Job, inputs_hash: &str) -> Result<SimOutput> {
     let outputs: Vec<String> = outs.iter().map(|f| rel_to(out_dir, f)).collect();
     let mut summary = json!({
         "simulation": name,
+        "status": "ok",
         "release_scenario": stem,
         "release_file": rel.display().to_string(),
         "sim_type": ty,

@@ -66,6 +66,9 @@ pub struct RunOpts {
     /// do not write Outputs/lawine/report.html
     #[arg(long)]
     pub no_report: bool,
+    /// a particle or cloud cell faster than this [m/s] ends its simulation as blown up (default 300: no avalanche is that fast); the other simulations go on
+    #[arg(long, value_name = "M/S")]
+    pub speed_guard: Option<f64>,
 }
 
 impl RunOpts {

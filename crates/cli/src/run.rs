@@ -33,6 +33,14 @@ pub fn load_config(dir: &Path, opts: &RunOpts) -> Result<RunConfig> {
 /// `lawine run DIR`: checks every input, runs every release scenario and simulation type, writes the outputs and the report; the outputs in job order.
 pub fn run_dir(dir: &Path, opts: &RunOpts) -> Result<Vec<SimOutput>> {
     let opts = &opts.normalised();
+    if let Some(g) = opts.speed_guard {
+        if !(g.is_finite() && g > 0.0) {
+            anyhow::bail!(
+                "--speed-guard {g}: must be a speed above 0 m/s (default {} m/s)",
+                lawine_dfa::SPEED_GUARD_MS
+            );
+        }
+    }
     if let Some(n) = opts.threads {
         let _ = rayon::ThreadPoolBuilder::new().num_threads(n.max(1)).build_global();
     }

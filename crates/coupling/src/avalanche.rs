@@ -5,7 +5,7 @@
 
 use crate::suspension::{Binning, DenseView};
 use lawine_dfa::stop::StopCriterion;
-use lawine_dfa::{Simulation, StopReason};
+use lawine_dfa::{BlowUp, Simulation, StopReason};
 use lawine_psa::cloud::CloudStep;
 use lawine_psa::{Cloud, CloudGrid, Forcing, PsaParamError, PsaParams};
 use lawine_terrain::Raster;
@@ -71,6 +71,8 @@ pub struct CloudPart {
     pub dense_stopped_at: Option<f64>,
     /// wall time in the hand-over and the cloud \[s\]
     pub wall_s: f64,
+    /// where the cloud blew up, if it did
+    pub blow_up: Option<BlowUp>,
 }
 
 impl CloudPart {
@@ -147,6 +149,7 @@ impl Avalanche {
                 ent_prev: dense.ent_mass().map(|e| e.to_vec()).unwrap_or_default(),
                 dense_stopped_at: None,
                 wall_s: 0.0,
+                blow_up: None,
                 cloud: {
                     let mut c = Cloud::new(grid, psa.clone());
                     // the front is measured from the release's centre of mass
@@ -185,6 +188,9 @@ impl Avalanche {
             (true, end.then_some(StopReason::EndTime), dt)
         } else {
             let rep = self.dense.advance_unstopped();
+            if rep.blow_up {
+                return Some(StopReason::BlowUp);
+            }
             let clock = Instant::now();
             if rep.no_particles {
                 self.dense_gone = true;
@@ -201,6 +207,39 @@ impl Avalanche {
         self.t = if self.dense_gone { self.t + dt } else { self.dense.t };
         log_cloud(cp, &self.dense, &cs, self.t);
         cp.wall_s += clock.elapsed().as_secs_f64();
+        // the guard: a cloud faster than any avalanche, or not a finite number, ends the run
+        let budget_ok = cp
+            .log
+            .last()
+            .is_some_and(|r| r.snow_residual.is_finite() && r.mix_residual.is_finite());
+        if cs.max_speed.is_nan()
+            || cs.max_speed > self.dense.speed_guard
+            || !cs.kinetic_energy.is_finite()
+            || !cs.mass.is_finite()
+            || !budget_ok
+        {
+            let (k, v) = cp.cloud.fastest_cell();
+            let g = &cp.cloud.grid.geom;
+            let (x, y) = g.centre(k % g.ncols, k / g.ncols);
+            let what = if v.is_finite() && cs.mass.is_finite() && budget_ok {
+                format!(
+                    "the cloud moves at {v:.1} m/s, beyond the speed guard of {} m/s",
+                    self.dense.speed_guard
+                )
+            } else {
+                "the cloud's state is not a finite number".to_string()
+            };
+            cp.blow_up = Some(BlowUp {
+                step: self.dense.step,
+                t: self.t,
+                x,
+                y,
+                speed: v,
+                part: "cloud",
+                what,
+            });
+            return Some(StopReason::BlowUp);
+        }
         // the joint criterion: both parts below their own running maximum's fraction
         let ke = cs.kinetic_energy;
         if ke > cp.stop.peak {

@@ -167,3 +167,21 @@ fn an_out_of_range_key_is_refused_before_anything_runs() {
     let e = Avalanche::new(sim, &bad).err().expect("refused");
     assert_eq!(e.key, "psa_cell_size");
 }
+
+#[test]
+fn a_cloud_that_is_not_a_finite_number_ends_the_run_as_blown_up() {
+    let sim = Simulation::new(scenario()).unwrap();
+    let mut av = Avalanche::new(sim, &on()).unwrap();
+    for _ in 0..150 {
+        assert!(av.advance().is_none());
+    }
+    // a NaN forced into a wet cell of the cloud
+    let cp = av.cloud.as_mut().unwrap();
+    let k = (0..cp.cloud.state.len()).find(|&k| cp.cloud.state[k][0] > 0.0).expect("a wet cell");
+    cp.cloud.state[k] = [f64::NAN; 4];
+    let reason = av.advance();
+    assert_eq!(reason, Some(StopReason::BlowUp));
+    let b = av.cloud.as_ref().unwrap().blow_up.clone().expect("where");
+    assert_eq!(b.part, "cloud");
+    assert!(b.message().contains("the cloud flow blew up") && b.what.contains("not a finite number"), "{}", b.message());
+}

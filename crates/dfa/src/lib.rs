@@ -54,7 +54,12 @@ pub mod stop;
 mod sum;
 
 pub use params::Params;
-pub use results::{FieldPartTimes, MassRecord, SecondaryEvent, SimResult, StageTimes, StepInfo, StepReport, StopReason};
+pub use results::{BlowUp, FieldPartTimes, MassRecord, SecondaryEvent, SimResult, StageTimes, StepInfo, StepReport, StopReason};
+
+/// The speed no avalanche reaches \[m/s\]: a particle (or a cloud cell) faster than this ends
+/// its simulation as blown up (model.md §4.11). The fastest measured powder clouds reach about
+/// 100 m/s (Vallée de la Sionne), dense flows 60-70 m/s.
+pub const SPEED_GUARD_MS: f64 = 300.0;
 pub use scenario::{Scenario, SecondaryRelease, SimError};
 pub use state::Simulation;
 pub use sum::{sum_fixed, sum_fixed_by};

@@ -33,6 +33,38 @@ pub enum StopReason {
     EndTime,
     /// every particle left the domain
     NoParticles,
+    /// the flow blew up: a speed beyond [`crate::SPEED_GUARD_MS`] (or the simulation's own
+    /// guard) or a non-finite value (model.md §4.11); the run's results are not to be used
+    BlowUp,
+}
+
+/// Where and when a run blew up (see [`StopReason::BlowUp`]).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct BlowUp {
+    /// the step after which it was found
+    pub step: usize,
+    /// time \[s\]
+    pub t: f64,
+    /// world coordinates of the fastest (or first non-finite) particle or cell \[m\]
+    pub x: f64,
+    /// world y \[m\]
+    pub y: f64,
+    /// its speed \[m/s\] (NaN or infinite when that is what was found)
+    pub speed: f64,
+    /// which part: `dense` or `cloud`
+    pub part: &'static str,
+    /// what was found, in words
+    pub what: String,
+}
+
+impl BlowUp {
+    /// The one-line message: what, where, when and the likely causes.
+    pub fn message(&self) -> String {
+        format!(
+            "the {} flow blew up after step {} (t = {:.2} s) at x = {:.1}, y = {:.1}: {} — likely causes: a time step too long for the speeds (lower dt, or cfl_time_stepping = true), a spike or a cliff in the DEM there, or parameters outside their physical range",
+            self.part, self.step, self.t, self.x, self.y, self.what
+        )
+    }
 }
 
 /// Wall time spent in each stage of the time step, summed over the run \[s\].
@@ -159,6 +191,8 @@ pub struct SimResult {
     pub mass_per_part: f64,
     /// the particles at the end (their `h` at the final positions)
     pub particles: Particles,
+    /// where the run blew up, with `stop_reason` [`StopReason::BlowUp`]
+    pub blow_up: Option<BlowUp>,
 }
 
 /// What one step of [`crate::Simulation::advance_unstopped`] reports: the measures of the
@@ -178,13 +212,17 @@ pub struct StepReport {
     pub no_particles: bool,
     /// the next step would pass `t_end` (a hard stop)
     pub end_time: bool,
+    /// the flow blew up in this step (the hardest stop)
+    pub blow_up: bool,
 }
 
 impl StepReport {
     /// Why the dense flow on its own stops after this step, as [`crate::Simulation::advance`]
     /// returns it: no particles, else its criterion, else the end time.
     pub fn stop_reason(&self) -> Option<StopReason> {
-        if self.no_particles {
+        if self.blow_up {
+            Some(StopReason::BlowUp)
+        } else if self.no_particles {
             Some(StopReason::NoParticles)
         } else if self.dense_stop.is_some() {
             self.dense_stop
@@ -198,7 +236,9 @@ impl StepReport {
     /// The hard stop reached at this step, whatever the stop criteria say: no particles,
     /// else the end time.
     pub fn hard_stop(&self) -> Option<StopReason> {
-        if self.no_particles {
+        if self.blow_up {
+            Some(StopReason::BlowUp)
+        } else if self.no_particles {
             Some(StopReason::NoParticles)
         } else if self.end_time {
             Some(StopReason::EndTime)

@@ -105,6 +105,8 @@ impl Simulation {
             n_particles_start: 0,
             times: StageTimes::default(),
             keep_pool_awake: true,
+            speed_guard: crate::SPEED_GUARD_MS,
+            blow_up: None,
             nppk0: 0.0,
             secondary,
             secondary_trigger,
@@ -313,7 +315,13 @@ impl Simulation {
     /// step's measure (not fed when no particle is left).
     fn stop_test(&mut self, dt: f64, sums: &StepSums) -> StepReport {
         let no_particles = self.particles.is_empty();
-        let dense_stop = if no_particles {
+        // the guard: a speed beyond the physical bound or a non-finite measure ends the run
+        let blown =
+            !no_particles && (sums.umax.is_nan() || sums.umax > self.speed_guard || !sums.ke.is_finite() || !sums.flowing.is_finite());
+        if blown && self.blow_up.is_none() {
+            self.blow_up = Some(self.find_blow_up(sums));
+        }
+        let dense_stop = if no_particles || blown {
             None
         } else {
             let (value, reason) = match self.params.stop_crit_type {
@@ -329,7 +337,57 @@ impl Simulation {
             dense_stop,
             no_particles,
             end_time: self.t + self.current_dt() > self.params.t_end * (1.0 + 1e-13),
+            blow_up: blown,
         }
+    }
+
+    /// The fastest particle (or the first with a non-finite position or speed), as a
+    /// [`crate::results::BlowUp`] record in world coordinates.
+    fn find_blow_up(&self, sums: &StepSums) -> crate::results::BlowUp {
+        let p = &self.particles;
+        let mut at = 0;
+        let mut worst = f64::NEG_INFINITY;
+        for k in 0..p.len() {
+            let v = (p.ux[k] * p.ux[k] + p.uy[k] * p.uy[k] + p.uz[k] * p.uz[k]).sqrt();
+            if !v.is_finite() || !p.x[k].is_finite() || !p.y[k].is_finite() || !p.m[k].is_finite() {
+                at = k;
+                worst = f64::NAN;
+                break;
+            }
+            if v > worst {
+                worst = v;
+                at = k;
+            }
+        }
+        let what = if worst.is_nan() {
+            "a particle's position, speed or mass is not a finite number".to_string()
+        } else if !sums.ke.is_finite() {
+            "the kinetic energy is not a finite number".to_string()
+        } else {
+            format!(
+                "a particle moves at {worst:.1} m/s, beyond the speed guard of {} m/s",
+                self.speed_guard
+            )
+        };
+        let (x, y) = if p.is_empty() {
+            (f64::NAN, f64::NAN)
+        } else {
+            (p.x[at] + self.mesh.xll, p.y[at] + self.mesh.yll)
+        };
+        crate::results::BlowUp {
+            step: self.step,
+            t: self.t,
+            x,
+            y,
+            speed: worst,
+            part: "dense",
+            what,
+        }
+    }
+
+    /// Where the run blew up, once it has.
+    pub fn blow_up(&self) -> Option<&crate::results::BlowUp> {
+        self.blow_up.as_ref()
     }
 
     /// Take mass out of the particles, for a coupled layer (a powder-snow cloud fed by the
@@ -463,6 +521,7 @@ impl Simulation {
             release_area: self.init.release_area,
             mass_per_part: self.init.mass_per_part,
             particles: self.particles,
+            blow_up: self.blow_up,
         }
     }
 }

@@ -77,6 +77,11 @@ pub struct Simulation {
     /// when several simulations share the pool, as a waiting thread holds up
     /// the simulation it was taken from)
     pub keep_pool_awake: bool,
+    /// a particle faster than this ends the run as blown up \[m/s\] (default
+    /// [`crate::SPEED_GUARD_MS`]; tests lower it to see the guard work)
+    pub speed_guard: f64,
+    /// where the run blew up, once it has
+    pub(crate) blow_up: Option<crate::results::BlowUp>,
     /// initial particles per kernel disc
     pub(crate) nppk0: f64,
     pub(crate) secondary: Vec<SecondaryRelease>,

@@ -574,3 +574,48 @@ fn split_and_merge_keeps_mass_and_adapts_the_particle_count() {
         "splitOption 0 without entrainment keeps the count"
     );
 }
+
+#[test]
+fn a_speed_beyond_the_guard_ends_the_run_as_blown_up_with_where_and_when() {
+    let dem = topo::inclined(1500.0, 400.0, 5.0, 35.0);
+    let rel = topo::disc_release(&dem, 150.0, 200.0, 30.0, 1.0);
+    let mut sim = Simulation::new(Scenario::null(Mesh::new(&dem), rel, Params::default())).unwrap();
+    // nothing this slow is an avalanche: the guard at 8 m/s must trip within seconds
+    sim.speed_guard = 8.0;
+    let reason = loop {
+        if let Some(r) = sim.advance() {
+            break r;
+        }
+    };
+    assert_eq!(reason, StopReason::BlowUp);
+    let b = sim.blow_up().expect("where it blew up").clone();
+    assert!(b.speed > 8.0 && b.speed < 30.0, "{b:?}");
+    assert_eq!(b.step, sim.step);
+    // the position is the fastest particle's, in world coordinates, on the DEM
+    let g = &dem.geom;
+    assert!(
+        b.x >= g.xll && b.x <= g.xll + 1500.0 && b.y >= g.yll && b.y <= g.yll + 400.0,
+        "{b:?}"
+    );
+    let msg = b.message();
+    assert!(msg.contains("blew up after step") && msg.contains("likely causes"), "{msg}");
+    let r = sim.into_result(reason);
+    assert_eq!(r.blow_up, Some(b));
+    // the default guard lets the same avalanche run
+    let rel = topo::disc_release(&dem, 150.0, 200.0, 30.0, 1.0);
+    let mut ok = Simulation::new(Scenario::null(
+        Mesh::new(&dem),
+        rel,
+        Params {
+            t_end: 20.0,
+            ..Params::default()
+        },
+    ))
+    .unwrap();
+    let reason = loop {
+        if let Some(r) = ok.advance() {
+            break r;
+        }
+    };
+    assert_ne!(reason, StopReason::BlowUp);
+}

@@ -39,6 +39,20 @@ pub fn write_cloud_peak_files(dir: &Path, dense_name: &str, ext: &str, crs: &Crs
         data: cloud.deposit.iter().map(|&d| if d > 0.0 { d } else { f64::NAN }).collect(),
     };
     let name = cloud_name(dense_name);
+    for (res, v) in [
+        ("ppr", &pk.pressure_kpa),
+        ("pft", &pk.h),
+        ("pfv", &pk.speed),
+        ("pden", &pk.drho),
+        ("dep", &cloud.deposit),
+    ] {
+        if let Some(k) = v.iter().position(|x| !x.is_finite()) {
+            return Err(IoError::NonFinite {
+                path: peak.join(format!("{name}_{res}.{ext}")),
+                what: format!("{res} at cell (column {}, row {})", k % geom.ncols, k / geom.ncols),
+            });
+        }
+    }
     let list = vec![
         ("ppr", mk(&pk.pressure_kpa)),
         ("pft", mk(&pk.h)),
@@ -61,6 +75,13 @@ pub fn write_cloud_peak_files(dir: &Path, dense_name: &str, ext: &str, crs: &Crs
 /// cloud_lost, snow_residual`, kg; suspended and after cumulative). Steps after the dense
 /// flow left the DEM have zeros in its columns.
 pub fn write_coupled_mass_log(path: &Path, r: &SimResult, log: &[CloudRecord]) -> Result<(), IoError> {
+    for c in log {
+        crate::output::finite_or_err(
+            path,
+            &format!("the cloud's mass log at t = {}", c.t),
+            &[c.mass, c.snow, c.snow_in, c.settled, c.dissipated, c.lost, c.snow_residual],
+        )?;
+    }
     let mut s = String::from(
         "time, current, entrained, detrained, cloud_mass, cloud_snow, suspended, settled, dissipated, cloud_lost, snow_residual\n",
     );

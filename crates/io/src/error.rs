@@ -28,6 +28,16 @@ pub enum IoError {
         cause: std::io::Error,
     },
 
+    /// A result to be written holds a value that is not a finite number (the simulation blew
+    /// up, or a bug): nothing of it is written.
+    #[error("{}: not written: {what} is not a finite number — the simulation blew up; see its summary", path.display())]
+    NonFinite {
+        /// the file that would have been written
+        path: PathBuf,
+        /// which value, e.g. `ppr at cell (12, 40)`
+        what: String,
+    },
+
     /// A text file has a malformed line (ESRI ASCII grid). `msg` says what
     /// is wrong and what to do.
     #[error("{}: line {line}: {msg}", path.display())]
@@ -100,7 +110,8 @@ impl IoError {
             | IoError::Georef { path, .. }
             | IoError::Feature { path, .. }
             | IoError::InvalidInput { path, .. }
-            | IoError::UnknownExtension { path, .. } => path,
+            | IoError::UnknownExtension { path, .. }
+            | IoError::NonFinite { path, .. } => path,
         }
     }
 

@@ -44,6 +44,16 @@ pub fn write_peak_files(
     std::fs::create_dir_all(&peak).map_err(|cause| IoError::Write { path: peak.clone(), cause })?;
     let f = &r.fields;
     let reached = f.reached();
+    // no result with a value that is not a finite number reaches a file (checked before any
+    // file is written)
+    for (res, v) in [("ppr", &f.ppr), ("pft", &f.pft), ("pfv", &f.pfv), ("dmDet", &f.dm_det)] {
+        if let Some(k) = v.iter().zip(&reached).position(|(x, &r)| (r || res == "dmDet") && !x.is_finite()) {
+            return Err(IoError::NonFinite {
+                path: peak.join(format!("{name}_{res}.{ext}")),
+                what: format!("{res} at cell (column {}, row {})", k % geom.ncols, k / geom.ncols),
+            });
+        }
+    }
     let mk = |v: &[f64], scale: f64| Raster {
         geom: geom.clone(),
         data: v
@@ -80,6 +90,16 @@ pub fn write_peak_files(
 
 /// `mass_<simName>.txt`: `time, current, entrained, detrained` per step.
 pub fn write_mass_log(path: &Path, r: &SimResult) -> Result<(), IoError> {
+    if let Some(m) = r
+        .mass_log
+        .iter()
+        .find(|m| ![m.t, m.current, m.entrained, m.detrained].iter().all(|v| v.is_finite()))
+    {
+        return Err(IoError::NonFinite {
+            path: path.into(),
+            what: format!("the mass log at t = {}", m.t),
+        });
+    }
     let mut s = String::from("time, current, entrained, detrained\n");
     for m in &r.mass_log {
         let _ = writeln!(s, "{:.2},    {:.6},    {:.6},    {:.6}", m.t, m.current, m.entrained, m.detrained);
@@ -87,8 +107,20 @@ pub fn write_mass_log(path: &Path, r: &SimResult) -> Result<(), IoError> {
     write_atomic(path, s.as_bytes())
 }
 
-/// Write any JSON value atomically.
+/// Write any JSON value atomically. JSON has no NaN: serde writes a non-finite number as
+/// `null`, so the caller checks its numbers ([`finite_or_err`]).
 pub fn write_json(path: &Path, v: &serde_json::Value) -> Result<(), IoError> {
     let s = serde_json::to_string_pretty(v).unwrap_or_else(|_| "{}".into());
     write_atomic(path, s.as_bytes())
+}
+
+/// `Ok` when every value is a finite number, else the error naming `what` and the file.
+pub fn finite_or_err(path: &Path, what: &str, values: &[f64]) -> Result<(), IoError> {
+    match values.iter().position(|v| !v.is_finite()) {
+        None => Ok(()),
+        Some(k) => Err(IoError::NonFinite {
+            path: path.into(),
+            what: format!("{what} (value {k})"),
+        }),
+    }
 }

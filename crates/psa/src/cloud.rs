@@ -298,6 +298,30 @@ impl Cloud {
         n * (2 * 32 + 5 * 8 + 3 * 8 + 16 + 1) + self.scratch.bytes() + self.row_sums.capacity() * std::mem::size_of::<RowSums>()
     }
 
+    /// The cell with the largest speed along the terrain (or the first that is not a finite
+    /// number) in the wet window, and that speed \[m/s\] (NaN for a non-finite cell).
+    pub fn fastest_cell(&self) -> (usize, f64) {
+        let w = self.wet;
+        let nx = self.grid.nx;
+        let mut best = (0, f64::NEG_INFINITY);
+        for j in w.j0..w.j1 {
+            for i in w.i0..w.i1 {
+                let k = j * nx + i;
+                let c = &self.state[k];
+                if c.iter().any(|v| !v.is_finite()) {
+                    return (k, f64::NAN);
+                }
+                if c[0] > 0.0 {
+                    let v = self.grid.speed_t2(k, c[2] / c[0], c[3] / c[0]).sqrt();
+                    if v > best.1 {
+                        best = (k, v);
+                    }
+                }
+            }
+        }
+        best
+    }
+
     /// Total mixture and snow mass in the cloud \[kg\], summed in row order.
     pub fn totals(&self) -> (f64, f64) {
         let a = self.grid.area();
