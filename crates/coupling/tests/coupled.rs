@@ -183,5 +183,9 @@ fn a_cloud_that_is_not_a_finite_number_ends_the_run_as_blown_up() {
     assert_eq!(reason, Some(StopReason::BlowUp));
     let b = av.cloud.as_ref().unwrap().blow_up.clone().expect("where");
     assert_eq!(b.part, "cloud");
-    assert!(b.message().contains("the cloud flow blew up") && b.what.contains("not a finite number"), "{}", b.message());
+    assert!(
+        b.message().contains("the cloud flow blew up") && b.what.contains("not a finite number"),
+        "{}",
+        b.message()
+    );
 }

@@ -1,0 +1,138 @@
+"""lawine: fast, trustworthy snow-avalanche simulations from Python.
+
+    import lawine
+    sims = lawine.run("myAva", psa=True)          # every simulation of the directory
+    sims[0].peak["ppr"].data                      # numpy array, row 0 north, NaN where never reached
+
+Runs exactly what ``lawine run DIR`` runs (the same files under ``DIR/Outputs/lawine``, the
+same simulation names and the same one-line errors, raised as :class:`LawineError`), with the
+GIL released while it simulates. Keyword arguments are configuration keys
+(docs/configuration.md), as ``--set`` gives them; nested keys go in ``overrides``
+(``overrides={"samosat_small.mu": 0.2}``).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from dataclasses import dataclass, field
+from typing import Any, Dict, List, Optional
+
+import numpy as np
+
+from . import _lawine
+from ._lawine import LawineError
+
+__version__ = _lawine.__version__
+__all__ = ["run", "topo", "read_raster", "Raster", "Simulation", "LawineError"]
+
+
+@dataclass
+class Raster:
+    """A georeferenced raster: ``data`` (nrows x ncols, row 0 north, NaN for nodata), the
+    lower-left corner ``(xll, yll)`` and ``cell_size`` [m], the CRS as WKT ('' if unknown)."""
+
+    data: np.ndarray
+    xll: float
+    yll: float
+    cell_size: float
+    crs_wkt: str
+
+    @property
+    def extent(self):
+        """(xmin, xmax, ymin, ymax) of the cells' edges [m], e.g. for matplotlib's imshow."""
+        nrows, ncols = self.data.shape
+        return (self.xll, self.xll + ncols * self.cell_size, self.yll, self.yll + nrows * self.cell_size)
+
+
+def read_raster(path: str) -> Raster:
+    """Read an ESRI ASCII grid or a GeoTIFF as lawine writes them."""
+    vals, ncols, nrows, xll, yll, csz, wkt = _lawine.read_raster(os.fspath(path))
+    data = np.asarray(vals, dtype=float).reshape(nrows, ncols)
+    return Raster(data, xll, yll, csz, wkt)
+
+
+def _peak_key(path: str) -> Optional[str]:
+    """`ppr` for ..._dfa_ppr.asc, `psa_ppr` for ..._psa_ppr.asc."""
+    stem = os.path.splitext(os.path.basename(path))[0]
+    for model in ("dfa", "psa"):
+        tag = f"_{model}_"
+        if tag in stem:
+            res = stem.rsplit(tag, 1)[1]
+            return res if model == "dfa" else f"psa_{res}"
+    return None
+
+
+@dataclass
+class Simulation:
+    """One simulation of a run: its name, summary (the summary JSON as a dict), the files it
+    wrote, its peak rasters by result (``ppr``, ``pft``, ``pfv``; with the cloud also
+    ``psa_ppr``, ``psa_pft``, ``psa_pfv``, ``psa_pden``, ``psa_dep``) and its mass log."""
+
+    name: str
+    summary: Dict[str, Any]
+    files: List[str]
+    _peak: Dict[str, Raster] = field(default_factory=dict, repr=False)
+
+    @property
+    def peak(self) -> Dict[str, Raster]:
+        """The peak rasters (read on first use)."""
+        if not self._peak:
+            for f in self.files:
+                if os.path.basename(os.path.dirname(f)) == "peakFiles" and f.endswith((".asc", ".tif")):
+                    k = _peak_key(f)
+                    if k is not None:
+                        self._peak[k] = read_raster(f)
+        return self._peak
+
+    @property
+    def mass_log(self) -> Dict[str, np.ndarray]:
+        """The mass log by column (``time``, ``current``, ``entrained``, ``detrained``; with the
+        cloud also its columns) [s, kg]."""
+        path = next(f for f in self.files if os.path.basename(f).startswith("mass_"))
+        with open(path) as fh:
+            names = [c.strip() for c in fh.readline().split(",")]
+        cols = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
+        return {n: cols[:, k] for k, n in enumerate(names)}
+
+
+def _toml(v: Any) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, (int, float)):
+        return repr(v)
+    if isinstance(v, str):
+        return json.dumps(v)
+    if isinstance(v, (list, tuple)):
+        return "[" + ", ".join(_toml(x) for x in v) + "]"
+    raise LawineError(f"configuration: cannot pass {v!r} ({type(v).__name__}) as a key value — use a number, a bool, a string or a list")
+
+
+def run(
+    avadir: str,
+    ini: Optional[str] = None,
+    *,
+    jobs: int = 1,
+    force: bool = False,
+    threads: Optional[int] = None,
+    overrides: Optional[Dict[str, Any]] = None,
+    **keys: Any,
+) -> List[Simulation]:
+    """Run every simulation of the avalanche directory ``avadir`` (``lawine run``).
+
+    ``ini``: a com1DFA ``.ini`` override file; ``keys`` and ``overrides``: configuration keys
+    (``mu=0.2``, ``psa=True``, ``overrides={"samosat_small.mu": 0.2}``); ``jobs``: simulations
+    at a time (same results); ``force``: redo complete simulations. Returns one
+    :class:`Simulation` per release scenario and simulation type; raises :class:`LawineError`
+    with the CLI's one-line message on bad input.
+    """
+    sets = [f"{k}={_toml(v)}" for k, v in {**(overrides or {}), **keys}.items()]
+    out = _lawine.run(os.fspath(avadir), None if ini is None else os.fspath(ini), sets, jobs, force, threads)
+    return [Simulation(name, json.loads(summary), files) for name, summary, files in out]
+
+
+def topo(kind: str, out: str, cell_size: float = 5.0, thickness: float = 1.0) -> str:
+    """Write a generated avalanche directory (``lawine topo``): kind ``inclined``,
+    ``parabola``, ``helix``, ``bowl``, ``flat``, ``hockey`` or ``pyramid``. Returns ``out``."""
+    _lawine.topo(kind, os.fspath(out), cell_size, thickness)
+    return os.fspath(out)
