@@ -370,6 +370,15 @@ impl Cloud {
         let (nx, ny) = (self.grid.nx, self.grid.ny);
         let fwin = forcing.window;
         self.wet = self.wet.union(&fwin);
+        for &(k, _) in &self.held {
+            let (i, j) = (k % nx, k / nx);
+            self.wet = self.wet.union(&Window {
+                i0: i,
+                i1: i + 1,
+                j0: j,
+                j1: j + 1,
+            });
+        }
         let mut out = CloudStep::default();
         if self.wet.is_empty() && self.held.is_empty() {
             self.t += dt;

@@ -191,3 +191,20 @@ fn the_row_spans_skip_only_cells_that_stay_dry() {
     assert!(wet > 200, "the cloud spread too little to test anything: {wet} cells");
     assert!(a.0 == b.0 && a.1 == b.1 && a.2 == b.2 && a.3 == b.3, "spans and full window differ");
 }
+
+#[test]
+fn held_cells_alone_start_a_cloud() {
+    // an inflow held at a fixed state in an otherwise empty grid: the window finds it
+    let (nx, ny) = (40, 40);
+    let geom = GridGeom::new(nx, ny, 0.0, 0.0, 10.0);
+    let mut c = Cloud::new(CloudGrid::new(geom, &vec![0.0; nx * ny], 9.81), inviscid());
+    let k = 20 * nx + 20;
+    let st = c.cell_state(5.0, 1.0, [3.0, 0.0]);
+    c.held.push((k, st));
+    run(&mut c, 5.0, 0.1);
+    let wet = (0..nx * ny).filter(|&q| q != k && c.state[q][0] > 0.0).count();
+    assert!(wet > 4, "the held cell fed no neighbour: {wet}");
+    let b = c.budget;
+    let (m, _) = c.totals();
+    assert!((m - (b.held_mix - b.lost_mix - b.dissipated_mix)).abs() <= 1e-9 * b.held_mix);
+}
