@@ -137,7 +137,7 @@ fn rel_to(out_dir: &Path, p: &Path) -> String {
 }
 
 fn run_one(ctx: &Ctx, job: &Job, inputs_hash: &str) -> Result<SimOutput> {
-    let cfg = ctx.cfg;
+    let cfg = job.member.as_ref().map(|m| &m.cfg).unwrap_or(ctx.cfg);
     let p = &cfg.params;
     let rel = &job.rel;
     let ty = &job.sim_type;
@@ -260,6 +260,9 @@ fn run_one(ctx: &Ctx, job: &Job, inputs_hash: &str) -> Result<SimOutput> {
     });
     if let Some(c) = cloud_summary {
         summary["psa"] = c;
+    }
+    if let Some(m) = &job.member {
+        summary["variation"] = m.label.clone();
     }
     // last: its presence marks the outputs as complete
     output::write_json(&summary_path, &summary)?;

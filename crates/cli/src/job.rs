@@ -24,6 +24,9 @@ pub struct Job {
     /// the simulation already built from `scenario` when the inputs were checked
     /// (kept for the first job only: the others are built when they start)
     pub prepared: Mutex<Option<Simulation>>,
+    /// the variation member this job runs (its own configuration, hence name and summary);
+    /// None: the run's configuration ([`Ctx::cfg`])
+    pub member: Option<std::sync::Arc<lawine_io::config::Member>>,
 }
 
 /// What every job of a run shares.

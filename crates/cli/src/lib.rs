@@ -16,6 +16,7 @@ pub mod check;
 pub mod cloud;
 pub mod compare;
 pub mod demo;
+pub mod ensemble;
 pub mod exec;
 pub mod export;
 pub mod html;
@@ -27,6 +28,7 @@ pub mod report;
 pub mod report_cloud;
 pub mod run;
 pub mod topo_cmd;
+pub mod vary;
 pub mod verify;
 
 use std::path::PathBuf;

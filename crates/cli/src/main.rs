@@ -89,6 +89,8 @@ enum Cmd {
     Verify(lawine::verify::VerifyOpts),
     /// Compare two results along the avalanche path (AIMEC): runout, max-along-path profiles, area indicators
     Compare(lawine::compare::CompareOpts),
+    /// Run a com1DFA probAna ensemble (latin hypercube or one at a time) and write probability maps
+    Ensemble(lawine::ensemble::EnsembleOpts),
 }
 
 fn main() {
@@ -106,6 +108,7 @@ fn main() {
         Cmd::Demo { out, opts } => demo::demo(&out, &opts),
         Cmd::Verify(o) => lawine::verify::verify_cmd(&o),
         Cmd::Compare(o) => lawine::compare::compare(&o).map(|_| ()),
+        Cmd::Ensemble(o) => lawine::ensemble::ensemble(&o).map(|_| ()),
         Cmd::Bench {
             particles,
             steps,

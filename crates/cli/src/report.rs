@@ -55,6 +55,12 @@ ul.files{font-size:.85em;color:#444;columns:2}
 
 /// Write `report.html` (and the map PNGs); returns the report's path.
 pub fn write_report(ctx: &Ctx, outs: &[SimOutput]) -> Result<PathBuf> {
+    write_report_with(ctx, outs, "")
+}
+
+/// [`write_report`] with `extra` HTML (e.g. the probability maps of `lawine ensemble`)
+/// between the index and the simulations.
+pub fn write_report_with(ctx: &Ctx, outs: &[SimOutput], extra: &str) -> Result<PathBuf> {
     let out_dir = &ctx.out_dir;
     let plots = out_dir.join("plots");
     std::fs::create_dir_all(&plots).with_context(|| format!("{}: cannot create the folder — check the permissions", plots.display()))?;
@@ -405,6 +411,7 @@ pub fn write_report(ctx: &Ctx, outs: &[SimOutput]) -> Result<PathBuf> {
         html,
         "<table class=\"index\"><thead><tr><th>simulation</th><th>release</th><th>type</th><th>friction</th><th>volume [m³]</th><th>max ppr [kPa]</th><th>max pft [m]</th><th>max pfv [m/s]</th><th>ppr ≥ 1 kPa [m²]</th><th>wall [s]</th></tr></thead><tbody>{index}</tbody></table>"
     );
+    html.push_str(extra);
     html.push_str(&sections);
     html.push_str("<p class=\"meta\">Maps: peak values over the whole simulation on the computational grid, over a hillshade of the DEM (light from the north-west) with elevation contours; north is up. Blank cells were never reached by the flow.</p>\n</body></html>\n");
     let path = out_dir.join("report.html");

@@ -7,7 +7,7 @@ use crate::RunOpts;
 use anyhow::{Context, Result};
 use lawine_dfa::Simulation;
 use lawine_io::avadir::{build_scenario, read_terrain, AvaDir};
-use lawine_io::config::{ConfigBuilder, RunConfig};
+use lawine_io::config::{ConfigBuilder, Member, RunConfig};
 use std::path::Path;
 
 /// The configuration of a run in `dir`: `--config` (else `dir/lawine.toml`), then `--ini`, then each `--set`.
@@ -30,7 +30,9 @@ pub fn load_config(dir: &Path, opts: &RunOpts) -> Result<RunConfig> {
     Ok(b.build()?)
 }
 
-/// `lawine run DIR`: checks every input, runs every release scenario and simulation type, writes the outputs and the report; the outputs in job order.
+/// `lawine run DIR`: checks every input, runs every release scenario and simulation type (and,
+/// with variation keys, every variation: [`RunConfig::members`]), writes the outputs and the
+/// report; the outputs in job order.
 pub fn run_dir(dir: &Path, opts: &RunOpts) -> Result<Vec<SimOutput>> {
     let opts = &opts.normalised();
     if let Some(n) = opts.threads {
@@ -41,6 +43,24 @@ pub fn run_dir(dir: &Path, opts: &RunOpts) -> Result<Vec<SimOutput>> {
     for w in cfg.warnings.iter().filter(|w| !w.contains("`t_steps`") && !w.contains("`tSteps`")) {
         eprintln!("warning: {w}");
     }
+    let members = cfg.members()?;
+    if !members.is_empty() && !opts.quiet {
+        eprintln!("{} variation(s) of the configuration", members.len());
+    }
+    run_members(dir, opts, &cfg, members, |_, _| Ok(String::new()))
+}
+
+/// Run the release scenarios x simulation types of `dir` for every member of a variation
+/// (or, with no members, the plain configuration `cfg`), checking every input of every
+/// member before the first simulation starts. `after` gets the context and the outputs once
+/// all have run and returns HTML for the report (placed before the simulations).
+pub fn run_members(
+    dir: &Path,
+    opts: &RunOpts,
+    cfg: &RunConfig,
+    members: Vec<Member>,
+    after: impl FnOnce(&crate::job::Ctx, &[SimOutput]) -> Result<String>,
+) -> Result<Vec<SimOutput>> {
     let ava = AvaDir::discover(dir)?;
     let p = &cfg.params;
     // simulation types (com1DFA names)
@@ -99,11 +119,30 @@ pub fn run_dir(dir: &Path, opts: &RunOpts) -> Result<Vec<SimOutput>> {
     // validate every scenario first
     let inputs = lawine_io::processes::load_inputs(&ava, &terrain, &types, p)?;
     let rels = ava.releases(&cfg.release_scenarios)?;
+    let members: Vec<Option<std::sync::Arc<Member>>> = if members.is_empty() {
+        vec![None]
+    } else {
+        members.into_iter().map(|m| Some(std::sync::Arc::new(m))).collect()
+    };
     let mut jobs = vec![];
     for rel in &rels {
-        let (sc, _area) = build_scenario(&ava.dem, &terrain, rel, p)?;
+      for member in &members {
+        let mp = member.as_ref().map(|m| &m.cfg.params).unwrap_or(p);
+        let (mut sc, _area) = build_scenario(&ava.dem, &terrain, rel, mp)?;
+        let member_inputs;
+        let inputs = match member {
+            Some(m) => {
+                crate::vary::vary_release(&mut sc, &ava, &terrain, rel, mp, &m.th)?;
+                member_inputs = lawine_io::processes::load_inputs(&ava, &terrain, &types, mp)?;
+                &member_inputs
+            }
+            None => &inputs,
+        };
         for ty in &types {
-            let sc = lawine_io::processes::scenario_for(&sc, &inputs, ty, rel)?;
+            let mut sc = lawine_io::processes::scenario_for(&sc, inputs, ty, rel)?;
+            if let Some(m) = member {
+                crate::vary::vary_processes(&mut sc, &ava, &terrain, mp, &m.th)?;
+            }
             // create particles once, with every input of the simulation type (e.g. the
             // friction rasters), to surface errors before writing anything
             let sim = Simulation::new(sc.clone()).with_context(|| format!("{}: cannot start the `{ty}` simulation", rel.display()))?;
@@ -113,8 +152,10 @@ pub fn run_dir(dir: &Path, opts: &RunOpts) -> Result<Vec<SimOutput>> {
                 sim_type: ty.clone(),
                 scenario: sc,
                 prepared: std::sync::Mutex::new(first.then_some(sim)),
+                member: member.clone(),
             });
         }
+      }
     }
     // t_steps: --t-steps, else the configuration files (checked before anything is written)
     let toml_path = opts
@@ -124,16 +165,27 @@ pub fn run_dir(dir: &Path, opts: &RunOpts) -> Result<Vec<SimOutput>> {
     let t_steps = crate::export::t_steps_from_config(toml_path.as_deref(), opts.ini.as_deref(), opts.t_steps.as_deref())?;
     let out_dir = ava.output_dir();
     let ui = crate::progress::Ui::new(opts.quiet);
+    // the report is written here, after `after`
+    let run_opts = RunOpts {
+        no_report: true,
+        ..opts.clone()
+    };
     let ctx = crate::job::Ctx {
         ava: &ava,
         terrain: &terrain,
-        cfg: &cfg,
-        opts,
+        cfg,
+        opts: &run_opts,
         out_dir: out_dir.clone(),
         t_steps,
         ui: &ui,
     };
     let outs = crate::exec::run_jobs(&ctx, jobs)?;
+    let extra = after(&ctx, &outs)?;
+    if !opts.no_report && !outs.is_empty() {
+        let ctx = crate::job::Ctx { opts, ..ctx };
+        let path = crate::report::write_report_with(&ctx, &outs, &extra)?;
+        ui.line(&format!("report: {}", path.display()));
+    }
     if !opts.quiet {
         eprintln!("results in {}", out_dir.display());
     }

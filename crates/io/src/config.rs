@@ -3,6 +3,7 @@
 //! (documented there and in docs/configuration.md); the run keys are
 //! `sim_type_list` and `release_scenario`.
 
+use crate::variation::{parse_value_list, split_th_variation, th_variation_key, ThName, ThStep};
 use lawine_dfa::Params;
 use lawine_psa::PsaParams;
 use std::path::{Path, PathBuf};
@@ -66,6 +67,161 @@ pub struct RunConfig {
     /// simulations through its hash). Without the cloud it holds no `psa` key, so the names
     /// and outputs of dense-only runs are what they were before the cloud existed.
     pub table: Table,
+    /// parameter variations (com1DFA's `*Variation` keys, lists of values): each
+    /// combination is one simulation ([`RunConfig::members`]); empty = one plain run
+    pub variations: Vec<Variation>,
+}
+
+/// A parameter variation of a run (crate::variation, com1DFA 2.1's semantics).
+#[derive(Clone, Debug, PartialEq)]
+pub enum Variation {
+    /// a thickness variation: `key` as given (`relThPercentVariation`), one simulation per step
+    Thickness {
+        /// the key as given
+        key: String,
+        /// the thickness varied
+        th: ThName,
+        /// the steps
+        steps: Vec<ThStep>,
+    },
+    /// a list of values of a numeric key (`key` is lawine's, e.g. `samosat_small.mu`)
+    Values {
+        /// lawine's key
+        key: String,
+        /// the values, one simulation each
+        values: Vec<f64>,
+    },
+}
+
+/// One simulation set-up of a varied run: its configuration (the varied values set, and a
+/// `variation` table naming them, so that its name differs from the plain run's) and the
+/// thickness changes applied to the scenario.
+#[derive(Clone, Debug)]
+pub struct Member {
+    /// the configuration of this member (no variations left)
+    pub cfg: RunConfig,
+    /// thickness changes for the scenario
+    pub th: Vec<(ThName, ThStep)>,
+    /// the varied parameters and their values (for the summary)
+    pub label: serde_json::Value,
+}
+
+impl RunConfig {
+    /// The member with the numeric keys `values` (lawine names) set and the thickness steps
+    /// `th`; an error names the key whose value is not valid.
+    pub fn member(&self, values: &[(String, f64)], th: Vec<(ThName, ThStep)>) -> Result<Member, ConfigError> {
+        let mut table = self.table.clone();
+        let mut label = serde_json::Map::new();
+        let mut vt = Table::new();
+        for (k, v) in values {
+            if OPTIONAL_KEYS.contains(&k.as_str()) && !(v.is_finite() && *v > 0.0) {
+                return Err(ConfigError::Value {
+                    source_name: "variation".into(),
+                    key: k.clone(),
+                    msg: format!("the varied thickness {v} m is not positive — narrow the variation"),
+                });
+            }
+            set_key(&mut table, k, Value::Float(*v));
+            label.insert(k.clone(), serde_json::json!(v));
+            vt.insert(k.clone(), Value::Float(*v));
+        }
+        for (name, step) in &th {
+            let j = serde_json::to_value(step).unwrap_or_default();
+            label.insert(name.key().into(), j);
+            if let Ok(t) = Table::try_from(step) {
+                vt.insert(name.key().into(), Value::Table(t));
+            }
+        }
+        let b = ConfigBuilder { table, warnings: vec![], variations: vec![] };
+        let mut cfg = b.build()?;
+        // after build: `variation` is no solver key; it names the member (its hash)
+        cfg.table.insert("variation".into(), Value::Table(vt));
+        Ok(Member { cfg, th, label: serde_json::Value::Object(label) })
+    }
+
+    /// Every combination of the variations (com1DFA runs the full product), in the order the
+    /// keys were given, the first varying slowest; empty without variations.
+    pub fn members(&self) -> Result<Vec<Member>, ConfigError> {
+        if self.variations.is_empty() {
+            return Ok(vec![]);
+        }
+        let sizes: Vec<usize> = self
+            .variations
+            .iter()
+            .map(|v| match v {
+                Variation::Thickness { steps, .. } => steps.len(),
+                Variation::Values { values, .. } => values.len(),
+            })
+            .collect();
+        let total: usize = sizes.iter().product();
+        let mut out = Vec::with_capacity(total);
+        for mut idx in 0..total {
+            let mut pick = vec![0; sizes.len()];
+            for d in (0..sizes.len()).rev() {
+                pick[d] = idx % sizes[d];
+                idx /= sizes[d];
+            }
+            let mut values = vec![];
+            let mut th = vec![];
+            for (v, &i) in self.variations.iter().zip(&pick) {
+                match v {
+                    Variation::Thickness { th: name, steps, .. } => th.push((*name, steps[i].clone())),
+                    Variation::Values { key, values: vals } => values.push((key.clone(), vals[i])),
+                }
+            }
+            out.push(self.member(&values, th)?);
+        }
+        Ok(out)
+    }
+}
+
+/// Set `key` (`a` or `a.b`) in `table`.
+fn set_key(table: &mut Table, key: &str, v: Value) {
+    if let Some((a, b)) = key.split_once('.') {
+        if let Some(Value::Table(sub)) = table.get_mut(a) {
+            sub.insert(b.into(), v);
+            return;
+        }
+        let mut sub = Table::new();
+        sub.insert(b.into(), v);
+        table.insert(a.into(), Value::Table(sub));
+    } else {
+        table.insert(key.into(), v);
+    }
+}
+
+/// The value of a numeric key (`a` or `a.b`) in `table`, if set.
+pub fn numeric_value(table: &Table, key: &str) -> Option<f64> {
+    let v = match key.split_once('.') {
+        Some((a, b)) => table.get(a)?.as_table()?.get(b)?,
+        None => table.get(key)?,
+    };
+    v.as_float().or_else(|| v.as_integer().map(|i| i as f64))
+}
+
+/// True for a numeric key of the configuration (`a` or `a.b`; float-valued, or one of the
+/// optional thickness keys).
+pub fn is_numeric_key(key: &str) -> bool {
+    if OPTIONAL_KEYS.contains(&key) {
+        return true;
+    }
+    let t = default_table();
+    let v = match key.split_once('.') {
+        Some((a, b)) => t.get(a).and_then(|x| x.as_table()).and_then(|x| x.get(b)),
+        None => t.get(key),
+    };
+    matches!(v, Some(Value::Float(_)))
+}
+
+/// lawine's name of a com1DFA `.ini` key, or the key itself when it is lawine's.
+pub fn lawine_key(k: &str) -> Option<String> {
+    if is_numeric_key(k) {
+        return Some(k.to_string());
+    }
+    match ini_key(k) {
+        IniKey::Map(ours, _) => Some(ours.to_string()),
+        _ => None,
+    }
 }
 
 /// Keys of [`Params`] that are unset by default (all floats).
@@ -92,6 +248,7 @@ fn is_psa_key(k: &str) -> bool {
 pub struct ConfigBuilder {
     table: Table,
     warnings: Vec<String>,
+    variations: Vec<Variation>,
 }
 
 impl Default for ConfigBuilder {
@@ -106,6 +263,7 @@ impl ConfigBuilder {
         ConfigBuilder {
             table: default_table(),
             warnings: vec![],
+            variations: vec![],
         }
     }
 
@@ -121,8 +279,75 @@ impl ConfigBuilder {
         Ok(self)
     }
 
+    /// A thickness variation key or a list for a numeric key becomes a [`Variation`]; true
+    /// when taken.
+    fn take_variation(&mut self, src: &str, key: &str, v: &Value) -> Result<bool, ConfigError> {
+        let err = |msg: String| ConfigError::Value {
+            source_name: src.into(),
+            key: key.into(),
+            msg,
+        };
+        if let Some((th, kind)) = th_variation_key(key) {
+            let Value::String(s) = v else {
+                return Err(err(format!("expected a variation string such as \"50$3\", got {v}")));
+            };
+            if s.trim().is_empty() {
+                return Ok(true);
+            }
+            let steps = split_th_variation(kind, s).map_err(err)?;
+            self.variations.retain(|x| !matches!(x, Variation::Thickness { th: t, .. } if *t == th));
+            self.variations.push(Variation::Thickness { key: key.into(), th, steps });
+            return Ok(true);
+        }
+        if !is_numeric_key(key) {
+            return Ok(false);
+        }
+        let values = match v {
+            Value::Array(a) => a
+                .iter()
+                .map(|x| x.as_float().or_else(|| x.as_integer().map(|i| i as f64)).ok_or_else(|| err(format!("expected numbers, got {x}"))))
+                .collect::<Result<Vec<f64>, _>>()?,
+            Value::String(s) => match parse_value_list(s) {
+                Some(r) => r.map_err(err)?,
+                None => return Ok(false),
+            },
+            _ => return Ok(false),
+        };
+        if values.is_empty() {
+            return Err(err("an empty list of values".into()));
+        }
+        self.variations.retain(|x| !matches!(x, Variation::Values { key: k, .. } if k == key));
+        self.variations.push(Variation::Values { key: key.into(), values });
+        Ok(true)
+    }
+
     fn merge_table(&mut self, src: &str, t: Table) -> Result<(), ConfigError> {
         for (k, v) in t {
+            if k == "probana" {
+                continue; // the settings of `lawine ensemble`, read there
+            }
+            if let Value::Table(sub) = &v {
+                if self.table.get(&k).is_some_and(|d| d.is_table()) {
+                    let mut rest = Table::new();
+                    for (sk, sv) in sub {
+                        if !self.take_variation(src, &format!("{k}.{sk}"), sv)? {
+                            rest.insert(sk.clone(), sv.clone());
+                        }
+                    }
+                    self.merge_inner(src, k, Value::Table(rest))?;
+                    continue;
+                }
+            }
+            if self.take_variation(src, &k, &v)? {
+                continue;
+            }
+            self.merge_inner(src, k, v)?;
+        }
+        Ok(())
+    }
+
+    fn merge_inner(&mut self, src: &str, k: String, v: Value) -> Result<(), ConfigError> {
+        {
             match (self.table.get_mut(&k), v) {
                 (Some(Value::Table(dst)), Value::Table(sub)) => {
                     for (sk, sv) in sub {
@@ -229,10 +454,26 @@ impl ConfigBuilder {
                 self.merge_table(&here, t)?;
                 continue;
             }
+            if th_variation_key(k).is_some() {
+                self.take_variation(&here, k, &Value::String(v.into()))?;
+                continue;
+            }
             match ini_key(k) {
                 IniKey::Map(ours, conv) => {
                     if v.is_empty() {
                         continue; // com1DFA: empty = not set
+                    }
+                    // a list of values (`a|b`, `start:stop:n`, `ref$percent$n`) for a numeric key
+                    let taken = self.take_variation(&here, ours, &Value::String(v.into())).map_err(|e| match e {
+                        ConfigError::Value { source_name, msg, .. } => ConfigError::Value {
+                            source_name,
+                            key: k.into(),
+                            msg,
+                        },
+                        o => o,
+                    })?;
+                    if taken {
+                        continue;
                     }
                     let val = conv(v).map_err(|msg| ConfigError::Value {
                         source_name: here.clone(),
@@ -336,6 +577,7 @@ impl ConfigBuilder {
             release_scenarios,
             warnings: self.warnings,
             table,
+            variations: self.variations,
         })
     }
 }
@@ -555,21 +797,6 @@ fn ini_key(k: &str) -> IniKey {
         "secondaryRelTh" => Map("secondary_rel_th", f),
         "secondaryRelThFromFile" => Map("secondary_rel_th_from_file", b),
         "modelType" | "resType" | "tSteps" => Ignored("lawine writes ppr, pft and pfv peak files"),
-        "relThPercentVariation"
-        | "relThRangeVariation"
-        | "relThRangeFromCiVariation"
-        | "relThDistVariation"
-        | "secondaryRelThPercentVariation"
-        | "secondaryRelThRangeVariation"
-        | "secondaryRelThRangeFromCiVariation"
-        | "secondaryRelThDistVariation"
-        | "entThPercentVariation"
-        | "entThRangeVariation"
-        | "entThRangeFromCiVariation"
-        | "entThDistVariation" => Ignored(
-            "thickness variations are not supported: lawine runs one simulation with the thickness given; \
-             for a study run it once per thickness, e.g. --set rel_th=1.2 with rel_th_from_file = false",
-        ),
         _ => Unknown,
     }
 }

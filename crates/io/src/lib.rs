@@ -30,6 +30,7 @@ pub mod geotiff;
 pub mod output;
 pub mod processes;
 pub mod shp;
+pub mod variation;
 
 use std::path::Path;
 
