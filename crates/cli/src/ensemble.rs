@@ -433,7 +433,12 @@ pub fn write_probability(ctx: &Ctx, outs: &[SimOutput], pa: &ProbAna) -> Result<
             .map(|(f, _)| f.into_iter().map(|f| f.polygon).collect())
             .unwrap_or_default();
         let win = Window::around(g.ncols, g.nrows, |c| prob[c].is_finite());
-        let title = format!("probability {} > {}", pa.peak_var, pa.peak_lim);
+        let unit = match pa.peak_var.as_str() {
+            "ppr" => "kPa",
+            "pft" => "m",
+            _ => "m/s",
+        };
+        let title = format!("probability {} > {} {unit}", pa.peak_var, pa.peak_lim);
         let spec = MapSpec {
             values: &prob,
             gradient: colorous::VIRIDIS,
