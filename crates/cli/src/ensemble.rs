@@ -135,13 +135,18 @@ impl ProbAna {
                 continue;
             }
             let Some((k, v)) = l.split_once('=') else {
-                bail!("{}: line {}: cannot parse `{l}` — use `key = value` lines under [SECTION] headers", path.display(), no + 1);
+                bail!(
+                    "{}: line {}: cannot parse `{l}` — use `key = value` lines under [SECTION] headers",
+                    path.display(),
+                    no + 1
+                );
             };
             if !["GENERAL", "PROBRUN", "in1Data_computeFromDistribution_override"].contains(&section.as_str()) {
                 continue;
             }
             let (k, v) = (k.trim(), v.trim());
-            p.set(k, v).map_err(|m| anyhow::anyhow!("{}: [{section}] key `{k}`: {m}", path.display()))?;
+            p.set(k, v)
+                .map_err(|m| anyhow::anyhow!("{}: [{section}] key `{k}`: {m}", path.display()))?;
         }
         Ok(p)
     }
@@ -149,7 +154,9 @@ impl ProbAna {
     /// Read the `[probana]` table of a lawine.toml (snake_case keys; lists as arrays or `a|b`).
     pub fn from_toml(path: &Path) -> Result<Option<ProbAna>> {
         let text = std::fs::read_to_string(path).with_context(|| format!("{}: cannot read", path.display()))?;
-        let t: toml::Table = text.parse().map_err(|e: toml::de::Error| anyhow::anyhow!("{}: not valid TOML: {}", path.display(), e.message()))?;
+        let t: toml::Table = text
+            .parse()
+            .map_err(|e: toml::de::Error| anyhow::anyhow!("{}: not valid TOML: {}", path.display(), e.message()))?;
         let Some(tab) = t.get("probana").and_then(|v| v.as_table()) else {
             return Ok(None);
         };
@@ -213,7 +220,11 @@ impl ProbAna {
             if !ok {
                 bail!(
                     "{src}: key `variationType`: `{t}` is not a variation type — use percent, range, rangefromci{}",
-                    if self.sampling_strategy == 2 { " or normaldistribution" } else { " (normaldistribution only with samplingStrategy = 2)" }
+                    if self.sampling_strategy == 2 {
+                        " or normaldistribution"
+                    } else {
+                        " (normaldistribution only with samplingStrategy = 2)"
+                    }
                 );
             }
             if (t == "rangefromci") != v.eq_ignore_ascii_case("ci95") {
@@ -224,7 +235,10 @@ impl ProbAna {
             }
         }
         if !["ppr", "pft", "pfv"].contains(&self.peak_var.as_str()) {
-            bail!("{src}: key `peakVar`: `{}` is not a peak field of lawine — use ppr, pft or pfv", self.peak_var);
+            bail!(
+                "{src}: key `peakVar`: `{}` is not a peak field of lawine — use ppr, pft or pfv",
+                self.peak_var
+            );
         }
         if !self.peak_lim.is_finite() {
             bail!("{src}: key `peakLim`: must be a number");
@@ -268,9 +282,20 @@ impl ProbAna {
                     let kind = self.variation_type[j].to_ascii_lowercase();
                     let val = self.variation_value[j].parse::<f64>().unwrap_or(0.0);
                     match par {
-                        Par::Th(t) => th.push((*t, ThStep::Sample { kind, value: val, u: row[j] })),
+                        Par::Th(t) => th.push((
+                            *t,
+                            ThStep::Sample {
+                                kind,
+                                value: val,
+                                u: row[j],
+                            },
+                        )),
                         Par::Key(k, r) => {
-                            let (lb, ub) = if kind == "percent" { (r - r * (val / 100.0), r + r * (val / 100.0)) } else { (r - val, r + val) };
+                            let (lb, ub) = if kind == "percent" {
+                                (r - r * (val / 100.0), r + r * (val / 100.0))
+                            } else {
+                                (r - val, r + val)
+                            };
                             values.push((k.clone(), lb + row[j] * (ub - lb)));
                         }
                     }
@@ -291,7 +316,10 @@ impl ProbAna {
                             "rangefromci" => (ThKind::RangeFromCi, format!("ci95${steps}")),
                             _ => (
                                 ThKind::Dist,
-                                format!("normaldistribution${steps}${val}${}${}${}", self.min_max_interval, self.build_type, self.support),
+                                format!(
+                                    "normaldistribution${steps}${val}${}${}${}",
+                                    self.min_max_interval, self.build_type, self.support
+                                ),
                             ),
                         };
                         for s in split_th_variation(k, &spec).map_err(bad)? {
@@ -299,7 +327,11 @@ impl ProbAna {
                         }
                     }
                     Par::Key(key, r) => {
-                        let n = steps.parse::<usize>().ok().filter(|&n| n >= 1).ok_or_else(|| bad(format!("`{steps}` is not a number of steps")))?;
+                        let n = steps
+                            .parse::<usize>()
+                            .ok()
+                            .filter(|&n| n >= 1)
+                            .ok_or_else(|| bad(format!("`{steps}` is not a number of steps")))?;
                         let v: f64 = val.parse().map_err(|_| bad(format!("`{val}` is not a number")))?;
                         let values = match kind.as_str() {
                             "percent" => parse_value_list(&format!("{r}${v}${n}")).unwrap_or(Ok(vec![*r])).map_err(bad)?,
@@ -422,12 +454,19 @@ pub fn write_probability(ctx: &Ctx, outs: &[SimOutput], pa: &ProbAna) -> Result<
         ];
         for (name, data) in names.iter().zip(stats.iter()) {
             let p = dir.join(format!("{rel}_{ty}_{name}.{}", t.ext));
-            let r = Raster { geom: g.clone(), data: data.clone() };
+            let r = Raster {
+                geom: g.clone(),
+                data: data.clone(),
+            };
             lawine_io::write_raster(&p, &r, &t.crs)?;
         }
         // the map: P over the hillshade, blank where 0, with the 0.95 contour
         let prob: Vec<f64> = stats[0].iter().map(|&v| if v > 0.0 { v } else { f64::NAN }).collect();
-        let rel_path = ctx.ava.rel.iter().find(|r| r.file_stem().is_some_and(|s| s.to_string_lossy() == *rel));
+        let rel_path = ctx
+            .ava
+            .rel
+            .iter()
+            .find(|r| r.file_stem().is_some_and(|s| s.to_string_lossy() == *rel));
         let polys: Vec<_> = rel_path
             .and_then(|p| lawine_io::read_polygons(p).ok())
             .map(|(f, _)| f.into_iter().map(|f| f.polygon).collect())
@@ -497,7 +536,10 @@ pub fn ensemble(o: &EnsembleOpts) -> Result<Vec<SimOutput>> {
     if !cfg.variations.is_empty() {
         bail!("configuration: variation keys (*Variation, lists of values) are for `lawine run`; `lawine ensemble` draws its members from the probAna settings — remove them");
     }
-    let toml = opts.config.clone().or_else(|| Some(dir.join("lawine.toml")).filter(|p| p.is_file()));
+    let toml = opts
+        .config
+        .clone()
+        .or_else(|| Some(dir.join("lawine.toml")).filter(|p| p.is_file()));
     let pa = match (&o.probana, &toml) {
         (Some(p), _) => ProbAna::from_ini(p)?,
         (None, Some(t)) => ProbAna::from_toml(t)?.unwrap_or_default(),

@@ -126,36 +126,36 @@ pub fn run_members(
     };
     let mut jobs = vec![];
     for rel in &rels {
-      for member in &members {
-        let mp = member.as_ref().map(|m| &m.cfg.params).unwrap_or(p);
-        let (mut sc, _area) = build_scenario(&ava.dem, &terrain, rel, mp)?;
-        let member_inputs;
-        let inputs = match member {
-            Some(m) => {
-                crate::vary::vary_release(&mut sc, &ava, &terrain, rel, mp, &m.th)?;
-                member_inputs = lawine_io::processes::load_inputs(&ava, &terrain, &types, mp)?;
-                &member_inputs
+        for member in &members {
+            let mp = member.as_ref().map(|m| &m.cfg.params).unwrap_or(p);
+            let (mut sc, _area) = build_scenario(&ava.dem, &terrain, rel, mp)?;
+            let member_inputs;
+            let inputs = match member {
+                Some(m) => {
+                    crate::vary::vary_release(&mut sc, &ava, &terrain, rel, mp, &m.th)?;
+                    member_inputs = lawine_io::processes::load_inputs(&ava, &terrain, &types, mp)?;
+                    &member_inputs
+                }
+                None => &inputs,
+            };
+            for ty in &types {
+                let mut sc = lawine_io::processes::scenario_for(&sc, inputs, ty, rel)?;
+                if let Some(m) = member {
+                    crate::vary::vary_processes(&mut sc, &ava, &terrain, mp, &m.th)?;
+                }
+                // create particles once, with every input of the simulation type (e.g. the
+                // friction rasters), to surface errors before writing anything
+                let sim = Simulation::new(sc.clone()).with_context(|| format!("{}: cannot start the `{ty}` simulation", rel.display()))?;
+                let first = jobs.is_empty();
+                jobs.push(crate::job::Job {
+                    rel: rel.clone(),
+                    sim_type: ty.clone(),
+                    scenario: sc,
+                    prepared: std::sync::Mutex::new(first.then_some(sim)),
+                    member: member.clone(),
+                });
             }
-            None => &inputs,
-        };
-        for ty in &types {
-            let mut sc = lawine_io::processes::scenario_for(&sc, inputs, ty, rel)?;
-            if let Some(m) = member {
-                crate::vary::vary_processes(&mut sc, &ava, &terrain, mp, &m.th)?;
-            }
-            // create particles once, with every input of the simulation type (e.g. the
-            // friction rasters), to surface errors before writing anything
-            let sim = Simulation::new(sc.clone()).with_context(|| format!("{}: cannot start the `{ty}` simulation", rel.display()))?;
-            let first = jobs.is_empty();
-            jobs.push(crate::job::Job {
-                rel: rel.clone(),
-                sim_type: ty.clone(),
-                scenario: sc,
-                prepared: std::sync::Mutex::new(first.then_some(sim)),
-                member: member.clone(),
-            });
         }
-      }
     }
     // t_steps: --t-steps, else the configuration files (checked before anything is written)
     let toml_path = opts

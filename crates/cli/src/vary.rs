@@ -24,7 +24,15 @@ fn describe(name: ThName, step: &ThStep) -> String {
 
 /// The varied thickness of feature `f` (base `th`), or an error naming the file, the feature
 /// and the variation.
-fn varied(path: &Path, f: &PolygonFeature, name: ThName, step: &ThStep, th: f64, from_file: bool, allow_zero: bool) -> Result<f64, InputError> {
+fn varied(
+    path: &Path,
+    f: &PolygonFeature,
+    name: ThName,
+    step: &ThStep,
+    th: f64,
+    from_file: bool,
+    allow_zero: bool,
+) -> Result<f64, InputError> {
     let err = |msg: String| InputError::Feature {
         path: path.into(),
         feature: f.index,
@@ -82,7 +90,10 @@ pub fn vary_processes(sc: &mut Scenario, ava: &AvaDir, terrain: &Terrain, p: &Pa
                 let a = rasterise_features(ent, &ava.dem, terrain, p.threshold_point_in_poly, false, |f| {
                     let (base, from_file) = match (p.ent_th_from_file, p.ent_th) {
                         (false, Some(t)) => (t, false),
-                        _ => (f.number("thickness").unwrap_or(p.ent_th_if_missing), f.number("thickness").is_some()),
+                        _ => (
+                            f.number("thickness").unwrap_or(p.ent_th_if_missing),
+                            f.number("thickness").is_some(),
+                        ),
                     };
                     varied(ent, f, *name, step, base, from_file, true)
                 })?;

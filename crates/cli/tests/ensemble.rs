@@ -57,8 +57,15 @@ fn a_variation_with_the_reference_values_gives_the_plain_run_bit_for_bit() {
     let ini = t.path().join("var_com1DFACfg.ini");
     std::fs::write(&ini, "[GENERAL]\nrelThPercentVariation = 50$3\nmusamosatsmall = 0.22|0.3\n").unwrap();
     let mu_ref = lawine_dfa::Params::default().samosat_small.mu;
-    std::fs::write(&ini, format!("[GENERAL]\nrelThPercentVariation = 50$3\nmusamosatsmall = {mu_ref}|0.3\n")).unwrap();
-    let o = RunOpts { ini: Some(ini), ..opts(&[]) };
+    std::fs::write(
+        &ini,
+        format!("[GENERAL]\nrelThPercentVariation = 50$3\nmusamosatsmall = {mu_ref}|0.3\n"),
+    )
+    .unwrap();
+    let o = RunOpts {
+        ini: Some(ini),
+        ..opts(&[])
+    };
     let outs = run_dir(&d, &o).unwrap();
     assert_eq!(outs.len(), 6);
     let mut names: Vec<&str> = outs.iter().map(|o| o.name.as_str()).collect();
@@ -76,11 +83,23 @@ fn a_variation_with_the_reference_values_gives_the_plain_run_bit_for_bit() {
     }
     let vol = |o: &lawine::run::SimOutput| o.summary["release_volume_m3"].as_f64().unwrap();
     // the released volume is what the particles carry (a whole number of them per cell)
-    assert!((vol(&outs[0]) / vol(reference) - 0.5).abs() < 0.06, "{}", vol(&outs[0]) / vol(reference));
-    assert!((vol(&outs[4]) / vol(reference) - 1.5).abs() < 0.06, "{}", vol(&outs[4]) / vol(reference));
+    assert!(
+        (vol(&outs[0]) / vol(reference) - 0.5).abs() < 0.06,
+        "{}",
+        vol(&outs[0]) / vol(reference)
+    );
+    assert!(
+        (vol(&outs[4]) / vol(reference) - 1.5).abs() < 0.06,
+        "{}",
+        vol(&outs[4]) / vol(reference)
+    );
     assert_ne!(peak(&d, &outs[3].name, "ppr"), peak(&d, &reference.name, "ppr"), "mu 0.3 differs");
     // lawine.toml keys: the same members under their lawine names
-    std::fs::write(d.join("lawine.toml"), format!("rel_th_percent_variation = \"50$3\"\n[samosat_small]\nmu = [{mu_ref}, 0.3]\n")).unwrap();
+    std::fs::write(
+        d.join("lawine.toml"),
+        format!("rel_th_percent_variation = \"50$3\"\n[samosat_small]\nmu = [{mu_ref}, 0.3]\n"),
+    )
+    .unwrap();
     let again = run_dir(&d, &opts(&[])).unwrap();
     assert_eq!(
         again.iter().map(|o| &o.name).collect::<Vec<_>>(),
@@ -94,21 +113,44 @@ fn ci95_range_and_normal_distribution_variations_use_the_attribute() {
     let d = ava(t.path(), Some(0.4));
     let ini = t.path().join("ci.ini");
     std::fs::write(&ini, "[GENERAL]\nrelThRangeFromCiVariation = ci95$3\n").unwrap();
-    let outs = run_dir(&d, &RunOpts { ini: Some(ini.clone()), ..opts(&[]) }).unwrap();
+    let outs = run_dir(
+        &d,
+        &RunOpts {
+            ini: Some(ini.clone()),
+            ..opts(&[])
+        },
+    )
+    .unwrap();
     let vols: Vec<f64> = outs.iter().map(|o| o.summary["release_volume_m3"].as_f64().unwrap()).collect();
-    assert!((vols[0] / vols[1] - 0.6).abs() < 0.06 && (vols[2] / vols[1] - 1.4).abs() < 0.06, "{vols:?}");
+    assert!(
+        (vols[0] / vols[1] - 0.6).abs() < 0.06 && (vols[2] / vols[1] - 1.4).abs() < 0.06,
+        "{vols:?}"
+    );
     std::fs::write(&ini, "[GENERAL]\nrelThDistVariation = normaldistribution$3$0.2$95$ci95$10000\n").unwrap();
-    let outs = run_dir(&d, &RunOpts { ini: Some(ini), ..opts(&[]) }).unwrap();
+    let outs = run_dir(
+        &d,
+        &RunOpts {
+            ini: Some(ini),
+            ..opts(&[])
+        },
+    )
+    .unwrap();
     let vols: Vec<f64> = outs.iter().map(|o| o.summary["release_volume_m3"].as_f64().unwrap()).collect();
     // mean 1 m, ci95 0.4 m: the extremes of the central 95 % are 1 -+ 0.4 m
-    assert!((vols[1] / vols[2] - 1.0 / 1.4).abs() < 0.05 && (vols[0] / vols[2] - 0.6 / 1.4).abs() < 0.05, "{vols:?}");
+    assert!(
+        (vols[1] / vols[2] - 1.0 / 1.4).abs() < 0.05 && (vols[0] / vols[2] - 0.6 / 1.4).abs() < 0.05,
+        "{vols:?}"
+    );
 }
 
 fn ens(d: &Path, probana: Option<PathBuf>, jobs: usize) -> Vec<lawine::run::SimOutput> {
     let o = EnsembleOpts {
         dir: d.to_path_buf(),
         probana,
-        run: RunOpts { jobs, ..opts(&["t_end=8"]) },
+        run: RunOpts {
+            jobs,
+            ..opts(&["t_end=8"])
+        },
     };
     ensemble(&o).unwrap()
 }
@@ -139,12 +181,24 @@ fn ensemble_maps_do_not_depend_on_jobs_and_a_second_run_skips_every_member() {
     assert_eq!(outs.len(), 5);
     let one = maps(&d);
     let names: Vec<&str> = one.iter().map(|(n, _)| n.as_str()).collect();
-    for want in ["rel_null_prob_ppr_lim1.asc", "rel_null_ppr_mean.asc", "rel_null_ppr_min.asc", "rel_null_ppr_max.asc", "rel_null_ppr_p05.asc", "rel_null_ppr_p95.asc"] {
+    for want in [
+        "rel_null_prob_ppr_lim1.asc",
+        "rel_null_ppr_mean.asc",
+        "rel_null_ppr_min.asc",
+        "rel_null_ppr_max.asc",
+        "rel_null_ppr_p05.asc",
+        "rel_null_ppr_p95.asc",
+    ] {
         assert!(names.contains(&want), "{want} in {names:?}");
     }
-    let prob = lawine_io::read_raster(&d.join("Outputs/lawine/probability/rel_null_prob_ppr_lim1.asc")).unwrap().0;
+    let prob = lawine_io::read_raster(&d.join("Outputs/lawine/probability/rel_null_prob_ppr_lim1.asc"))
+        .unwrap()
+        .0;
     assert!(prob.data.iter().all(|&p| (0.0..=1.0).contains(&p)));
-    let (ones, parts) = (prob.data.iter().filter(|&&p| p == 1.0).count(), prob.data.iter().filter(|&&p| p > 0.0 && p < 1.0).count());
+    let (ones, parts) = (
+        prob.data.iter().filter(|&&p| p == 1.0).count(),
+        prob.data.iter().filter(|&&p| p > 0.0 && p < 1.0).count(),
+    );
     assert!(ones > 0 && parts > 0, "{ones} cells with P = 1, {parts} with 0 < P < 1");
     // the members vary: relTh within 1 -+ 0.3 m
     for o in &outs {
@@ -153,7 +207,10 @@ fn ensemble_maps_do_not_depend_on_jobs_and_a_second_run_skips_every_member() {
     }
     // a second run: every member is complete, nothing is redone, the maps are the same
     let again = ens(&d, Some(pa.clone()), 2);
-    assert!(again.iter().zip(&outs).all(|(a, b)| a.name == b.name && a.summary["wall_time_s"] == b.summary["wall_time_s"]));
+    assert!(again
+        .iter()
+        .zip(&outs)
+        .all(|(a, b)| a.name == b.name && a.summary["wall_time_s"] == b.summary["wall_time_s"]));
     assert_eq!(maps(&d), one);
     // from scratch with two jobs: the same maps bit for bit
     std::fs::remove_dir_all(d.join("Outputs")).unwrap();
@@ -204,11 +261,19 @@ fn bad_variations_are_refused_before_any_member_runs() {
         refused(&d, ensemble(&o))
     };
     // an unknown parameter in varParList
-    let e = probana("[PROBRUN]\nvarParList = relTh|frobnicate\nvariationType = percent|percent\nvariationValue = 10|10\nvarParType = float|float\n");
-    assert!(e.contains("varParList") && e.contains("frobnicate") && e.contains("probAnaCfg.ini"), "{e}");
+    let e = probana(
+        "[PROBRUN]\nvarParList = relTh|frobnicate\nvariationType = percent|percent\nvariationValue = 10|10\nvarParType = float|float\n",
+    );
+    assert!(
+        e.contains("varParList") && e.contains("frobnicate") && e.contains("probAnaCfg.ini"),
+        "{e}"
+    );
     // an unknown variationType
     let e = probana("[PROBRUN]\nvarParList = relTh\nvariationType = wobble\nvariationValue = 10\nvarParType = float\n");
-    assert!(e.contains("variationType") && e.contains("wobble") && e.contains("probAnaCfg.ini"), "{e}");
+    assert!(
+        e.contains("variationType") && e.contains("wobble") && e.contains("probAnaCfg.ini"),
+        "{e}"
+    );
     // a ci95 variation without the attribute: names the shapefile
     let e = probana("[PROBRUN]\nvarParList = relTh\nvariationType = rangefromci\nvariationValue = ci95\nvarParType = float\nnSample = 3\n");
     assert!(e.contains("rel.shp") && e.contains("ci95"), "{e}");
@@ -218,12 +283,39 @@ fn bad_variations_are_refused_before_any_member_runs() {
     // the same through `lawine run` and the .ini keys
     let ini = t.path().join("x.ini");
     std::fs::write(&ini, "[GENERAL]\nrelThRangeVariation = 2$3\n").unwrap();
-    let e = refused(&d, run_dir(&d, &RunOpts { ini: Some(ini.clone()), ..opts(&[]) }));
+    let e = refused(
+        &d,
+        run_dir(
+            &d,
+            &RunOpts {
+                ini: Some(ini.clone()),
+                ..opts(&[])
+            },
+        ),
+    );
     assert!(e.contains("relTh") && e.contains("not positive") && e.contains("rel.shp"), "{e}");
     std::fs::write(&ini, "[GENERAL]\nrelThRangeFromCiVariation = ci95$3\n").unwrap();
-    let e = refused(&d, run_dir(&d, &RunOpts { ini: Some(ini.clone()), ..opts(&[]) }));
+    let e = refused(
+        &d,
+        run_dir(
+            &d,
+            &RunOpts {
+                ini: Some(ini.clone()),
+                ..opts(&[])
+            },
+        ),
+    );
     assert!(e.contains("ci95") && e.contains("rel.shp"), "{e}");
     std::fs::write(&ini, "[GENERAL]\nrelThPercentVariation = 50\n").unwrap();
-    let e = refused(&d, run_dir(&d, &RunOpts { ini: Some(ini), ..opts(&[]) }));
+    let e = refused(
+        &d,
+        run_dir(
+            &d,
+            &RunOpts {
+                ini: Some(ini),
+                ..opts(&[])
+            },
+        ),
+    );
     assert!(e.contains("relThPercentVariation") && e.contains("x.ini"), "{e}");
 }

@@ -132,11 +132,19 @@ impl RunConfig {
                 vt.insert(name.key().into(), Value::Table(t));
             }
         }
-        let b = ConfigBuilder { table, warnings: vec![], variations: vec![] };
+        let b = ConfigBuilder {
+            table,
+            warnings: vec![],
+            variations: vec![],
+        };
         let mut cfg = b.build()?;
         // after build: `variation` is no solver key; it names the member (its hash)
         cfg.table.insert("variation".into(), Value::Table(vt));
-        Ok(Member { cfg, th, label: serde_json::Value::Object(label) })
+        Ok(Member {
+            cfg,
+            th,
+            label: serde_json::Value::Object(label),
+        })
     }
 
     /// Every combination of the variations (com1DFA runs the full product), in the order the
@@ -295,8 +303,13 @@ impl ConfigBuilder {
                 return Ok(true);
             }
             let steps = split_th_variation(kind, s).map_err(err)?;
-            self.variations.retain(|x| !matches!(x, Variation::Thickness { th: t, .. } if *t == th));
-            self.variations.push(Variation::Thickness { key: key.into(), th, steps });
+            self.variations
+                .retain(|x| !matches!(x, Variation::Thickness { th: t, .. } if *t == th));
+            self.variations.push(Variation::Thickness {
+                key: key.into(),
+                th,
+                steps,
+            });
             return Ok(true);
         }
         if !is_numeric_key(key) {
@@ -305,7 +318,11 @@ impl ConfigBuilder {
         let values = match v {
             Value::Array(a) => a
                 .iter()
-                .map(|x| x.as_float().or_else(|| x.as_integer().map(|i| i as f64)).ok_or_else(|| err(format!("expected numbers, got {x}"))))
+                .map(|x| {
+                    x.as_float()
+                        .or_else(|| x.as_integer().map(|i| i as f64))
+                        .ok_or_else(|| err(format!("expected numbers, got {x}")))
+                })
                 .collect::<Result<Vec<f64>, _>>()?,
             Value::String(s) => match parse_value_list(s) {
                 Some(r) => r.map_err(err)?,
@@ -316,7 +333,8 @@ impl ConfigBuilder {
         if values.is_empty() {
             return Err(err("an empty list of values".into()));
         }
-        self.variations.retain(|x| !matches!(x, Variation::Values { key: k, .. } if k == key));
+        self.variations
+            .retain(|x| !matches!(x, Variation::Values { key: k, .. } if k == key));
         self.variations.push(Variation::Values { key: key.into(), values });
         Ok(true)
     }

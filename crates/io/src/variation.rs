@@ -208,10 +208,16 @@ pub fn split_th_variation(kind: ThKind, value: &str) -> Result<Vec<ThStep>, Stri
         }
         ThKind::Dist => {
             if items.len() != 6 || !items[0].eq_ignore_ascii_case("normaldistribution") {
-                return Err(fmt("normaldistribution$STEPS$CI95$MINMAXINTERVAL$ci95$SUPPORT (e.g. normaldistribution$5$0.3$95$ci95$10000)"));
+                return Err(fmt(
+                    "normaldistribution$STEPS$CI95$MINMAXINTERVAL$ci95$SUPPORT (e.g. normaldistribution$5$0.3$95$ci95$10000)",
+                ));
             }
             let steps = count(items[1])?;
-            let value = if items[2] == "-" || items[2].is_empty() { None } else { Some(num(items[2])?) };
+            let value = if items[2] == "-" || items[2].is_empty() {
+                None
+            } else {
+                Some(num(items[2])?)
+            };
             let min_max_interval = num(items[3])?;
             if !(min_max_interval > 0.0 && min_max_interval < 100.0) {
                 return Err(format!("minMaxInterval `{}` must be in (0, 100) %", items[3]));
@@ -265,7 +271,10 @@ impl ThStep {
                 let build = if from_file {
                     need_ci()?
                 } else {
-                    value.ok_or_else(|| "a normal-distribution variation without the thickness from a file needs the ci95 value in the variation".to_string())?
+                    value.ok_or_else(|| {
+                        "a normal-distribution variation without the thickness from a file needs the ci95 value in the variation"
+                            .to_string()
+                    })?
                 };
                 let s = normal_sample(th, build, build_type, *min_max_interval, *support, *steps)?;
                 Ok(s[*step])
@@ -301,9 +310,29 @@ pub fn norm_ppf(p: f64) -> f64 {
     if p >= 1.0 {
         return f64::INFINITY;
     }
-    const A: [f64; 6] = [-3.969683028665376e1, 2.209460984245205e2, -2.759285104469687e2, 1.383_577_518_672_69e2, -3.066479806614716e1, 2.506628277459239];
-    const B: [f64; 5] = [-5.447609879822406e1, 1.615858368580409e2, -1.556989798598866e2, 6.680131188771972e1, -1.328068155288572e1];
-    const C: [f64; 6] = [-7.784894002430293e-3, -3.223964580411365e-1, -2.400758277161838, -2.549732539343734, 4.374664141464968, 2.938163982698783];
+    const A: [f64; 6] = [
+        -3.969683028665376e1,
+        2.209460984245205e2,
+        -2.759285104469687e2,
+        1.383_577_518_672_69e2,
+        -3.066479806614716e1,
+        2.506628277459239,
+    ];
+    const B: [f64; 5] = [
+        -5.447609879822406e1,
+        1.615858368580409e2,
+        -1.556989798598866e2,
+        6.680131188771972e1,
+        -1.328068155288572e1,
+    ];
+    const C: [f64; 6] = [
+        -7.784894002430293e-3,
+        -3.223964580411365e-1,
+        -2.400758277161838,
+        -2.549732539343734,
+        4.374664141464968,
+        2.938163982698783,
+    ];
     const D: [f64; 4] = [7.784695709041462e-3, 3.224671290700398e-1, 2.445134137142996, 3.754408661907416];
     let pl = 0.02425;
     let x = if p < pl {
@@ -312,7 +341,8 @@ pub fn norm_ppf(p: f64) -> f64 {
     } else if p <= 1.0 - pl {
         let q = p - 0.5;
         let r = q * q;
-        (((((A[0] * r + A[1]) * r + A[2]) * r + A[3]) * r + A[4]) * r + A[5]) * q / (((((B[0] * r + B[1]) * r + B[2]) * r + B[3]) * r + B[4]) * r + 1.0)
+        (((((A[0] * r + A[1]) * r + A[2]) * r + A[3]) * r + A[4]) * r + A[5]) * q
+            / (((((B[0] * r + B[1]) * r + B[2]) * r + B[3]) * r + B[4]) * r + 1.0)
     } else {
         let q = (-2.0 * (1.0 - p).ln()).sqrt();
         -(((((C[0] * q + C[1]) * q + C[2]) * q + C[3]) * q + C[4]) * q + C[5]) / ((((D[0] * q + D[1]) * q + D[2]) * q + D[3]) * q + 1.0)
@@ -389,7 +419,14 @@ mod tests {
     #[test]
     fn percent_and_range_steps_follow_com1dfa() {
         let f = |v| split_th_variation(ThKind::Percent, v).unwrap();
-        assert_eq!(f("50$3"), vec![ThStep::Percent { factor: 0.5 }, ThStep::Percent { factor: 1.0 }, ThStep::Percent { factor: 1.5 }]);
+        assert_eq!(
+            f("50$3"),
+            vec![
+                ThStep::Percent { factor: 0.5 },
+                ThStep::Percent { factor: 1.0 },
+                ThStep::Percent { factor: 1.5 }
+            ]
+        );
         assert_eq!(f("-20$2"), vec![ThStep::Percent { factor: 0.8 }, ThStep::Percent { factor: 1.0 }]);
         assert_eq!(f("+20$1"), vec![ThStep::Percent { factor: 1.2 }]);
         let r = split_th_variation(ThKind::Range, "0.5$3").unwrap();
