@@ -23,6 +23,8 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 /// Options of `lawine ensemble`.
+// the field docs are also the `--help` text, where section names stay in brackets
+#[allow(rustdoc::broken_intra_doc_links)]
 #[derive(clap::Args, Clone, Debug)]
 pub struct EnsembleOpts {
     /// avalanche directory (holds Inputs/)

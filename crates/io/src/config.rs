@@ -900,6 +900,52 @@ mod tests {
     }
 
     #[test]
+    fn variation_keys_and_value_lists_become_members() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("v_com1DFACfg.ini");
+        std::fs::write(
+            &p,
+            "[GENERAL]\nrelThPercentVariation = 50$3\nmusamosatsmall = 0.2|0.3\nrelThRangeVariation =\n",
+        )
+        .unwrap();
+        let c = ConfigBuilder::new().ini_file(&p).unwrap().build().unwrap();
+        assert!(c.warnings.is_empty(), "{:?}", c.warnings);
+        assert_eq!(c.variations.len(), 2);
+        let m = c.members().unwrap();
+        assert_eq!(m.len(), 6);
+        assert_eq!(m[1].th, vec![(ThName::Rel, ThStep::Percent { factor: 0.5 })]);
+        assert_eq!(m[1].cfg.params.samosat_small.mu, 0.3);
+        assert!(m[1].cfg.variations.is_empty() && m[1].cfg.table.contains_key("variation"));
+        // lawine.toml: snake_case keys and arrays; --set too
+        let t = dir.path().join("lawine.toml");
+        std::fs::write(&t, "ent_th_range_variation = \"+0.2$2\"\n[samosat]\nmu = [0.1, 0.2, 0.3]\n").unwrap();
+        let c = ConfigBuilder::new()
+            .toml_file(&t)
+            .unwrap()
+            .set("dt=[0.05, 0.1]")
+            .unwrap()
+            .build()
+            .unwrap();
+        assert_eq!(c.members().unwrap().len(), 12);
+        // a bad value names the key and the file; a varied thickness <= 0 the key
+        std::fs::write(&p, "[GENERAL]\nrelThPercentVariation = 50\n").unwrap();
+        let e = ConfigBuilder::new().ini_file(&p).unwrap_err().to_string();
+        assert!(e.contains("relThPercentVariation") && e.contains("v_com1DFACfg.ini"), "{e}");
+        let c = ConfigBuilder::new()
+            .set("rel_th_from_file=false")
+            .unwrap()
+            .set("rel_th=[1.0, -0.5]")
+            .unwrap()
+            .build()
+            .unwrap();
+        let e = c.members().unwrap_err().to_string();
+        assert!(e.contains("rel_th") && e.contains("not positive"), "{e}");
+        // [probana] in lawine.toml is for `lawine ensemble`: no warning
+        std::fs::write(&t, "[probana]\nn_sample = 4\n").unwrap();
+        assert!(ConfigBuilder::new().toml_file(&t).unwrap().build().unwrap().warnings.is_empty());
+    }
+
+    #[test]
     fn every_key_is_documented() {
         let doc = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../../docs/configuration.md")).unwrap();
         for k in default_table().keys() {

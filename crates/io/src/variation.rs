@@ -8,7 +8,7 @@
 //!   1 - P/100 to 1 + P/100; `-P$N` from 1 - P/100 to 1, `+P$N` from 1 to 1 + P/100
 //!   (one step: the end away from 1).
 //! * `<th>RangeVariation = D$N`: the thickness plus N offsets evenly spaced from -D to +D
-//!   [m]; `-D$N` from -D to 0, `+D$N` from 0 to +D.
+//!   \[m\]; `-D$N` from -D to 0, `+D$N` from 0 to +D.
 //! * `<th>RangeFromCiVariation = ci95$N`: per feature its thickness plus N offsets evenly
 //!   spaced from -ci95 to +ci95, ci95 being the feature's shapefile attribute `ci95`
 //!   (only with the thickness read from the file).
@@ -442,7 +442,8 @@ mod tests {
     fn normal_distribution_is_symmetric_and_spans_the_interval() {
         let s = normal_sample(1.0, 0.3, "ci95", 95.0, 10000, 5).unwrap();
         assert!((s[2] - 1.0).abs() < 1e-9, "{s:?}");
-        assert!((s[0] - 0.7).abs() < 1e-6 && (s[4] - 1.3).abs() < 1e-6, "{s:?}");
+        // the bounds are mean -+ 1.959964 std = mean -+ 0.29999 (std = ci95 / 1.96)
+        assert!((s[0] - 0.7).abs() < 1e-5 && (s[4] - 1.3).abs() < 1e-5, "{s:?}");
         assert!((norm_ppf(0.975) - 1.959963984540054).abs() < 1e-12);
     }
 
