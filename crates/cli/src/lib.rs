@@ -23,6 +23,7 @@ pub mod html;
 pub mod init;
 pub mod job;
 pub mod progress;
+pub mod regional;
 pub mod render;
 pub mod report;
 pub mod report_cloud;

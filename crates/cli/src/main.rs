@@ -91,6 +91,8 @@ enum Cmd {
     Compare(lawine::compare::CompareOpts),
     /// Run a com1DFA probAna ensemble (latin hypercube or one at a time) and write probability maps
     Ensemble(lawine::ensemble::EnsembleOpts),
+    /// Run every avalanche directory under ROOT and merge their peak fields onto one grid
+    Regional(lawine::regional::RegionalOpts),
 }
 
 fn main() {
@@ -109,6 +111,7 @@ fn main() {
         Cmd::Verify(o) => lawine::verify::verify_cmd(&o),
         Cmd::Compare(o) => lawine::compare::compare(&o).map(|_| ()),
         Cmd::Ensemble(o) => lawine::ensemble::ensemble(&o).map(|_| ()),
+        Cmd::Regional(o) => lawine::regional::regional(&o).map(|_| ()),
         Cmd::Bench {
             particles,
             steps,
