@@ -84,6 +84,9 @@ pub fn merge(rasters: &[Raster<f64>], method: &str, count_above: f64) -> Result<
     let yll = g0.yll + ((y0 - g0.yll) / csz).floor() * csz;
     let ncols = ((x1 - xll) / csz).ceil() as usize + 1;
     let nrows = ((y1 - yll) / csz).ceil() as usize + 1;
+    if ncols.saturating_mul(nrows) > 200_000_000 {
+        bail!("the merged grid would be {ncols} x {nrows} cells of {csz} m — the directories lie far apart; merge fewer at a time");
+    }
     let geom = GridGeom::new(ncols, nrows, xll, yll, csz);
     let count = method == "count";
     let mut out = vec![if count { 0.0 } else { f64::NAN }; geom.len()];
@@ -104,9 +107,27 @@ pub fn merge(rasters: &[Raster<f64>], method: &str, count_above: f64) -> Result<
                 let c = geom.idx(ti as usize, tj as usize);
                 let o = &mut out[c];
                 *o = match method {
-                    "max" => if o.is_nan() { v } else { o.max(v) },
-                    "min" => if o.is_nan() { v } else { o.min(v) },
-                    "sum" => if o.is_nan() { v } else { *o + v },
+                    "max" => {
+                        if o.is_nan() {
+                            v
+                        } else {
+                            o.max(v)
+                        }
+                    }
+                    "min" => {
+                        if o.is_nan() {
+                            v
+                        } else {
+                            o.min(v)
+                        }
+                    }
+                    "sum" => {
+                        if o.is_nan() {
+                            v
+                        } else {
+                            *o + v
+                        }
+                    }
                     _ => *o + if v > count_above { 1.0 } else { 0.0 },
                 };
             }
@@ -133,7 +154,10 @@ pub fn regional(o: &RegionalOpts) -> Result<Vec<DirResult>> {
     let show = !o.run.quiet && std::io::IsTerminal::is_terminal(&std::io::stderr());
     let bar = if show {
         let b = indicatif::ProgressBar::new(n as u64);
-        b.set_style(indicatif::ProgressStyle::with_template("regional {bar:30} {pos}/{len} {msg}").unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()));
+        b.set_style(
+            indicatif::ProgressStyle::with_template("regional {bar:30} {pos}/{len} {msg}")
+                .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+        );
         b
     } else {
         indicatif::ProgressBar::hidden()
@@ -174,7 +198,10 @@ pub fn regional(o: &RegionalOpts) -> Result<Vec<DirResult>> {
             eprintln!(
                 "[{}/{n}] {name}: {}",
                 k + 1,
-                r.error.as_deref().map(|e| format!("failed: {e}")).unwrap_or_else(|| format!("ok ({} simulation(s))", r.simulations))
+                r.error
+                    .as_deref()
+                    .map(|e| format!("failed: {e}"))
+                    .unwrap_or_else(|| format!("ok ({} simulation(s))", r.simulations))
             );
         }
         bar.inc(1);
@@ -203,7 +230,11 @@ pub fn regional(o: &RegionalOpts) -> Result<Vec<DirResult>> {
         }
         for m in &o.merge {
             let merged = merge(&rasters, m, o.count_above)?;
-            lawine_io::write_raster(&out.join(format!("merged_{f}_{m}.{ext}")), &merged, crs.as_ref().unwrap_or(&Crs::default()))?;
+            lawine_io::write_raster(
+                &out.join(format!("merged_{f}_{m}.{ext}")),
+                &merged,
+                crs.as_ref().unwrap_or(&Crs::default()),
+            )?;
         }
     }
     let mut csv = String::from("directory, status, simulations, error\n");
@@ -231,7 +262,11 @@ pub fn regional(o: &RegionalOpts) -> Result<Vec<DirResult>> {
             );
         }
         let failed = results.iter().filter(|r| r.error.is_some()).count();
-        eprintln!("{} of {n} directories ok, {failed} failed; merged fields in {}", n - failed, out.display());
+        eprintln!(
+            "{} of {n} directories ok, {failed} failed; merged fields in {}",
+            n - failed,
+            out.display()
+        );
     }
     Ok(results)
 }

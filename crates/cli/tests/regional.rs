@@ -50,14 +50,20 @@ fn every_directory_runs_a_failure_is_recorded_and_the_fields_are_merged() {
     let r = regional(&opts(root)).unwrap();
     assert_eq!(r.len(), 3);
     assert!(r[0].error.is_none() && r[2].error.is_none());
-    assert!(r[1].error.as_deref().unwrap().contains("DEM") || r[1].error.as_deref().unwrap().contains("dem"), "{:?}", r[1].error);
+    assert!(
+        r[1].error.as_deref().unwrap().contains("DEM") || r[1].error.as_deref().unwrap().contains("dem"),
+        "{:?}",
+        r[1].error
+    );
     let out = root.join("Outputs/lawine_regional");
     let max = lawine_io::read_raster(&out.join("merged_ppr_max.asc")).unwrap().0;
     let count = lawine_io::read_raster(&out.join("merged_ppr_count.asc")).unwrap().0;
     assert!(out.join("merged_pft_max.asc").is_file());
     // cells reached by one of the two simulations
     assert!(count.data.iter().any(|&c| c == 1.0));
-    let a = lawine_io::read_raster(&r[0].peaks.iter().find(|(f, _)| f == "ppr").unwrap().1).unwrap().0;
+    let a = lawine_io::read_raster(&r[0].peaks.iter().find(|(f, _)| f == "ppr").unwrap().1)
+        .unwrap()
+        .0;
     let a_max = a.data.iter().copied().filter(|v| v.is_finite()).fold(0.0, f64::max);
     let m_max = max.data.iter().copied().filter(|v| v.is_finite()).fold(0.0, f64::max);
     assert!(m_max >= a_max);
@@ -70,6 +76,9 @@ fn every_directory_runs_a_failure_is_recorded_and_the_fields_are_merged() {
 fn an_empty_root_is_refused_naming_it() {
     let t = tempfile::tempdir().unwrap();
     let e = format!("{:#}", regional(&opts(t.path())).unwrap_err());
-    assert!(e.contains(&t.path().display().to_string()) && e.contains("no avalanche directory"), "{e}");
+    assert!(
+        e.contains(&t.path().display().to_string()) && e.contains("no avalanche directory"),
+        "{e}"
+    );
     assert_eq!(e.lines().count(), 1);
 }
