@@ -60,7 +60,7 @@ fn every_directory_runs_a_failure_is_recorded_and_the_fields_are_merged() {
     let count = lawine_io::read_raster(&out.join("merged_ppr_count.asc")).unwrap().0;
     assert!(out.join("merged_pft_max.asc").is_file());
     // cells reached by one of the two simulations
-    assert!(count.data.iter().any(|&c| c == 1.0));
+    assert!(count.data.contains(&1.0));
     let a = lawine_io::read_raster(&r[0].peaks.iter().find(|(f, _)| f == "ppr").unwrap().1)
         .unwrap()
         .0;
