@@ -372,6 +372,52 @@ pub fn check_dir(dir: &Path, opts: &RunOpts) -> CheckReport {
             }
         }
     }
+    // the variations (com1DFA's *Variation keys, lists of values): every member as `lawine run`
+    // builds it (a ci95 variation without the attribute, a thickness made <= 0, ...)
+    if let (Ok(cfg), Ok(ava)) = (crate::run::load_config(dir, opts), AvaDir::discover(dir)) {
+        let ava_ref = &ava;
+        match cfg.members() {
+            Err(e) => rep.problems.push(e.to_string()),
+            Ok(members) if !members.is_empty() => {
+                let before = rep.problems.len();
+                for m in &members {
+                    let mp = &m.cfg.params;
+                    for rel in &rels {
+                        let r = build_scenario(dem, &terrain, rel, mp)
+                            .map_err(anyhow::Error::from)
+                            .and_then(|(mut sc, _)| crate::vary::vary_release(&mut sc, ava_ref, &terrain, rel, mp, &m.th).map(|()| sc));
+                        let sc = match r {
+                            Err(e) => {
+                                rep.problems.push(format!("{e:#}"));
+                                continue;
+                            }
+                            Ok(sc) => sc,
+                        };
+                        let Some(inputs) = &process else { continue };
+                        for ty in &types {
+                            let r = lawine_io::processes::scenario_for(&sc, inputs, ty, rel)
+                                .map_err(anyhow::Error::from)
+                                .and_then(|mut sc| crate::vary::vary_processes(&mut sc, ava_ref, &terrain, mp, &m.th));
+                            if let Err(e) = r {
+                                rep.problems.push(format!("{e:#}"));
+                            }
+                        }
+                    }
+                }
+                let mut seen = std::collections::HashSet::new();
+                let mut k = 0;
+                rep.problems.retain(|p| {
+                    k += 1;
+                    k <= before || seen.insert(p.clone())
+                });
+                rep.plan.push(format!(
+                    "{} variation(s) of the configuration, each one simulation per release scenario and type",
+                    members.len()
+                ));
+            }
+            Ok(_) => {}
+        }
+    }
     rep
 }
 

@@ -294,6 +294,20 @@ fn bad_variations_are_refused_before_any_member_runs() {
         ),
     );
     assert!(e.contains("relTh") && e.contains("not positive") && e.contains("rel.shp"), "{e}");
+    // `lawine run --check` finds it too, once
+    let rep = lawine::check::check_dir(
+        &d,
+        &RunOpts {
+            ini: Some(ini.clone()),
+            ..opts(&[])
+        },
+    );
+    assert_eq!(
+        rep.problems.iter().filter(|p| p.contains("not positive")).count(),
+        1,
+        "{:?}",
+        rep.problems
+    );
     std::fs::write(&ini, "[GENERAL]\nrelThRangeFromCiVariation = ci95$3\n").unwrap();
     let e = refused(
         &d,
