@@ -527,6 +527,12 @@ fn html_esc(s: &str) -> String {
 /// first runs, then run (`--jobs N` at a time; complete ones skipped) and the probability maps.
 pub fn ensemble(o: &EnsembleOpts) -> Result<Vec<SimOutput>> {
     let opts = &o.run.normalised();
+    if let Some(g) = opts.speed_guard.filter(|g| !(g.is_finite() && *g > 0.0)) {
+        bail!(
+            "--speed-guard {g}: must be a speed above 0 m/s (default {} m/s)",
+            lawine_dfa::SPEED_GUARD_MS
+        );
+    }
     if let Some(n) = opts.threads {
         let _ = rayon::ThreadPoolBuilder::new().num_threads(n.max(1)).build_global();
     }

@@ -173,9 +173,11 @@ pub fn run_members(
     let t_steps = crate::export::t_steps_from_config(toml_path.as_deref(), opts.ini.as_deref(), opts.t_steps.as_deref())?;
     let out_dir = ava.output_dir();
     let ui = crate::progress::Ui::new(opts.quiet);
-    // the report is written here, after `after`
+    // a plain run: run_jobs writes the report (also when some simulations failed)
+    let plain = members.len() == 1 && members[0].is_none();
+    // with members the report is written here, after `after`
     let run_opts = RunOpts {
-        no_report: true,
+        no_report: opts.no_report || !plain,
         ..opts.clone()
     };
     let ctx = crate::job::Ctx {
@@ -189,7 +191,7 @@ pub fn run_members(
     };
     let outs = crate::exec::run_jobs(&ctx, jobs)?;
     let extra = after(&ctx, &outs)?;
-    if !opts.no_report && !outs.is_empty() {
+    if !plain && !opts.no_report && !outs.is_empty() {
         let ctx = crate::job::Ctx { opts, ..ctx };
         let path = crate::report::write_report_with(&ctx, &outs, &extra)?;
         ui.line(&format!("report: {}", path.display()));
