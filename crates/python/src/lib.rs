@@ -58,6 +58,50 @@ fn run(
         .collect())
 }
 
+/// A com1DFA-style probability analysis of an avalanche directory (`lawine ensemble DIR`):
+/// `probana` a probAna `.ini` (default: the `[probana]` table of lawine.toml, else probAna's
+/// defaults); the members as [`run`] returns simulations, the maps in
+/// `DIR/Outputs/lawine/probability/`.
+#[pyfunction]
+#[pyo3(signature = (avadir, probana=None, ini=None, overrides=Vec::new(), jobs=1, force=false, threads=None))]
+fn ensemble(
+    py: Python<'_>,
+    avadir: PathBuf,
+    probana: Option<PathBuf>,
+    ini: Option<PathBuf>,
+    overrides: Vec<String>,
+    jobs: usize,
+    force: bool,
+    threads: Option<usize>,
+) -> PyResult<Vec<SimTuple>> {
+    let o = lawine::ensemble::EnsembleOpts {
+        dir: avadir,
+        probana,
+        run: lawine::RunOpts {
+            ini,
+            set: overrides,
+            quiet: true,
+            jobs: jobs.max(1),
+            force,
+            threads,
+            ..Default::default()
+        },
+    };
+    let outs = py
+        .detach(|| lawine::ensemble::ensemble(&o))
+        .map_err(|e| LawineError::new_err(format!("{e:#}")))?;
+    Ok(outs
+        .into_iter()
+        .map(|o| {
+            (
+                o.name,
+                o.summary.to_string(),
+                o.files.iter().map(|f| f.display().to_string()).collect(),
+            )
+        })
+        .collect())
+}
+
 /// A raster as Python receives it: values, columns, rows, lower-left corner x and y, cell size,
 /// CRS as WKT.
 type RasterTuple = (Vec<f64>, usize, usize, f64, f64, f64, String);
@@ -105,6 +149,7 @@ fn topo(kind: &str, out: PathBuf, cell_size: f64, thickness: f64) -> PyResult<()
 #[pymodule]
 fn _lawine(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(run, m)?)?;
+    m.add_function(wrap_pyfunction!(ensemble, m)?)?;
     m.add_function(wrap_pyfunction!(read_raster, m)?)?;
     m.add_function(wrap_pyfunction!(topo, m)?)?;
     m.add("LawineError", m.py().get_type::<LawineError>())?;

@@ -95,3 +95,31 @@ def test_the_gil_is_released_while_simulating(ava):
     # the other thread ran all along: ticks at most ~50 ms apart while lawine simulated
     assert t1 - t0 > 0.1 and len(during) > 5
     assert max(np.diff(during)) < 0.25
+
+
+def test_ensemble_returns_members_and_probability_maps(tmp_path):
+    ava = lawine.topo("parabola", str(tmp_path / "ens"), cell_size=10.0, thickness=1.5)
+    pa = tmp_path / "probAna.ini"
+    pa.write_text(
+        "[GENERAL]\npeakVar = ppr\npeakLim = 1.0\n[PROBRUN]\nvarParList = relTh\nvariationType = percent\n"
+        "variationValue = 20\nsamplingStrategy = 1\nvarParType = float\nnSample = 4\nsampleMethod = latin\nsampleSeed = 12345\n"
+    )
+    e = lawine.ensemble(ava, str(pa), t_end=40, jobs=2)
+    assert len(e.members) == 4
+    assert len({m.name for m in e.members}) == 4
+    assert len(e.probability) == 1
+    maps = next(iter(e.probability.values()))
+    for stat in ("prob", "mean", "min", "max", "p05", "p95"):
+        assert stat in maps, stat
+    p = maps["prob"].data
+    finite = p[np.isfinite(p)]
+    assert finite.size > 0 and (finite >= 0).all() and (finite <= 1).all() and (finite == 1).any()
+    # the mean lies between the min and the max wherever the flow was
+    mean, lo, hi = maps["mean"].data, maps["min"].data, maps["max"].data
+    ok = np.isfinite(mean) & np.isfinite(lo) & np.isfinite(hi)
+    assert ok.any() and (lo[ok] <= mean[ok] + 1e-12).all() and (mean[ok] <= hi[ok] + 1e-12).all()
+    with pytest.raises(lawine.LawineError) as err:
+        bad = tmp_path / "bad.ini"
+        bad.write_text("[PROBRUN]\nvarParList = frobnicate\nvariationType = percent\nvariationValue = 10\nvarParType = float\n")
+        lawine.ensemble(ava, str(bad))
+    assert "frobnicate" in str(err.value)

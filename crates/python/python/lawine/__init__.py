@@ -24,7 +24,7 @@ from . import _lawine
 from ._lawine import LawineError
 
 __version__ = _lawine.__version__
-__all__ = ["run", "topo", "read_raster", "Raster", "Simulation", "LawineError"]
+__all__ = ["run", "ensemble", "topo", "read_raster", "Raster", "Simulation", "Ensemble", "LawineError"]
 
 
 @dataclass
@@ -129,6 +129,60 @@ def run(
     sets = [f"{k}={_toml(v)}" for k, v in {**(overrides or {}), **keys}.items()]
     out = _lawine.run(os.fspath(avadir), None if ini is None else os.fspath(ini), sets, jobs, force, threads)
     return [Simulation(name, json.loads(summary), files) for name, summary, files in out]
+
+
+@dataclass
+class Ensemble:
+    """A probability analysis: its ``members`` (one :class:`Simulation` each) and its maps,
+    ``probability[<release>_<simType>][stat]`` with ``stat`` one of ``prob`` (the fraction of
+    members whose peak field exceeds the limit), ``mean``, ``min``, ``max``, ``p05``, ``p95``."""
+
+    members: List[Simulation]
+    probability: Dict[str, Dict[str, Raster]]
+
+
+def ensemble(
+    avadir: str,
+    probana: Optional[str] = None,
+    ini: Optional[str] = None,
+    *,
+    jobs: int = 1,
+    force: bool = False,
+    threads: Optional[int] = None,
+    overrides: Optional[Dict[str, Any]] = None,
+    **keys: Any,
+) -> Ensemble:
+    """com1DFA's probability analysis of ``avadir`` (``lawine ensemble``): ``probana`` a
+    probAnaCfg ``.ini`` (default: the ``[probana]`` table of lawine.toml, else probAna's
+    defaults); the other arguments as for :func:`run`. Same seed, same maps, for any ``jobs``."""
+    sets = [f"{k}={_toml(v)}" for k, v in {**(overrides or {}), **keys}.items()]
+    out = _lawine.ensemble(
+        os.fspath(avadir),
+        None if probana is None else os.fspath(probana),
+        None if ini is None else os.fspath(ini),
+        sets,
+        jobs,
+        force,
+        threads,
+    )
+    members = [Simulation(name, json.loads(summary), files) for name, summary, files in out]
+    pdir = os.path.join(os.fspath(avadir), "Outputs", "lawine", "probability")
+    maps: Dict[str, Dict[str, Raster]] = {}
+    stats = ("mean", "min", "max", "p05", "p95")
+    for f in sorted(os.listdir(pdir)) if os.path.isdir(pdir) else []:
+        stem, ext = os.path.splitext(f)
+        if ext not in (".asc", ".tif"):
+            continue
+        if "_prob_" in stem:
+            group, stat = stem.split("_prob_", 1)[0], "prob"
+        else:
+            # <release>_<simType>_<peakVar>_<stat>
+            parts = stem.rsplit("_", 2)
+            if len(parts) != 3 or parts[2] not in stats:
+                continue
+            group, stat = parts[0], parts[2]
+        maps.setdefault(group, {})[stat] = read_raster(os.path.join(pdir, f))
+    return Ensemble(members, maps)
 
 
 def topo(kind: str, out: str, cell_size: float = 5.0, thickness: float = 1.0) -> str:
