@@ -16,17 +16,20 @@ pub mod check;
 pub mod cloud;
 pub mod compare;
 pub mod demo;
+pub mod ensemble;
 pub mod exec;
 pub mod export;
 pub mod html;
 pub mod init;
 pub mod job;
 pub mod progress;
+pub mod regional;
 pub mod render;
 pub mod report;
 pub mod report_cloud;
 pub mod run;
 pub mod topo_cmd;
+pub mod vary;
 pub mod verify;
 
 use std::path::PathBuf;
@@ -66,6 +69,9 @@ pub struct RunOpts {
     /// do not write Outputs/lawine/report.html
     #[arg(long)]
     pub no_report: bool,
+    /// a particle or cloud cell faster than this [m/s] ends its simulation as blown up (default 300: no avalanche is that fast); the other simulations go on
+    #[arg(long, value_name = "M/S")]
+    pub speed_guard: Option<f64>,
 }
 
 impl RunOpts {
