@@ -28,6 +28,7 @@ pub mod config;
 pub mod error;
 pub mod fuzz;
 pub mod geotiff;
+mod ini_keys;
 pub mod output;
 pub mod processes;
 pub mod shp;

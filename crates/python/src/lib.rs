@@ -20,6 +20,34 @@ create_exception!(
 /// One simulation of a run: its name, its summary as JSON text and the files it wrote.
 type SimTuple = (String, String, Vec<String>);
 
+/// The options of `lawine run` a Python call gives (quiet: no progress bars).
+fn run_opts(ini: Option<PathBuf>, overrides: Vec<String>, jobs: usize, force: bool, threads: Option<usize>) -> lawine::RunOpts {
+    lawine::RunOpts {
+        ini,
+        set: overrides,
+        quiet: true,
+        jobs: jobs.max(1),
+        force,
+        threads,
+        ..Default::default()
+    }
+}
+
+/// The simulations as Python receives them, or the CLI's one-line error as a [`LawineError`].
+fn to_python(r: anyhow::Result<Vec<lawine::run::SimOutput>>) -> PyResult<Vec<SimTuple>> {
+    let outs = r.map_err(|e| LawineError::new_err(format!("{e:#}")))?;
+    Ok(outs
+        .into_iter()
+        .map(|o| {
+            (
+                o.name,
+                o.summary.to_string(),
+                o.files.iter().map(|f| f.display().to_string()).collect(),
+            )
+        })
+        .collect())
+}
+
 /// Run every simulation of an avalanche directory (`lawine run DIR`): `ini` a com1DFA `.ini`
 /// override, `overrides` `key=value` strings (`--set`), `jobs` simulations at a time.
 #[pyfunction]
@@ -33,29 +61,9 @@ fn run(
     force: bool,
     threads: Option<usize>,
 ) -> PyResult<Vec<SimTuple>> {
-    let opts = lawine::RunOpts {
-        ini,
-        set: overrides,
-        quiet: true,
-        jobs: jobs.max(1),
-        force,
-        threads,
-        ..Default::default()
-    };
+    let opts = run_opts(ini, overrides, jobs, force, threads);
     // the GIL released while lawine simulates: other Python threads go on
-    let outs = py
-        .detach(|| lawine::run::run_dir(&avadir, &opts))
-        .map_err(|e| LawineError::new_err(format!("{e:#}")))?;
-    Ok(outs
-        .into_iter()
-        .map(|o| {
-            (
-                o.name,
-                o.summary.to_string(),
-                o.files.iter().map(|f| f.display().to_string()).collect(),
-            )
-        })
-        .collect())
+    to_python(py.detach(|| lawine::run::run_dir(&avadir, &opts)))
 }
 
 /// A com1DFA-style probability analysis of an avalanche directory (`lawine ensemble DIR`):
@@ -77,29 +85,9 @@ fn ensemble(
     let o = lawine::ensemble::EnsembleOpts {
         dir: avadir,
         probana,
-        run: lawine::RunOpts {
-            ini,
-            set: overrides,
-            quiet: true,
-            jobs: jobs.max(1),
-            force,
-            threads,
-            ..Default::default()
-        },
+        run: run_opts(ini, overrides, jobs, force, threads),
     };
-    let outs = py
-        .detach(|| lawine::ensemble::ensemble(&o))
-        .map_err(|e| LawineError::new_err(format!("{e:#}")))?;
-    Ok(outs
-        .into_iter()
-        .map(|o| {
-            (
-                o.name,
-                o.summary.to_string(),
-                o.files.iter().map(|f| f.display().to_string()).collect(),
-            )
-        })
-        .collect())
+    to_python(py.detach(|| lawine::ensemble::ensemble(&o)))
 }
 
 /// A raster as Python receives it: values, columns, rows, lower-left corner x and y, cell size,
