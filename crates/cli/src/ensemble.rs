@@ -404,6 +404,48 @@ pub fn statistics(fields: &[Vec<f64>], lim: f64) -> [Vec<f64>; 6] {
     out
 }
 
+/// The statistics of [`statistics`] that a group `rel`_`ty` writes, in their order: the file
+/// name stems under `probability/` (without extension) for peak field `var` and limit `lim`.
+pub fn group_names(rel: &str, ty: &str, var: &str, lim: f64) -> [String; 6] {
+    [
+        format!("{rel}_{ty}_prob_{var}_lim{lim}"),
+        format!("{rel}_{ty}_{var}_mean"),
+        format!("{rel}_{ty}_{var}_min"),
+        format!("{rel}_{ty}_{var}_max"),
+        format!("{rel}_{ty}_{var}_p05"),
+        format!("{rel}_{ty}_{var}_p95"),
+    ]
+}
+
+/// Write the six rasters of one group (release scenario `rel`, simulation type `ty`) into
+/// `dir` on grid `geom` with `crs`, as `ext` (asc or tif); returns the paths in the order of
+/// [`statistics`].
+#[allow(clippy::too_many_arguments)]
+pub fn write_group(
+    dir: &Path,
+    rel: &str,
+    ty: &str,
+    var: &str,
+    lim: f64,
+    stats: &[Vec<f64>; 6],
+    geom: &lawine_io::GridGeom,
+    crs: &lawine_io::Crs,
+    ext: &str,
+) -> Result<Vec<PathBuf>> {
+    std::fs::create_dir_all(dir).with_context(|| format!("{}: cannot create the folder — check the permissions", dir.display()))?;
+    let mut paths = vec![];
+    for (name, data) in group_names(rel, ty, var, lim).iter().zip(stats.iter()) {
+        let p = dir.join(format!("{name}.{ext}"));
+        let r = Raster {
+            geom: geom.clone(),
+            data: data.clone(),
+        };
+        lawine_io::write_raster(&p, &r, crs)?;
+        paths.push(p);
+    }
+    Ok(paths)
+}
+
 /// Write the probability rasters of every group and return the report's HTML section.
 pub fn write_probability(ctx: &Ctx, outs: &[SimOutput], pa: &ProbAna) -> Result<String> {
     let dir = ctx.out_dir.join("probability");
@@ -446,22 +488,7 @@ pub fn write_probability(ctx: &Ctx, outs: &[SimOutput], pa: &ProbAna) -> Result<
             fields.push(r.data);
         }
         let stats = statistics(&fields, pa.peak_lim);
-        let names = [
-            format!("prob_{}_lim{}", pa.peak_var, pa.peak_lim),
-            format!("{}_mean", pa.peak_var),
-            format!("{}_min", pa.peak_var),
-            format!("{}_max", pa.peak_var),
-            format!("{}_p05", pa.peak_var),
-            format!("{}_p95", pa.peak_var),
-        ];
-        for (name, data) in names.iter().zip(stats.iter()) {
-            let p = dir.join(format!("{rel}_{ty}_{name}.{}", t.ext));
-            let r = Raster {
-                geom: g.clone(),
-                data: data.clone(),
-            };
-            lawine_io::write_raster(&p, &r, &t.crs)?;
-        }
+        write_group(&dir, rel, ty, &pa.peak_var, pa.peak_lim, &stats, g, &t.crs, &t.ext)?;
         // the map: P over the hillshade, blank where 0, with the 0.95 contour
         let prob: Vec<f64> = stats[0].iter().map(|&v| if v > 0.0 { v } else { f64::NAN }).collect();
         let rel_path = ctx
@@ -523,10 +550,17 @@ fn html_esc(s: &str) -> String {
     s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;")
 }
 
-/// `lawine ensemble DIR`: the members of the probAna settings, every one checked before the
-/// first runs, then run (`--jobs N` at a time; complete ones skipped) and the probability maps.
-pub fn ensemble(o: &EnsembleOpts) -> Result<Vec<SimOutput>> {
-    let opts = &o.run.normalised();
+/// What an ensemble needs before its members run: the options, the configuration, the probAna
+/// settings and the members, every setting checked.
+struct Setup {
+    opts: RunOpts,
+    cfg: RunConfig,
+    pa: ProbAna,
+    members: Vec<Member>,
+}
+
+fn setup(o: &EnsembleOpts) -> Result<Setup> {
+    let opts = o.run.normalised();
     if let Some(g) = opts.speed_guard.filter(|g| !(g.is_finite() && *g > 0.0)) {
         bail!(
             "--speed-guard {g}: must be a speed above 0 m/s (default {} m/s)",
@@ -537,9 +571,11 @@ pub fn ensemble(o: &EnsembleOpts) -> Result<Vec<SimOutput>> {
         let _ = rayon::ThreadPoolBuilder::new().num_threads(n.max(1)).build_global();
     }
     let dir = &o.dir;
-    let cfg = crate::run::load_config(dir, opts)?;
-    for w in cfg.warnings.iter().filter(|w| !w.contains("`t_steps`") && !w.contains("`tSteps`")) {
-        eprintln!("warning: {w}");
+    let cfg = crate::run::load_config(dir, &opts)?;
+    if opts.only_jobs.is_none() {
+        for w in cfg.warnings.iter().filter(|w| !w.contains("`t_steps`") && !w.contains("`tSteps`")) {
+            eprintln!("warning: {w}");
+        }
     }
     if !cfg.variations.is_empty() {
         bail!("configuration: variation keys (*Variation, lists of values) are for `lawine run`; `lawine ensemble` draws its members from the probAna settings — remove them");
@@ -554,10 +590,69 @@ pub fn ensemble(o: &EnsembleOpts) -> Result<Vec<SimOutput>> {
         (None, None) => ProbAna::default(),
     };
     let members = pa.members(&cfg)?;
+    Ok(Setup { opts, cfg, pa, members })
+}
+
+/// `lawine ensemble DIR`: the members of the probAna settings, every one checked before the
+/// first runs, then run (`--jobs N` at a time; complete ones skipped) and the probability maps.
+pub fn ensemble(o: &EnsembleOpts) -> Result<Vec<SimOutput>> {
+    let Setup { opts, cfg, pa, members } = setup(o)?;
     if !opts.quiet {
         eprintln!("ensemble: {} member(s) from {}", members.len(), pa.source);
     }
-    crate::run::run_members(dir, opts, &cfg, members, |ctx, outs| write_probability(ctx, outs, &pa))
+    crate::run::run_members(&o.dir, &opts, &cfg, members, |ctx, outs| write_probability(ctx, outs, &pa))
+}
+
+/// The plan of an ensemble run elsewhere, one job per task (`lawine.dask.ensemble`): every
+/// input of every member checked as `lawine ensemble` checks them, nothing run.
+#[derive(Clone, Debug)]
+pub struct EnsemblePlan {
+    /// the jobs in order (release scenario, member, simulation type); a job's index selects it
+    /// in [`ensemble_job`]
+    pub jobs: Vec<crate::run::PlannedJob>,
+    /// the peak field of the probability (`peakVar`)
+    pub peak_var: String,
+    /// its threshold (`peakLim`)
+    pub peak_lim: f64,
+    /// where the members' outputs and the probability rasters go (`DIR/Outputs/lawine`)
+    pub out_dir: PathBuf,
+    /// where the settings came from
+    pub source: String,
+}
+
+/// Check the ensemble `o` and list its jobs ([`EnsemblePlan`]); runs nothing.
+pub fn ensemble_plan(o: &EnsembleOpts) -> Result<EnsemblePlan> {
+    let Setup { opts, cfg, pa, members } = setup(o)?;
+    let jobs = crate::run::plan_members(&o.dir, &opts, &cfg, members)?;
+    Ok(EnsemblePlan {
+        jobs,
+        peak_var: pa.peak_var,
+        peak_lim: pa.peak_lim,
+        out_dir: o.dir.join("Outputs").join("lawine"),
+        source: pa.source,
+    })
+}
+
+/// Run job `index` of the ensemble `o` alone (its outputs as `lawine ensemble` writes them,
+/// skipped when complete) and return it with its `peakVar` peak raster as written.
+pub fn ensemble_job(o: &EnsembleOpts, index: usize) -> Result<(SimOutput, Raster<f64>, lawine_io::Crs, String)> {
+    let mut o = o.clone();
+    o.run.only_jobs = Some(vec![index]);
+    o.run.quiet = true;
+    let Setup { opts, cfg, pa, members } = setup(&o)?;
+    let mut outs = crate::run::run_members(&o.dir, &opts, &cfg, members, |_, _| Ok(String::new()))?;
+    let Some(out) = outs.pop() else {
+        bail!("{}: job {index} of the ensemble did not run", o.dir.display());
+    };
+    let f = out
+        .peak_file("dfa", &pa.peak_var)
+        .with_context(|| format!("{}: no {} peak file", out.name, pa.peak_var))?;
+    let (r, crs) = lawine_io::read_raster(&f)?;
+    let ext = f
+        .extension()
+        .map(|e| e.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "asc".into());
+    Ok((out, r, crs, ext))
 }
 
 #[cfg(test)]

@@ -72,6 +72,11 @@ pub struct RunOpts {
     /// a particle or cloud cell faster than this [m/s] ends its simulation as blown up (default 300: no avalanche is that fast); the other simulations go on
     #[arg(long, value_name = "M/S")]
     pub speed_guard: Option<f64>,
+    /// run only these jobs of the run (indices in job order: release scenario, member, simulation
+    /// type), checking only their inputs, and write no report: one task of a distributed run
+    /// (`lawine.dask`), whose driver checked every input first ([`run::plan_members`])
+    #[arg(skip)]
+    pub only_jobs: Option<Vec<usize>>,
 }
 
 impl RunOpts {

@@ -136,19 +136,102 @@ pub fn merge(rasters: &[Raster<f64>], method: &str, count_above: f64) -> Result<
     Ok(Raster { geom, data: out })
 }
 
-/// `lawine regional ROOT`: run every directory, merge, write the table; the directories'
-/// outcomes in order (an error only for an empty root or bad options).
-pub fn regional(o: &RegionalOpts) -> Result<Vec<DirResult>> {
-    for f in &o.fields {
+/// Run one avalanche directory as `lawine regional` does (quiet, a failure recorded, not
+/// raised) and list its simulations' peak files of `fields`.
+pub fn run_directory(d: &Path, run: &RunOpts, fields: &[String]) -> DirResult {
+    let opts = RunOpts {
+        quiet: true,
+        ..run.clone()
+    };
+    match crate::run::run_dir(d, &opts) {
+        Ok(outs) => {
+            let mut peaks = vec![];
+            for s in &outs {
+                for f in fields {
+                    if let Some(p) = s.peak_file("dfa", f) {
+                        peaks.push((f.clone(), p));
+                    }
+                }
+            }
+            DirResult {
+                dir: d.to_path_buf(),
+                peaks,
+                simulations: outs.len(),
+                error: None,
+            }
+        }
+        Err(e) => DirResult {
+            dir: d.to_path_buf(),
+            peaks: vec![],
+            simulations: 0,
+            error: Some(format!("{e:#}").replace('\n', " ")),
+        },
+    }
+}
+
+/// Merge the peak rasters of one field by every method of `methods` ([`merge`]) and write
+/// `merged_<field>_<method>.<ext>` into `out`; nothing when `rasters` is empty. The paths written.
+pub fn write_merged(
+    out: &Path,
+    field: &str,
+    methods: &[String],
+    count_above: f64,
+    rasters: &[Raster<f64>],
+    crs: &Crs,
+    ext: &str,
+) -> Result<Vec<PathBuf>> {
+    let mut paths = vec![];
+    if rasters.is_empty() {
+        return Ok(paths);
+    }
+    std::fs::create_dir_all(out).with_context(|| format!("{}: cannot create the folder — check the permissions", out.display()))?;
+    for m in methods {
+        let merged = merge(rasters, m, count_above)?;
+        let p = out.join(format!("merged_{field}_{m}.{ext}"));
+        lawine_io::write_raster(&p, &merged, crs)?;
+        paths.push(p);
+    }
+    Ok(paths)
+}
+
+/// Write `summary.csv` (`directory, status, simulations, error`, one line per directory) into `out`.
+pub fn write_summary(out: &Path, results: &[DirResult]) -> Result<PathBuf> {
+    std::fs::create_dir_all(out).with_context(|| format!("{}: cannot create the folder — check the permissions", out.display()))?;
+    let mut csv = String::from("directory, status, simulations, error\n");
+    for r in results {
+        let _ = writeln!(
+            csv,
+            "{}, {}, {}, {}",
+            r.dir.display(),
+            if r.error.is_some() { "failed" } else { "ok" },
+            r.simulations,
+            r.error.as_deref().unwrap_or("").replace(',', ";")
+        );
+    }
+    let p = out.join("summary.csv");
+    lawine_io::write_atomic(&p, csv.as_bytes())?;
+    Ok(p)
+}
+
+/// Check the options of a regional run: the fields and merge methods named.
+pub fn check_options(fields: &[String], methods: &[String]) -> Result<()> {
+    for f in fields {
         if !["ppr", "pft", "pfv"].contains(&f.as_str()) {
             bail!("--fields: `{f}` is not a peak field — use ppr, pft or pfv");
         }
     }
-    for m in &o.merge {
+    for m in methods {
         if !["max", "min", "sum", "count"].contains(&m.as_str()) {
             bail!("--merge: `{m}` is not a merge method — use max, min, sum or count");
         }
     }
+    Ok(())
+}
+
+/// `lawine regional ROOT`: run every directory, merge, write the table; the directories'
+/// outcomes in order (an error only for an empty root or bad options).
+pub fn regional(o: &RegionalOpts) -> Result<Vec<DirResult>> {
+    check_options(&o.fields, &o.merge)?;
     let dirs = avalanche_dirs(&o.root)?;
     let n = dirs.len();
     let show = !o.run.quiet && std::io::IsTerminal::is_terminal(&std::io::stderr());
@@ -166,34 +249,7 @@ pub fn regional(o: &RegionalOpts) -> Result<Vec<DirResult>> {
     for (k, d) in dirs.iter().enumerate() {
         let name = d.file_name().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
         bar.set_message(name.clone());
-        let opts = RunOpts {
-            quiet: true,
-            ..o.run.clone()
-        };
-        let r = match crate::run::run_dir(d, &opts) {
-            Ok(outs) => {
-                let mut peaks = vec![];
-                for s in &outs {
-                    for f in &o.fields {
-                        if let Some(p) = s.peak_file("dfa", f) {
-                            peaks.push((f.clone(), p));
-                        }
-                    }
-                }
-                DirResult {
-                    dir: d.clone(),
-                    peaks,
-                    simulations: outs.len(),
-                    error: None,
-                }
-            }
-            Err(e) => DirResult {
-                dir: d.clone(),
-                peaks: vec![],
-                simulations: 0,
-                error: Some(format!("{e:#}").replace('\n', " ")),
-            },
-        };
+        let r = run_directory(d, &o.run, &o.fields);
         if !o.run.quiet && !show {
             eprintln!(
                 "[{}/{n}] {name}: {}",
@@ -209,7 +265,6 @@ pub fn regional(o: &RegionalOpts) -> Result<Vec<DirResult>> {
     }
     bar.finish_and_clear();
     let out = o.root.join("Outputs/lawine_regional");
-    std::fs::create_dir_all(&out).with_context(|| format!("{}: cannot create the folder — check the permissions", out.display()))?;
     for f in &o.fields {
         let mut rasters = vec![];
         let mut crs: Option<Crs> = None;
@@ -225,30 +280,17 @@ pub fn regional(o: &RegionalOpts) -> Result<Vec<DirResult>> {
             }
             rasters.push(r);
         }
-        if rasters.is_empty() {
-            continue;
-        }
-        for m in &o.merge {
-            let merged = merge(&rasters, m, o.count_above)?;
-            lawine_io::write_raster(
-                &out.join(format!("merged_{f}_{m}.{ext}")),
-                &merged,
-                crs.as_ref().unwrap_or(&Crs::default()),
-            )?;
-        }
+        write_merged(
+            &out,
+            f,
+            &o.merge,
+            o.count_above,
+            &rasters,
+            crs.as_ref().unwrap_or(&Crs::default()),
+            &ext,
+        )?;
     }
-    let mut csv = String::from("directory, status, simulations, error\n");
-    for r in &results {
-        let _ = writeln!(
-            csv,
-            "{}, {}, {}, {}",
-            r.dir.display(),
-            if r.error.is_some() { "failed" } else { "ok" },
-            r.simulations,
-            r.error.as_deref().unwrap_or("").replace(',', ";")
-        );
-    }
-    lawine_io::write_atomic(&out.join("summary.csv"), csv.as_bytes())?;
+    write_summary(&out, &results)?;
     if !o.run.quiet {
         let w = results.iter().map(|r| r.dir.display().to_string().len()).max().unwrap_or(9).max(9);
         eprintln!("{:w$}  status  simulations  error", "directory");

@@ -333,3 +333,69 @@ fn bad_variations_are_refused_before_any_member_runs() {
     );
     assert!(e.contains("relThPercentVariation") && e.contains("x.ini"), "{e}");
 }
+
+#[test]
+fn a_job_run_alone_is_the_member_of_the_whole_ensemble_bit_for_bit() {
+    // the contract of a distributed ensemble (lawine.dask): the plan lists every job after
+    // checking every input, and job k run alone writes what the whole ensemble writes for it
+    let t = tempfile::tempdir().unwrap();
+    let d = ava(t.path(), Some(0.3));
+    let alone = t.path().join("alone");
+    std::fs::create_dir_all(&alone).unwrap();
+    let d2 = ava(&alone, Some(0.3));
+    let pa = t.path().join("probAnaCfg.ini");
+    std::fs::write(
+        &pa,
+        "[GENERAL]\npeakVar = pft\npeakLim = 0.2\n[PROBRUN]\nvarParList = relTh|musamosatsmall\nvariationType = rangefromci|percent\nvariationValue = ci95|30\nsamplingStrategy = 1\nvarParType = float|float\nnSample = 4\nsampleMethod = latin\nsampleSeed = 3\n",
+    )
+    .unwrap();
+    let whole = ens(&d, Some(pa.clone()), 1);
+    let o = |dir: &Path| EnsembleOpts {
+        dir: dir.to_path_buf(),
+        probana: Some(pa.clone()),
+        run: opts(&["t_end=8"]),
+    };
+    let plan = lawine::ensemble::ensemble_plan(&o(&d2)).unwrap();
+    assert_eq!(plan.jobs.len(), 4);
+    assert!(plan.jobs.iter().all(|j| j.release == "rel" && j.sim_type == "null"));
+    assert_eq!((plan.peak_var.as_str(), plan.peak_lim), ("pft", 0.2));
+    assert!(!d2.join("Outputs/lawine/peakFiles").exists(), "the plan runs nothing");
+    // jobs 2 and 0 alone, out of order
+    let mut fields = vec![];
+    for k in [2, 0] {
+        let (out, r, _, ext) = lawine::ensemble::ensemble_job(&o(&d2), k).unwrap();
+        assert_eq!(out.name, whole[k].name);
+        assert_eq!(ext, "asc");
+        assert_eq!(peak(&d2, &out.name, "pft"), peak(&d, &whole[k].name, "pft"));
+        assert_eq!(peak(&d2, &out.name, "ppr"), peak(&d, &whole[k].name, "ppr"));
+        let (mine, _) = lawine_io::read_raster(&d.join("Outputs/lawine/peakFiles").join(format!("{}_pft.asc", whole[k].name))).unwrap();
+        assert_eq!(r.data.len(), mine.data.len());
+        assert!(r.data.iter().zip(&mine.data).all(|(a, b)| a.to_bits() == b.to_bits()));
+        fields.push(r.data);
+    }
+    // only the two jobs ran
+    let summaries = std::fs::read_dir(d2.join("Outputs/lawine"))
+        .unwrap()
+        .filter(|e| e.as_ref().unwrap().file_name().to_string_lossy().ends_with("_summary.json"))
+        .count();
+    assert_eq!(summaries, 2);
+    // a job the run does not have
+    let e = lawine::ensemble::ensemble_job(&o(&d2), 4).err().unwrap().to_string();
+    assert!(e.contains("there is no job 4") && e.contains("4 job(s)"), "{e}");
+    // a bad member is refused by the plan, before anything runs
+    let bad = t.path().join("bad.ini");
+    std::fs::write(
+        &bad,
+        "[PROBRUN]\nvarParList = relTh\nvariationType = range\nvariationValue = 5\nnSample = 3\n",
+    )
+    .unwrap();
+    let d3 = ava(&t.path().join("three"), Some(0.3));
+    let e = lawine::ensemble::ensemble_plan(&EnsembleOpts {
+        probana: Some(bad),
+        ..o(&d3)
+    })
+    .err()
+    .unwrap();
+    assert_eq!(format!("{e:#}").lines().count(), 1);
+    assert!(!d3.join("Outputs/lawine/peakFiles").exists());
+}

@@ -10,6 +10,8 @@ use pyo3::exceptions::PyRuntimeError;
 use pyo3::prelude::*;
 use std::path::PathBuf;
 
+mod tasks;
+
 create_exception!(
     _lawine,
     LawineError,
@@ -21,7 +23,7 @@ create_exception!(
 type SimTuple = (String, String, Vec<String>);
 
 /// The options of `lawine run` a Python call gives (quiet: no progress bars).
-fn run_opts(ini: Option<PathBuf>, overrides: Vec<String>, jobs: usize, force: bool, threads: Option<usize>) -> lawine::RunOpts {
+pub(crate) fn run_opts(ini: Option<PathBuf>, overrides: Vec<String>, jobs: usize, force: bool, threads: Option<usize>) -> lawine::RunOpts {
     lawine::RunOpts {
         ini,
         set: overrides,
@@ -140,6 +142,14 @@ fn _lawine(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(ensemble, m)?)?;
     m.add_function(wrap_pyfunction!(read_raster, m)?)?;
     m.add_function(wrap_pyfunction!(topo, m)?)?;
+    m.add_function(wrap_pyfunction!(tasks::ensemble_plan, m)?)?;
+    m.add_function(wrap_pyfunction!(tasks::ensemble_job, m)?)?;
+    m.add_function(wrap_pyfunction!(tasks::probability_group, m)?)?;
+    m.add_function(wrap_pyfunction!(tasks::regional_check, m)?)?;
+    m.add_function(wrap_pyfunction!(tasks::regional_directory, m)?)?;
+    m.add_function(wrap_pyfunction!(tasks::regional_merge, m)?)?;
+    m.add_function(wrap_pyfunction!(tasks::regional_summary, m)?)?;
+    m.add_function(wrap_pyfunction!(tasks::regional, m)?)?;
     m.add("LawineError", m.py().get_type::<LawineError>())?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())

@@ -24,7 +24,16 @@ from . import _lawine
 from ._lawine import LawineError
 
 __version__ = _lawine.__version__
-__all__ = ["run", "ensemble", "topo", "read_raster", "Raster", "Simulation", "Ensemble", "LawineError"]
+__all__ = ["run", "ensemble", "regional", "topo", "read_raster", "Raster", "Simulation", "Ensemble", "Regional", "LawineError", "dask"]
+
+
+def __getattr__(name: str):
+    # `lawine.dask` on first use: it needs dask.distributed, the rest of the package does not
+    if name == "dask":
+        import importlib
+
+        return importlib.import_module(".dask", __name__)
+    raise AttributeError(f"module 'lawine' has no attribute {name!r}")
 
 
 @dataclass
@@ -108,6 +117,11 @@ def _toml(v: Any) -> str:
     raise LawineError(f"configuration: cannot pass {v!r} ({type(v).__name__}) as a key value — use a number, a bool, a string or a list")
 
 
+def _sets(overrides: Optional[Dict[str, Any]], keys: Dict[str, Any]) -> List[str]:
+    """The ``--set key=value`` strings of keyword arguments and ``overrides``."""
+    return [f"{k}={_toml(v)}" for k, v in {**(overrides or {}), **keys}.items()]
+
+
 def run(
     avadir: str,
     ini: Optional[str] = None,
@@ -126,9 +140,13 @@ def run(
     :class:`Simulation` per release scenario and simulation type; raises :class:`LawineError`
     with the CLI's one-line message on bad input.
     """
-    sets = [f"{k}={_toml(v)}" for k, v in {**(overrides or {}), **keys}.items()]
+    sets = _sets(overrides, keys)
     out = _lawine.run(os.fspath(avadir), None if ini is None else os.fspath(ini), sets, jobs, force, threads)
     return [Simulation(name, json.loads(summary), files) for name, summary, files in out]
+
+
+#: the maps of a probability analysis per group, in the order lawine writes them
+STATS = ("prob", "mean", "min", "max", "p05", "p95")
 
 
 @dataclass
@@ -155,7 +173,7 @@ def ensemble(
     """com1DFA's probability analysis of ``avadir`` (``lawine ensemble``): ``probana`` a
     probAnaCfg ``.ini`` (default: the ``[probana]`` table of lawine.toml, else probAna's
     defaults); the other arguments as for :func:`run`. Same seed, same maps, for any ``jobs``."""
-    sets = [f"{k}={_toml(v)}" for k, v in {**(overrides or {}), **keys}.items()]
+    sets = _sets(overrides, keys)
     out = _lawine.ensemble(
         os.fspath(avadir),
         None if probana is None else os.fspath(probana),
@@ -168,7 +186,6 @@ def ensemble(
     members = [Simulation(name, json.loads(summary), files) for name, summary, files in out]
     pdir = os.path.join(os.fspath(avadir), "Outputs", "lawine", "probability")
     maps: Dict[str, Dict[str, Raster]] = {}
-    stats = ("mean", "min", "max", "p05", "p95")
     for f in sorted(os.listdir(pdir)) if os.path.isdir(pdir) else []:
         stem, ext = os.path.splitext(f)
         if ext not in (".asc", ".tif"):
@@ -178,11 +195,58 @@ def ensemble(
         else:
             # <release>_<simType>_<peakVar>_<stat>
             parts = stem.rsplit("_", 2)
-            if len(parts) != 3 or parts[2] not in stats:
+            if len(parts) != 3 or parts[2] not in STATS:
                 continue
             group, stat = parts[0], parts[2]
         maps.setdefault(group, {})[stat] = read_raster(os.path.join(pdir, f))
     return Ensemble(members, maps)
+
+
+@dataclass
+class Regional:
+    """A regional run: ``results``, one dict per avalanche directory in name order
+    (``directory``, ``status`` ``ok`` or ``failed``, ``simulations``, ``error``), and the
+    ``merged`` rasters by ``<field>_<method>`` (e.g. ``ppr_max``)."""
+
+    results: List[Dict[str, Any]]
+    merged: Dict[str, Raster]
+
+
+def _dir_results(rows) -> List[Dict[str, Any]]:
+    return [
+        {"directory": d, "status": "failed" if e else "ok", "simulations": n, "error": e or ""}
+        for d, n, e in rows
+    ]
+
+
+def regional(
+    root: str,
+    fields=("ppr",),
+    merge=("max",),
+    count_above: float = 0.0,
+    ini: Optional[str] = None,
+    *,
+    force: bool = False,
+    threads: Optional[int] = None,
+    overrides: Optional[Dict[str, Any]] = None,
+    **keys: Any,
+) -> Regional:
+    """Every avalanche directory under ``root`` (``lawine regional ROOT``): each run as
+    :func:`run` runs it (a failure recorded, the others run on), the peak ``fields`` (ppr, pft,
+    pfv) merged onto one grid by each ``merge`` method (max, min, sum, count of values above
+    ``count_above``) into ``root/Outputs/lawine_regional``. Raises :class:`LawineError` for an
+    empty root or a bad option."""
+    fields, merge = list(fields), list(merge)
+    rows = _lawine.regional(os.fspath(root), fields, merge, count_above, None if ini is None else os.fspath(ini), _sets(overrides, keys), force, threads)
+    out = os.path.join(os.fspath(root), "Outputs", "lawine_regional")
+    merged: Dict[str, Raster] = {}
+    for f in fields:
+        for m in merge:
+            for ext in (".asc", ".tif"):
+                p = os.path.join(out, f"merged_{f}_{m}{ext}")
+                if os.path.isfile(p):
+                    merged[f"{f}_{m}"] = read_raster(p)
+    return Regional(_dir_results(rows), merged)
 
 
 def topo(kind: str, out: str, cell_size: float = 5.0, thickness: float = 1.0) -> str:
