@@ -5,35 +5,16 @@
 //! `lawine-io`; nothing depends on it. Built by maturin (`crates/python/pyproject.toml`).
 #![warn(missing_docs)]
 
-use pyo3::create_exception;
-use pyo3::exceptions::PyRuntimeError;
 use pyo3::prelude::*;
 use std::path::PathBuf;
 
+mod opts;
 mod tasks;
 
-create_exception!(
-    _lawine,
-    LawineError,
-    PyRuntimeError,
-    "An error of lawine: the same one-line message as the CLI prints."
-);
+use opts::{run_opts, LawineError};
 
 /// One simulation of a run: its name, its summary as JSON text and the files it wrote.
 type SimTuple = (String, String, Vec<String>);
-
-/// The options of `lawine run` a Python call gives (quiet: no progress bars).
-pub(crate) fn run_opts(ini: Option<PathBuf>, overrides: Vec<String>, jobs: usize, force: bool, threads: Option<usize>) -> lawine::RunOpts {
-    lawine::RunOpts {
-        ini,
-        set: overrides,
-        quiet: true,
-        jobs: jobs.max(1),
-        force,
-        threads,
-        ..Default::default()
-    }
-}
 
 /// The simulations as Python receives them, or the CLI's one-line error as a [`LawineError`].
 fn to_python(r: anyhow::Result<Vec<lawine::run::SimOutput>>) -> PyResult<Vec<SimTuple>> {

@@ -8,7 +8,7 @@
 //! little-endian f64 bytes with their grid `(ncols, nrows, xll, yll, csz)` (`xll`, `yll`: the
 //! centre of the lower-left cell, as [`lawine_io::GridGeom`] holds it).
 
-use crate::{run_opts, LawineError};
+use crate::opts::{run_opts, LawineError};
 use lawine_io::{Crs, GridGeom, Raster};
 use pyo3::prelude::*;
 use pyo3::types::PyBytes;
