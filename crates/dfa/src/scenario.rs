@@ -47,8 +47,13 @@ pub struct SecondaryRelease {
 impl Scenario {
     /// A scenario with only a release (the null simulation).
     pub fn null(mesh: Mesh, release_thickness: Vec<f64>, params: Params) -> Self {
+        Self::null_shared(std::sync::Arc::new(mesh), release_thickness, params)
+    }
+
+    /// A scenario with only a release on a mesh shared with other scenarios.
+    pub fn null_shared(mesh: std::sync::Arc<Mesh>, release_thickness: Vec<f64>, params: Params) -> Self {
         Scenario {
-            mesh: std::sync::Arc::new(mesh),
+            mesh,
             release_thickness,
             release_polygons: None,
             mu_xi: None,

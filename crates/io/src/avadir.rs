@@ -230,6 +230,17 @@ pub struct Terrain {
     pub ext: String,
     /// human-readable notes (e.g. resampling)
     pub notes: Vec<String>,
+    /// the mesh of `dem`, built on first use ([`Terrain::mesh`]) and shared by every scenario
+    /// and member of a run
+    pub mesh_cache: std::sync::OnceLock<std::sync::Arc<Mesh>>,
+}
+
+impl Terrain {
+    /// The mesh of the DEM, built once and shared (an ensemble of 1 000 members holds one, not
+    /// 1 000).
+    pub fn mesh(&self) -> std::sync::Arc<Mesh> {
+        self.mesh_cache.get_or_init(|| std::sync::Arc::new(Mesh::new(&self.dem))).clone()
+    }
 }
 
 /// Read the DEM and bring it onto the computational grid.
@@ -277,7 +288,13 @@ pub fn read_terrain(path: &Path, p: &Params) -> Result<Terrain, InputError> {
     } else {
         dem
     };
-    Ok(Terrain { dem, crs, ext, notes })
+    Ok(Terrain {
+        dem,
+        crs,
+        ext,
+        notes,
+        mesh_cache: Default::default(),
+    })
 }
 
 /// Lowest plausible elevation of a DEM cell \[m\] (the Dead Sea shore is at -430 m).
@@ -648,13 +665,13 @@ pub fn rasterise_features(
 pub fn build_scenario(dem_path: &Path, terrain: &Terrain, rel: &Path, p: &Params) -> Result<(Scenario, AreaRaster), InputError> {
     if is_raster_release(rel) {
         let area = release_raster(dem_path, terrain, rel)?;
-        let sc = Scenario::null(Mesh::new(&terrain.dem), area.values.clone(), p.clone());
+        let sc = Scenario::null_shared(terrain.mesh(), area.values.clone(), p.clone());
         return Ok((sc, area));
     }
     let area = rasterise_features(rel, dem_path, terrain, p.threshold_point_in_poly, true, |f| {
         feature_thickness(rel, f, p)
     })?;
-    let mut sc = Scenario::null(Mesh::new(&terrain.dem), area.values.clone(), p.clone());
+    let mut sc = Scenario::null_shared(terrain.mesh(), area.values.clone(), p.clone());
     sc.release_polygons = Some(area.polygons.clone());
     Ok((sc, area))
 }

@@ -124,7 +124,7 @@ pub fn msc_field(ava: &AvaDir, terrain: &Terrain, p: &Params) -> Result<Vec<f64>
         let v = read_aligned_raster(r, &ava.dem, terrain)?;
         return Ok(v.into_iter().map(|h| if h.is_finite() && h > 0.0 { h } else { 0.0 }).collect());
     }
-    let mesh = lawine_terrain::Mesh::new(&terrain.dem);
+    let mesh = terrain.mesh();
     Ok(terrain
         .dem
         .data
