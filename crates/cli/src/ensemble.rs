@@ -15,7 +15,7 @@ use crate::render::{self, MapSpec, Outline, Window};
 use crate::RunOpts;
 use anyhow::{bail, Context, Result};
 use lawine_io::config::{lawine_key, numeric_value, Member, RunConfig};
-use lawine_io::variation::{linspace, normal_sample, parse_value_list, split_th_variation, ThKind, ThName, ThStep};
+use lawine_io::variation::{linspace, normal_sample, parse_value_list, split_th_variation, ThKind, ThName, ThStep, MAX_MEMBERS};
 use lawine_io::Raster;
 use rand::seq::SliceRandom;
 use rand::{Rng, SeedableRng};
@@ -194,6 +194,9 @@ impl ProbAna {
             bail!("{src}: key `varParList`: no parameter to vary — list them separated by |, e.g. relTh|musamosat");
         }
         let n = self.var_par_list.len();
+        if n > 64 {
+            bail!("{src}: key `varParList`: {n} parameters — lawine varies at most 64 at once");
+        }
         if self.variation_type.len() != n || self.variation_value.len() != n {
             bail!("{src}: keys `variationType` and `variationValue`: one value per parameter of varParList ({n}) is needed");
         }
@@ -202,13 +205,24 @@ impl ProbAna {
                 if !self.sample_method.eq_ignore_ascii_case("latin") {
                     bail!("{src}: key `sampleMethod`: `{}` is not supported — use latin", self.sample_method);
                 }
-                if self.n_sample == 0 {
-                    bail!("{src}: key `nSample`: must be >= 1");
+                if self.n_sample == 0 || self.n_sample > MAX_MEMBERS {
+                    bail!(
+                        "{src}: key `nSample`: {} is not a sample size lawine runs — use 1 to {MAX_MEMBERS}",
+                        self.n_sample
+                    );
                 }
             }
             2 => {
                 if self.number_of_steps.len() != n {
                     bail!("{src}: key `numberOfSteps`: one value per parameter of varParList ({n}) is needed");
+                }
+                let total = self
+                    .number_of_steps
+                    .iter()
+                    .map(|s| s.trim().parse::<usize>().unwrap_or(0))
+                    .fold(0usize, usize::saturating_add);
+                if total > MAX_MEMBERS {
+                    bail!("{src}: key `numberOfSteps`: {total} members in all, more than the {MAX_MEMBERS} lawine runs at once — use fewer steps");
                 }
             }
             o => bail!("{src}: key `samplingStrategy`: `{o}` is not an option — use 1 (latin hypercube) or 2 (one at a time)"),

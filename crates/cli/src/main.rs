@@ -93,6 +93,8 @@ enum Cmd {
     Ensemble(lawine::ensemble::EnsembleOpts),
     /// Run every avalanche directory under ROOT and merge their peak fields onto one grid
     Regional(lawine::regional::RegionalOpts),
+    /// Split one large DEM and a shapefile of many release areas into avalanche directories (one per group, with a buffer), for `lawine regional`
+    Split(lawine::split::SplitOpts),
 }
 
 fn main() {
@@ -112,6 +114,7 @@ fn main() {
         Cmd::Compare(o) => lawine::compare::compare(&o).map(|_| ()),
         Cmd::Ensemble(o) => lawine::ensemble::ensemble(&o).map(|_| ()),
         Cmd::Regional(o) => lawine::regional::regional(&o).map(|_| ()),
+        Cmd::Split(o) => lawine::split::split(&o).map(|_| ()),
         Cmd::Bench {
             particles,
             steps,

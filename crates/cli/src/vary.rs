@@ -6,7 +6,7 @@
 
 use anyhow::{bail, Result};
 use lawine_dfa::{Params, Scenario};
-use lawine_io::avadir::{is_raster_release, rasterise_features, AvaDir, InputError, Terrain};
+use lawine_io::avadir::{is_raster_release, rasterise_features, AvaDir, InputError, Terrain, MAX_RELEASE_THICKNESS};
 use lawine_io::variation::{ThName, ThStep};
 use lawine_io::PolygonFeature;
 use std::path::Path;
@@ -44,6 +44,14 @@ fn varied(
     if !v.is_finite() || v < 0.0 || (v == 0.0 && !allow_zero) {
         return Err(err(format!(
             "{} makes the thickness {v} m (from {th} m), which is not positive — narrow the variation",
+            describe(name, step)
+        )));
+    }
+    // the bound of a plain release (or secondary release) thickness; found by fuzzing: a factor
+    // of 1e20 made so many particles that their count overflowed
+    if name != ThName::Ent && v > MAX_RELEASE_THICKNESS {
+        return Err(err(format!(
+            "{} makes the thickness {v} m (from {th} m), above the plausible {MAX_RELEASE_THICKNESS} m — narrow the variation",
             describe(name, step)
         )));
     }

@@ -204,6 +204,32 @@ fn cases() -> Vec<Case> {
             },
             ["x_com1DFACfg.ini", "muvoellmy"]
         ),
+        // found while writing the fuzz targets: both aborted lawine (an allocation of 800 GB)
+        case!(
+            "variation of more than 10 000 steps",
+            |d, r| {
+                write(&r.join("x_com1DFACfg.ini"), b"[GENERAL]\nrelThPercentVariation = 50$99999999999\n");
+                RunOpts {
+                    ini: Some(r.join("x_com1DFACfg.ini")),
+                    ..quiet()
+                }
+            },
+            ["relThPercentVariation", "1 to 10000"]
+        ),
+        case!(
+            "variations making more than 10 000 simulations",
+            |d, r| {
+                write(
+                    &r.join("x_com1DFACfg.ini"),
+                    b"[GENERAL]\nmusamosat = 0.1:0.3:200\nrelThRangeVariation = 0.5$100\n",
+                );
+                RunOpts {
+                    ini: Some(r.join("x_com1DFACfg.ini")),
+                    ..quiet()
+                }
+            },
+            ["variations make", "200 x 100", "10000"]
+        ),
         case!(
             "malformed --t-steps",
             |d, r| RunOpts {

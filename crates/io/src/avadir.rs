@@ -294,6 +294,10 @@ pub const MAX_GRID_CELLS: usize = 50_000_000;
 /// Slope over a release area above which lawine warns \[degrees\].
 pub const MAX_RELEASE_SLOPE_DEG: f64 = 85.0;
 
+/// The largest plausible release (and secondary release) thickness \[m\], also of a varied
+/// one (docs/reliability.md, "Limits").
+pub const MAX_RELEASE_THICKNESS: f64 = 50.0;
+
 /// Physical plausibility of a DEM as read (docs/cli.md, "Bad input lawine
 /// recognises"): cell size in [`MIN_CELL_SIZE`, `MAX_CELL_SIZE`], every
 /// elevation in [`MIN_ELEVATION`, `MAX_ELEVATION`] (nodata cells aside).
@@ -530,7 +534,7 @@ fn feature_thickness(path: &Path, f: &PolygonFeature, p: &Params) -> Result<f64,
             "release thickness {th} m is not a positive number — fix the `thickness` attribute (metres, slope-normal)"
         )));
     }
-    if th > 50.0 {
+    if th > MAX_RELEASE_THICKNESS {
         return Err(err(format!(
             "release thickness {th} m is implausible (> 50 m) — check the unit of the `thickness` attribute (metres)"
         )));

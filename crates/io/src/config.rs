@@ -162,7 +162,26 @@ impl RunConfig {
                 Variation::Values { values, .. } => values.len(),
             })
             .collect();
-        let total: usize = sizes.iter().product();
+        let total = sizes
+            .iter()
+            .try_fold(1usize, |a, &n| a.checked_mul(n))
+            .filter(|&t| t <= crate::variation::MAX_MEMBERS)
+            .ok_or_else(|| ConfigError::Value {
+                source_name: "variation".into(),
+                key: self
+                    .variations
+                    .iter()
+                    .map(|v| match v {
+                        Variation::Thickness { key, .. } | Variation::Values { key, .. } => key.as_str(),
+                    })
+                    .collect::<Vec<_>>()
+                    .join(", "),
+                msg: format!(
+                    "the variations make {} simulations, more than the {} lawine runs at once — use fewer steps or values",
+                    sizes.iter().map(|n| n.to_string()).collect::<Vec<_>>().join(" x "),
+                    crate::variation::MAX_MEMBERS
+                ),
+            })?;
         let mut out = Vec::with_capacity(total);
         for mut idx in 0..total {
             let mut pick = vec![0; sizes.len()];

@@ -15,6 +15,7 @@ use crate::config::ConfigBuilder;
 use crate::error::CATCH_PANICS;
 use std::cell::RefCell;
 use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
 
 /// Separator of the parts of a multi-file input (shapefile, avalanche directory).
 pub const SEP: &[u8] = b"@@LAWINE@@";
@@ -39,8 +40,9 @@ thread_local! {
     static SCRATCH: RefCell<Option<PathBuf>> = const { RefCell::new(None) };
 }
 
-/// An empty scratch folder of this thread (made once, emptied on each call).
-fn scratch() -> PathBuf {
+/// An empty scratch folder of this thread (made once, emptied on each call; under
+/// `/dev/shm` where it exists), with the decoders' panic catch switched off for this thread.
+pub fn scratch() -> PathBuf {
     CATCH_PANICS.with(|c| c.set(false));
     let d = SCRATCH.with(|s| {
         s.borrow_mut()
@@ -205,4 +207,170 @@ pub fn avadir(data: &[u8]) -> bool {
         ok &= crate::avadir::release_slope_warnings(r, &terrain, &cfg.params).is_ok();
     }
     ok
+}
+
+// ---- the seeded mutation harness of `cargo test` ----
+
+/// The seeds of a corpus folder, sorted by name.
+fn seeds(corpus: &Path, target: &str) -> Vec<(String, Vec<u8>)> {
+    let mut v: Vec<(String, Vec<u8>)> = std::fs::read_dir(corpus)
+        .unwrap_or_else(|e| panic!("fuzz/corpus/{target}: {e}"))
+        .filter_map(|e| e.ok())
+        .map(|e| e.path())
+        .filter(|p| p.is_file())
+        .map(|p| (p.file_name().unwrap().to_string_lossy().into_owned(), std::fs::read(&p).unwrap()))
+        .collect();
+    v.sort();
+    assert!(!v.is_empty(), "fuzz/corpus/{target} is empty");
+    v
+}
+
+/// xorshift64*: deterministic, no dependency.
+struct Rng(u64);
+impl Rng {
+    fn new(seed: &str) -> Self {
+        let mut h = 0xcbf2_9ce4_8422_2325u64;
+        for b in seed.bytes() {
+            h = (h ^ b as u64).wrapping_mul(0x100_0000_01b3);
+        }
+        Rng(h | 1)
+    }
+    fn next(&mut self) -> u64 {
+        self.0 ^= self.0 >> 12;
+        self.0 ^= self.0 << 25;
+        self.0 ^= self.0 >> 27;
+        self.0.wrapping_mul(0x2545_f491_4f6c_dd1d)
+    }
+    fn below(&mut self, n: usize) -> usize {
+        if n == 0 {
+            0
+        } else {
+            (self.next() % n as u64) as usize
+        }
+    }
+}
+
+const INTERESTING: &[&[u8]] = &[
+    b"0",
+    b"-1",
+    b"1e30",
+    b"-1e308",
+    b"nan",
+    b"inf",
+    b"99999999999",
+    b"\xff\xff\xff\xff",
+    b"\x00\x00\x00\x00",
+    b"\x7f\xff\xff\xff",
+    b"\x80\x00\x00\x00",
+    b"=",
+    b"[",
+    b"]",
+    b"\"",
+    b"\n",
+    b" ",
+    b".",
+    b"@@LAWINE@@",
+];
+
+/// One to four stacked mutations of `data` (bit flip, byte set, insert,
+/// delete, duplicate, interesting token, splice with another seed, truncate).
+fn mutate(rng: &mut Rng, data: &[u8], other: &[u8]) -> Vec<u8> {
+    let mut v = data.to_vec();
+    for _ in 0..1 + rng.below(4) {
+        let n = v.len();
+        match rng.below(8) {
+            0 if n > 0 => {
+                let i = rng.below(n);
+                v[i] ^= 1 << rng.below(8);
+            }
+            1 if n > 0 => {
+                let i = rng.below(n);
+                v[i] = rng.next() as u8;
+            }
+            2 => {
+                let i = rng.below(n + 1);
+                let k = 1 + rng.below(8);
+                for _ in 0..k {
+                    v.insert(i, rng.next() as u8);
+                }
+            }
+            3 if n > 0 => {
+                let i = rng.below(n);
+                let k = 1 + rng.below((n - i).min(64));
+                v.drain(i..i + k);
+            }
+            4 if n > 0 => {
+                let i = rng.below(n);
+                let k = 1 + rng.below((n - i).min(256));
+                let chunk = v[i..i + k].to_vec();
+                let at = rng.below(v.len() + 1);
+                v.splice(at..at, chunk);
+            }
+            5 => {
+                let t = INTERESTING[rng.below(INTERESTING.len())];
+                let i = rng.below(n + 1);
+                let k = rng.below((n - i).min(t.len()) + 1);
+                v.splice(i..i + k, t.iter().copied());
+            }
+            6 if !other.is_empty() => {
+                let i = rng.below(n + 1);
+                let j = rng.below(other.len());
+                v.truncate(i);
+                v.extend_from_slice(&other[j..]);
+            }
+            7 if n > 0 => v.truncate(rng.below(n)),
+            _ => {}
+        }
+        v.truncate(65536);
+    }
+    v
+}
+
+/// The short fuzz run of `cargo test`: `n` deterministic seeded mutations (one to four
+/// stacked bit flips, byte sets, inserts, deletes, duplicated chunks, interesting tokens,
+/// splices of two seeds, truncations; at most 64 kB) of the seeds in the folder `corpus`,
+/// each given to `run`. Panics (for the test to fail) when `run` panics, naming the seed and
+/// the mutation and leaving the input in the temporary folder, when an input takes 1 s or
+/// more, or when a seed named `seed_ok_*` is not accepted (`run` returns false).
+pub fn mutation_harness(corpus: &Path, target: &str, n: usize, run: &dyn Fn(&[u8]) -> bool) {
+    let seeds = seeds(corpus, target);
+    for (name, s) in &seeds {
+        let ok = run(s);
+        if name.starts_with("seed_ok_") {
+            assert!(ok, "fuzz/corpus/{target}/{name} is a valid input and must be accepted");
+        }
+    }
+    let mut rng = Rng::new(target);
+    let t0 = Instant::now();
+    let mut slowest = (Duration::ZERO, 0);
+    for k in 0..n {
+        let a = rng.below(seeds.len());
+        let b = rng.below(seeds.len());
+        let input = mutate(&mut rng, &seeds[a].1, &seeds[b].1);
+        let t = Instant::now();
+        let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| run(&input)));
+        if r.is_err() {
+            let dump = std::env::temp_dir().join(format!("lawine-fuzz-{target}-crash-{k}"));
+            let _ = std::fs::write(&dump, &input);
+            panic!(
+                "target {target} panicked on mutation {k} of {} (input in {})",
+                seeds[a].0,
+                dump.display()
+            );
+        }
+        slowest = slowest.max((t.elapsed(), k));
+    }
+    eprintln!(
+        "fuzz harness {target}: {n} mutations of {} seeds in {:.2} s, slowest {:.1} ms (mutation {})",
+        seeds.len(),
+        t0.elapsed().as_secs_f64(),
+        slowest.0.as_secs_f64() * 1e3,
+        slowest.1
+    );
+    assert!(
+        slowest.0 < Duration::from_secs(1),
+        "target {target}: mutation {} took {:?}",
+        slowest.1,
+        slowest.0
+    );
 }

@@ -42,7 +42,8 @@ pub use error::IoError;
 pub use geotiff::{read_tif, write_tif, write_tif_as, TifSampleFormat};
 pub use lawine_terrain::{Crs, GeoKeys, GridGeom, Raster};
 pub use shp::{
-    read_lines, read_points, read_polygons, write_lines, write_points, write_polygons, AttrValue, LineFeature, PointFeature, PolygonFeature,
+    read_lines, read_points, read_polygons, write_lines, write_multipolygons, write_points, write_polygons, AttrValue, LineFeature,
+    PointFeature, PolygonFeature,
 };
 
 /// Raster file formats known to [`read_raster`] / [`write_raster`].

@@ -731,13 +731,26 @@ fn ring_points(path: &Path, k: usize, ls: &LineString<f64>) -> Result<Vec<Point>
 /// as `.shp`/`.shx`/`.dbf`/`.cpg`, plus `.prj` when given. Each file is
 /// written atomically. Without any attribute an `id` field is added.
 pub fn write_polygons(path: &Path, feats: &[PolygonInput], prj: Option<&str>) -> Result<(), IoError> {
+    let multi: Vec<(MultiPolygon<f64>, Attrs)> = feats.iter().map(|(p, a)| (MultiPolygon(vec![p.clone()]), a.clone())).collect();
+    write_multipolygons(path, &multi, prj)
+}
+
+/// Writes multi-part polygons with attributes, one record per feature holding the rings of
+/// all its parts (e.g. features read with [`read_polygons`], written again), like
+/// [`write_polygons`].
+pub fn write_multipolygons(path: &Path, feats: &[(MultiPolygon<f64>, Attrs)], prj: Option<&str>) -> Result<(), IoError> {
     let mut shapes = Vec::with_capacity(feats.len());
-    for (k, (poly, _)) in feats.iter().enumerate() {
-        let mut rings = vec![PolygonRing::Outer(ring_points(path, k, poly.exterior())?)];
-        for h in poly.interiors() {
-            rings.push(PolygonRing::Inner(ring_points(path, k, h)?));
+    for (k, (mp, _)) in feats.iter().enumerate() {
+        let mut rings = vec![];
+        for poly in &mp.0 {
+            rings.push(PolygonRing::Outer(ring_points(path, k, poly.exterior())?));
+            for h in poly.interiors() {
+                rings.push(PolygonRing::Inner(ring_points(path, k, h)?));
+            }
         }
-        // with_rings closes the rings and orients them (outer clockwise)
+        if rings.is_empty() {
+            return Err(IoError::invalid(path, format!("feature {k}: has no polygon to write")));
+        }
         shapes.push(shapefile::Polygon::with_rings(rings));
     }
     let attrs: Vec<&[(String, AttrValue)]> = feats.iter().map(|(_, a)| a.as_slice()).collect();

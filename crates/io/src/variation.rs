@@ -158,10 +158,22 @@ pub fn linspace(a: f64, b: f64, n: usize) -> Vec<f64> {
 fn num(s: &str) -> Result<f64, String> {
     s.trim().parse::<f64>().map_err(|_| format!("`{s}` is not a number"))
 }
+/// The most steps one variation key, and the most members one variation or ensemble
+/// (the product of its variations, probAna's `nSample`), may make (docs/configuration.md).
+pub const MAX_MEMBERS: usize = 10_000;
+
+/// The most points a normal distribution's CDF is tabulated at (`support`).
+pub const MAX_SUPPORT: usize = 1_000_000;
+
 fn count(s: &str) -> Result<usize, String> {
+    count_up_to(s, MAX_MEMBERS, "number of steps")
+}
+
+fn count_up_to(s: &str, max: usize, what: &str) -> Result<usize, String> {
     match s.trim().parse::<usize>() {
-        Ok(n) if n >= 1 => Ok(n),
-        _ => Err(format!("`{s}` is not a number of steps (an integer >= 1)")),
+        Ok(n) if (1..=max).contains(&n) => Ok(n),
+        Ok(_) => Err(format!("`{}` is not a {what} lawine runs (1 to {max})", s.trim())),
+        _ => Err(format!("`{s}` is not a {what} (an integer >= 1)")),
     }
 }
 
@@ -226,7 +238,7 @@ pub fn split_th_variation(kind: ThKind, value: &str) -> Result<Vec<ThStep>, Stri
             if build_type != "ci95" && build_type != "std" {
                 return Err(format!("build type `{build_type}`: use ci95 or std"));
             }
-            let support = count(items[5])?.max(2);
+            let support = count_up_to(items[5], MAX_SUPPORT, "CDF support")?.max(2);
             Ok((0..steps)
                 .map(|step| ThStep::Dist {
                     step,
@@ -364,6 +376,11 @@ pub fn normal_sample(mean: f64, build: f64, build_type: &str, min_max_interval: 
     };
     if !(std.is_finite() && std > 0.0) {
         return Err(format!("the spread {build} of the normal distribution must be > 0"));
+    }
+    if support > MAX_SUPPORT || n > MAX_MEMBERS {
+        return Err(format!(
+            "{n} values from a CDF of {support} points: lawine draws at most {MAX_MEMBERS} values from at most {MAX_SUPPORT} points"
+        ));
     }
     let z = norm_ppf(0.5 + min_max_interval / 200.0);
     let x = linspace(mean - z * std, mean + z * std, support.max(2));

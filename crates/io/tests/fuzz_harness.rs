@@ -8,174 +8,19 @@
 //! writes the generated part of the seed corpus again.
 
 use geo::{Coord, LineString, Polygon};
-use lawine_io::fuzz::{join_parts, run};
+use lawine_io::fuzz::{join_parts, mutation_harness, run};
 use lawine_io::{AttrValue, Crs, GeoKeys, GridGeom, Raster, TifSampleFormat};
 use std::path::{Path, PathBuf};
-use std::time::{Duration, Instant};
 
 fn corpus_dir(target: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fuzz/corpus").join(target)
 }
 
-fn seeds(target: &str) -> Vec<(String, Vec<u8>)> {
-    let mut v: Vec<(String, Vec<u8>)> = std::fs::read_dir(corpus_dir(target))
-        .unwrap_or_else(|e| panic!("fuzz/corpus/{target}: {e}"))
-        .filter_map(|e| e.ok())
-        .map(|e| e.path())
-        .filter(|p| p.is_file())
-        .map(|p| (p.file_name().unwrap().to_string_lossy().into_owned(), std::fs::read(&p).unwrap()))
-        .collect();
-    v.sort();
-    assert!(!v.is_empty(), "fuzz/corpus/{target} is empty");
-    v
-}
-
-/// xorshift64*: deterministic, no dependency.
-struct Rng(u64);
-impl Rng {
-    fn new(seed: &str) -> Self {
-        let mut h = 0xcbf2_9ce4_8422_2325u64;
-        for b in seed.bytes() {
-            h = (h ^ b as u64).wrapping_mul(0x100_0000_01b3);
-        }
-        Rng(h | 1)
-    }
-    fn next(&mut self) -> u64 {
-        self.0 ^= self.0 >> 12;
-        self.0 ^= self.0 << 25;
-        self.0 ^= self.0 >> 27;
-        self.0.wrapping_mul(0x2545_f491_4f6c_dd1d)
-    }
-    fn below(&mut self, n: usize) -> usize {
-        if n == 0 {
-            0
-        } else {
-            (self.next() % n as u64) as usize
-        }
-    }
-}
-
-const INTERESTING: &[&[u8]] = &[
-    b"0",
-    b"-1",
-    b"1e30",
-    b"-1e308",
-    b"nan",
-    b"inf",
-    b"99999999999",
-    b"\xff\xff\xff\xff",
-    b"\x00\x00\x00\x00",
-    b"\x7f\xff\xff\xff",
-    b"\x80\x00\x00\x00",
-    b"=",
-    b"[",
-    b"]",
-    b"\"",
-    b"\n",
-    b" ",
-    b".",
-    b"@@LAWINE@@",
-];
-
-/// One to four stacked mutations of `data` (bit flip, byte set, insert,
-/// delete, duplicate, interesting token, splice with another seed, truncate).
-fn mutate(rng: &mut Rng, data: &[u8], other: &[u8]) -> Vec<u8> {
-    let mut v = data.to_vec();
-    for _ in 0..1 + rng.below(4) {
-        let n = v.len();
-        match rng.below(8) {
-            0 if n > 0 => {
-                let i = rng.below(n);
-                v[i] ^= 1 << rng.below(8);
-            }
-            1 if n > 0 => {
-                let i = rng.below(n);
-                v[i] = rng.next() as u8;
-            }
-            2 => {
-                let i = rng.below(n + 1);
-                let k = 1 + rng.below(8);
-                for _ in 0..k {
-                    v.insert(i, rng.next() as u8);
-                }
-            }
-            3 if n > 0 => {
-                let i = rng.below(n);
-                let k = 1 + rng.below((n - i).min(64));
-                v.drain(i..i + k);
-            }
-            4 if n > 0 => {
-                let i = rng.below(n);
-                let k = 1 + rng.below((n - i).min(256));
-                let chunk = v[i..i + k].to_vec();
-                let at = rng.below(v.len() + 1);
-                v.splice(at..at, chunk);
-            }
-            5 => {
-                let t = INTERESTING[rng.below(INTERESTING.len())];
-                let i = rng.below(n + 1);
-                let k = rng.below((n - i).min(t.len()) + 1);
-                v.splice(i..i + k, t.iter().copied());
-            }
-            6 if !other.is_empty() => {
-                let i = rng.below(n + 1);
-                let j = rng.below(other.len());
-                v.truncate(i);
-                v.extend_from_slice(&other[j..]);
-            }
-            7 if n > 0 => v.truncate(rng.below(n)),
-            _ => {}
-        }
-        v.truncate(65536);
-    }
-    v
-}
-
-/// `n` mutations of the corpus of `target`; every seed named `seed_ok_*` must be accepted.
-fn harness(target: &str, n: usize) {
-    let seeds = seeds(target);
-    for (name, s) in &seeds {
-        let ok = run(target, s).unwrap();
-        if name.starts_with("seed_ok_") {
-            assert!(ok, "fuzz/corpus/{target}/{name} is a valid input and must be accepted");
-        }
-    }
-    let mut rng = Rng::new(target);
-    let t0 = Instant::now();
-    let mut slowest = (Duration::ZERO, 0);
-    for k in 0..n {
-        let a = rng.below(seeds.len());
-        let b = rng.below(seeds.len());
-        let input = mutate(&mut rng, &seeds[a].1, &seeds[b].1);
-        let t = Instant::now();
-        let r = std::panic::catch_unwind(|| run(target, &input));
-        if r.is_err() {
-            let dump = std::env::temp_dir().join(format!("lawine-fuzz-{target}-crash-{k}"));
-            let _ = std::fs::write(&dump, &input);
-            panic!(
-                "target {target} panicked on mutation {k} of {} (input in {})",
-                seeds[a].0,
-                dump.display()
-            );
-        }
-        slowest = slowest.max((t.elapsed(), k));
-    }
-    eprintln!(
-        "fuzz harness {target}: {n} mutations of {} seeds in {:.2} s, slowest {:.1} ms (mutation {})",
-        seeds.len(),
-        t0.elapsed().as_secs_f64(),
-        slowest.0.as_secs_f64() * 1e3,
-        slowest.1
-    );
-    assert!(
-        slowest.0 < Duration::from_secs(1),
-        "target {target}: mutation {} took {:?}",
-        slowest.1,
-        slowest.0
-    );
-}
-
 const N: usize = 2000;
+
+fn harness(target: &str, n: usize) {
+    mutation_harness(&corpus_dir(target), target, n, &|d| run(target, d).unwrap());
+}
 
 #[test]
 fn fuzz_asc() {
