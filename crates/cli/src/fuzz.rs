@@ -116,7 +116,7 @@ pub fn probana(data: &[u8]) -> bool {
     if pa.validate().is_err() {
         return false;
     }
-    // building a member is linear work (~0.1 ms); up to 10 000 members are valid, beyond the
+    // building the members is work linear in their number; up to 10 000 are valid, beyond the
     // target's 1 s for an input: larger ensembles are only validated
     let asked = match pa.sampling_strategy {
         1 => pa.n_sample,

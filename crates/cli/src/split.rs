@@ -7,7 +7,7 @@
 //!   directory named after the group; a feature without a `group` value is a group of its own,
 //!   named after its `name` attribute, else `rel<N>` (N its record number). Folder names keep
 //!   letters, digits, `-`, `_` and `.` (anything else becomes `_`, no leading `.`); a name
-//!   already taken gets `_2`, `_3`, ...
+//!   already taken (or `Outputs`, where `lawine regional` writes) gets `_2`, `_3`, ...
 //! * **Scenarios**: within a group the `scenario` attribute (a comma-separated list, e.g.
 //!   `1,all`) puts a feature into the release shapefile `<group>_<scenario>.shp` of each
 //!   scenario it lists; the features of the group that list none go to `<group>_NULL.shp`.
@@ -106,7 +106,8 @@ fn describe(f: &PolygonFeature) -> String {
 fn groups(feats: &[PolygonFeature]) -> Vec<(String, String, Vec<usize>)> {
     let mut out: Vec<(String, String, Vec<usize>)> = vec![];
     let mut by_group: BTreeMap<String, usize> = BTreeMap::new();
-    let mut taken = std::collections::HashSet::new();
+    // `ROOT/Outputs` is where `lawine regional` writes the merged fields
+    let mut taken = std::collections::HashSet::from(["outputs".to_string()]);
     let mut unique = |raw: &str| {
         let base = folder_name(raw);
         let mut name = base.clone();

@@ -373,13 +373,17 @@ fn bad_input_is_refused_with_one_line_and_nothing_is_written() {
     let sneaky = t.path().join("sneaky.shp");
     lawine_io::write_polygons(
         &sneaky,
-        &[(square(1040.0, 2040.0, 30.0), attrs(1.0, "x", Some("../../escape"), None))],
+        &[
+            (square(1040.0, 2040.0, 30.0), attrs(1.0, "x", Some("../../escape"), None)),
+            (square(1040.0, 2140.0, 30.0), attrs(1.0, "y", Some("Outputs"), None)),
+        ],
         None,
     )
     .unwrap();
     let d = split(&opts(&dem, &sneaky, &root, 30.0)).unwrap();
     assert_eq!(d[0].dir, root.join("_.._escape"));
-    assert_eq!(names(&root), ["_.._escape"]);
+    // ROOT/Outputs is lawine regional's
+    assert_eq!(names(&root), ["Outputs_2", "_.._escape"]);
     assert!(!t.path().join("escape").exists());
     // a second split into the same folder is refused before writing
     let e = err(&opts(&dem, &sneaky, &root, 30.0));
