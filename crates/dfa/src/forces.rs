@@ -6,6 +6,7 @@
 //! ([`Simulation::stage_forces`]) and the one-pass step (`one_pass.rs`).
 
 use crate::ctx::{blocks, normalize_block, ForceOut, MassOut, StepCtx, FORCE_BLOCK, FORCE_CHUNK, MIN_LEN};
+use crate::neighbours::NearBands;
 use crate::particles::Particles;
 use crate::pressure::particle::{sph_copies, PressureCtx};
 use crate::pressure::sph::SphPoints;
@@ -214,8 +215,9 @@ pub(crate) fn forces_block<F: Fn(usize, MassOut)>(
         }
     }
     if let Some(pc) = pc {
+        let mut near = NearBands::default();
         for q in 0..nb {
-            let fs = pc.at(b.k0 + q, [x[q], y[q], m[q]], nrm[q], [ux[q], uy[q], uz[q]], g3[q]);
+            let fs = pc.at(b.k0 + q, &mut near, [x[q], y[q], m[q]], nrm[q], [ux[q], uy[q], uz[q]], g3[q]);
             for c in 0..3 {
                 fo[q].f[c] += fs[c];
             }

@@ -5,7 +5,7 @@
 //! `grid.rs` and the data modules; `forces.rs` and `stage.rs` depend on it.
 
 use crate::fields::Fields;
-use crate::neighbours::NeighbourGrid;
+use crate::neighbours::{NearBands, NeighbourGrid};
 use crate::params::{Params, PressureMethod};
 use crate::pressure;
 use lawine_terrain::Mesh;
@@ -84,14 +84,17 @@ impl<'a> PressureCtx<'a> {
     }
 
     /// The lateral pressure force on particle `k` at `own = [x, y, m]` with unit normal `n`,
-    /// velocity `u` (after the viscosity) and normal acceleration `g3`.
+    /// velocity `u` (after the viscosity) and normal acceleration `g3`; `near` keeps the SPH
+    /// neighbour bands of the last particle's cell for the next (one per block of particles).
     #[inline]
-    pub(crate) fn at(&self, k: usize, own: [f64; 3], n: [f64; 3], u: [f64; 3], g3: f64) -> [f64; 3] {
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn at(&self, k: usize, near: &mut NearBands, own: [f64; 3], n: [f64; 3], u: [f64; 3], g3: f64) -> [f64; 3] {
         match self.method {
             PressureMethod::Sph => {
                 let g3 = if self.opt == 1 { self.g } else { g3 };
                 pressure::sph::force_at(
                     k,
+                    near,
                     own,
                     self.pts.as_ref(),
                     &self.p32,

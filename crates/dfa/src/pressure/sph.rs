@@ -9,7 +9,7 @@
 //! f64 in a fixed order at the end, so the result depends only on the particle
 //! order, never on the thread count.
 
-use crate::neighbours::NeighbourGrid;
+use crate::neighbours::{NearBands, NeighbourGrid};
 use lawine_terrain::{cross, normalize};
 
 /// Inputs of the SPH force for one particle order.
@@ -363,24 +363,29 @@ mod avx2 {
 }
 
 /// `sum_l m_l dW/dr(r_kl) (x_l - x_k) / r_kl` (= -rho grad h) over the
-/// neighbours of particle `k` at `xy` (f64: its neighbour cells), options 1
-/// (horizontal) and 2 (3-D distances), from the single-precision copies `p32`.
+/// neighbours of particle `k`, options 1 (horizontal) and 2 (3-D distances), from
+/// the single-precision copies `p32`; `bands`: the row bands of its neighbour cells
+/// ([`NeighbourGrid::near_bands`]).
 #[inline]
-fn gradient_sum_xy<const THREE_D: bool>(k: usize, xy: [f64; 2], p32: &SphPoints32, grid: &NeighbourGrid, kn: &Kernel) -> [f64; 3] {
+fn gradient_sum_xy<const THREE_D: bool>(k: usize, bands: &[[u32; 2]], p32: &SphPoints32, kn: &Kernel) -> [f64; 3] {
     let pk = [p32.x[k], p32.y[k], p32.z[k]];
     let k32 = Kernel32::of(kn);
-    let [xk, yk] = xy;
+    let range = |b: &[u32; 2]| b[0] as usize..b[1] as usize;
     #[cfg(all(target_arch = "x86_64", target_feature = "avx2"))]
     let acc = {
         let mut v = avx2::zero();
         let c = avx2::consts(pk, &k32);
-        grid.for_each_near(xk, yk, |r| avx2::band::<THREE_D>(p32, r, &c, &mut v));
+        for b in bands {
+            avx2::band::<THREE_D>(p32, range(b), &c, &mut v);
+        }
         avx2::lanes(&v)
     };
     #[cfg(not(all(target_arch = "x86_64", target_feature = "avx2")))]
     let acc = {
         let mut a: Acc = [[0.0; LANES]; 3];
-        grid.for_each_near(xk, yk, |r| a = band::<THREE_D>(p32, r, pk, &k32, a));
+        for b in bands {
+            a = band::<THREE_D>(p32, range(b), pk, &k32, a);
+        }
         a
     };
     lane_sums(&acc)
@@ -448,11 +453,13 @@ fn gradient_sum_tangent(
 /// `own = [x, y, m]` (f64; the position finds its neighbour cells), effective gravity
 /// `g3`, unit normal `n` and velocity `u` (the last two for option 3). Options 1 and 2
 /// read the neighbours in `p32`, option 3 in `pts` (the f64 arrays of all particles; it
-/// panics without them).
+/// panics without them). `near` keeps the neighbour bands of the last particle's cell
+/// for the next (see [`NeighbourGrid::near_bands`]).
 #[allow(clippy::too_many_arguments)]
 #[inline]
 pub fn force_at(
     k: usize,
+    near: &mut NearBands,
     own: [f64; 3],
     pts: Option<&SphPoints>,
     p32: &SphPoints32,
@@ -466,8 +473,8 @@ pub fn force_at(
     vel_mag_min: f64,
 ) -> [f64; 3] {
     let s = match option {
-        1 => gradient_sum_xy::<false>(k, [own[0], own[1]], p32, grid, kn),
-        2 => gradient_sum_xy::<true>(k, [own[0], own[1]], p32, grid, kn),
+        1 => gradient_sum_xy::<false>(k, grid.near_bands(own[0], own[1], near), p32, kn),
+        2 => gradient_sum_xy::<true>(k, grid.near_bands(own[0], own[1], near), p32, kn),
         3 => gradient_sum_tangent(k, pts.expect("sphOption 3 reads the f64 positions"), grid, kn, n, u, vel_mag_min),
         _ => [0.0; 3],
     };
@@ -497,6 +504,7 @@ pub fn force(k: usize, inp: &SphInput, grid: &NeighbourGrid, option: u8, rk: f64
     let p32 = SphPoints32::fill(inp.x, inp.y, inp.z, inp.m, SphPoints32::origin(grid, inp.z), [b0, b1, b2, b3]);
     force_at(
         k,
+        &mut NearBands::default(),
         [inp.x[k], inp.y[k], inp.m[k]],
         Some(&pts),
         &p32,

@@ -5,6 +5,7 @@
 
 use super::particle::{sph_copies, PressureCtx};
 use crate::ctx::MIN_LEN;
+use crate::neighbours::NearBands;
 use crate::pressure;
 use crate::state::Simulation;
 use rayon::prelude::*;
@@ -25,11 +26,16 @@ impl Simulation {
         let (ux, uy, uz) = (&pp.ux, &pp.uy, &pp.uz);
         // the pressure stage runs on its own only with mass exchange, so `mout` holds g3
         let mout = &self.mout;
-        self.fout.par_iter_mut().enumerate().with_min_len(MIN_LEN).for_each(|(k, fo)| {
-            let fs = pc.at(k, [x[k], y[k], m[k]], nrm[k], [ux[k], uy[k], uz[k]], mout[k].g3);
-            for c in 0..3 {
-                fo.f[c] += fs[c];
-            }
-        });
+        // one cache of neighbour bands per task (the grid does not change in the stage)
+        self.fout
+            .par_iter_mut()
+            .enumerate()
+            .with_min_len(MIN_LEN)
+            .for_each_init(NearBands::default, |near, (k, fo)| {
+                let fs = pc.at(k, near, [x[k], y[k], m[k]], nrm[k], [ux[k], uy[k], uz[k]], mout[k].g3);
+                for c in 0..3 {
+                    fo.f[c] += fs[c];
+                }
+            });
     }
 }
