@@ -54,16 +54,11 @@ impl<T: Copy> SharedSlice<T> {
     }
 }
 
-/// Round half up: `floor(x / rk + 0.5)` (as `x * (1 / rk)`), with floor from a cast (no libm call).
+/// Round half up: `floor(x / rk + 0.5)` (as `x * (1 / rk)`); `floor` is one instruction
+/// on the x86-64-v3 build (no libm call), the saturating cast gives 0 for NaN.
 #[inline]
 fn cell_of(inv_rk: f64, x: f64) -> i64 {
-    let v = x * inv_rk + 0.5;
-    let t = v as i64;
-    if (t as f64) > v {
-        t - 1
-    } else {
-        t
-    }
+    (x * inv_rk + 0.5).floor() as i64
 }
 
 /// Neighbour cells of the current particle order.
