@@ -27,10 +27,12 @@ pub(crate) fn sph_copies<'a>(
             x: &[],
             y: &[],
             z: &[],
-            m: &[],
+            md: &[],
         };
     }
-    SphPoints32::fill(x, y, z, m, SphPoints32::origin(grid, z), scratch.free_f32x4(x.len()))
+    // the kernel of `PressureCtx::new` (the grid's cells are one kernel radius)
+    let kn = pressure::sph::Kernel::new(grid.rk, p.min_r_kern);
+    SphPoints32::fill(x, y, z, m, &kn, SphPoints32::origin(grid, z), scratch.free_f32x4(x.len()))
 }
 
 /// What the lateral pressure force of one particle reads (step 7).

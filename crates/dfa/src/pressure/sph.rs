@@ -48,8 +48,8 @@ pub struct SphPoints<'a> {
 }
 
 /// The sorted particles' positions relative to an origin near the flow, and their
-/// masses, in single precision: what the neighbour sum of options 1 and 2 reads
-/// (half the bytes of the f64 arrays, no conversions in the sum). Relative to an
+/// masses times the kernel factor, in single precision: what the neighbour sum of
+/// options 1 and 2 reads (half the bytes of the f64 arrays, no conversions in the sum). Relative to an
 /// origin inside the neighbour window the positions keep ~0.1 mm on a flow a few
 /// kilometres wide (f32 has 24 bits), against kernel radii of metres; the
 /// difference of two nearby f32 positions is exact.
@@ -61,8 +61,9 @@ pub struct SphPoints32<'a> {
     pub y: &'a [f32],
     /// elevations relative to the origin \[m\]
     pub z: &'a [f32],
-    /// masses \[kg\]
-    pub m: &'a [f32],
+    /// `m dW/dr` factor: the mass times the kernel's `-30 / (pi r_k^5)`, both rounded to f32
+    /// and multiplied in f32 (the product the sum formed for every candidate before)
+    pub md: &'a [f32],
 }
 
 impl<'a> SphPoints32<'a> {
@@ -76,10 +77,12 @@ impl<'a> SphPoints32<'a> {
         ]
     }
 
-    /// `(x - origin, y - origin, z - origin, m)` in single precision into `out`
-    /// (each at least `x.len()` long), in parallel chunks: a map, so the result
-    /// does not depend on the threads.
-    pub fn fill(x: &[f64], y: &[f64], z: &[f64], m: &[f64], origin: [f64; 3], out: [&'a mut [f32]; 4]) -> Self {
+    /// `(x - origin, y - origin, z - origin, m * dfac)` in single precision into `out`
+    /// (each at least `x.len()` long; `dfac` is [`Kernel`]'s, `m` and it rounded to f32
+    /// first), in parallel chunks: a map, so the result does not depend on the threads.
+    #[allow(clippy::too_many_arguments)]
+    pub fn fill(x: &[f64], y: &[f64], z: &[f64], m: &[f64], kn: &Kernel, origin: [f64; 3], out: [&'a mut [f32]; 4]) -> Self {
+        let dfac = kn.dfac as f32;
         use rayon::prelude::*;
         let n = x.len();
         assert!(y.len() == n && z.len() == n && m.len() == n && out.iter().all(|o| o.len() >= n));
@@ -101,14 +104,14 @@ impl<'a> SphPoints32<'a> {
                     ox[q] = (x[q] - origin[0]) as f32;
                     oy[q] = (y[q] - origin[1]) as f32;
                     oz[q] = (z[q] - origin[2]) as f32;
-                    om[q] = m[q] as f32;
+                    om[q] = m[q] as f32 * dfac;
                 }
             });
         SphPoints32 {
             x: ox,
             y: oy,
             z: oz,
-            m: om,
+            md: om,
         }
     }
 }
@@ -148,7 +151,6 @@ struct Kernel32 {
     rk: f32,
     rk2: f32,
     rmin: f32,
-    dfac: f32,
 }
 
 impl Kernel32 {
@@ -157,7 +159,6 @@ impl Kernel32 {
             rk: kn.rk as f32,
             rk2: kn.rk2 as f32,
             rmin: kn.rmin as f32,
-            dfac: kn.dfac as f32,
         }
     }
 }
@@ -184,7 +185,8 @@ fn group<const THREE_D: bool>(
         let d2 = dx * dx + dy * dy + dz * dz;
         let d = d2.sqrt().max(kn.rmin);
         let hr = kn.rk - d;
-        let c = if d2 < kn.rk2 { mq[l] * kn.dfac * hr * hr / d } else { 0.0 };
+        // `mq` holds m * dfac (rounded as `mq * dfac` would be here)
+        let c = if d2 < kn.rk2 { mq[l] * hr * hr / d } else { 0.0 };
         acc[0][l] += c * dx;
         acc[1][l] += c * dy;
         if THREE_D {
@@ -200,7 +202,7 @@ fn group<const THREE_D: bool>(
 #[inline(always)]
 fn band<const THREE_D: bool>(pts: &SphPoints32, r: std::ops::Range<usize>, pk: [f32; 3], kn: &Kernel32, mut acc: Acc) -> Acc {
     // contiguous slices of the sorted arrays: no bounds checks in the loop
-    let (xs, ys, zs, ms) = (&pts.x[r.clone()], &pts.y[r.clone()], &pts.z[r.clone()], &pts.m[r]);
+    let (xs, ys, zs, ms) = (&pts.x[r.clone()], &pts.y[r.clone()], &pts.z[r.clone()], &pts.md[r]);
     let n = xs.len();
     let n8 = n - n % LANES;
     let arr = |v: &[f32]| -> [f32; LANES] { v.try_into().expect("a group has LANES candidates") };
@@ -251,7 +253,7 @@ mod avx2 {
     /// enabled lanes take part, the others add an exact zero.
     #[inline(always)]
     fn group<const THREE_D: bool>(p: &SphPoints32, o: usize, mask: Option<__m256i>, c: &Consts, acc: &mut VAcc) {
-        let [rk, rk2, rmin, dfac] = c.kn;
+        let [rk, rk2, rmin] = c.kn;
         // SAFETY: AVX2 is enabled for this build (cfg above); the caller passes `o + 8 <= len`
         // (all four slices have the same length) or a mask that enables only lanes inside them
         unsafe {
@@ -262,12 +264,13 @@ mod avx2 {
             } else {
                 _mm256_setzero_ps()
             };
-            let fm = load8(p.m, o, mask);
+            let fm = load8(p.md, o, mask);
             let d2 = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(dx, dx), _mm256_mul_ps(dy, dy)), _mm256_mul_ps(dz, dz));
             // max(sqrt(d2), rmin): sqrt(d2) is never NaN for finite positions
             let d = _mm256_max_ps(_mm256_sqrt_ps(d2), rmin);
             let hr = _mm256_sub_ps(rk, d);
-            let k = _mm256_div_ps(_mm256_mul_ps(_mm256_mul_ps(_mm256_mul_ps(fm, dfac), hr), hr), d);
+            // `fm` is m * dfac, formed once per step in the copies (the same product)
+            let k = _mm256_div_ps(_mm256_mul_ps(_mm256_mul_ps(fm, hr), hr), d);
             let mut inside = _mm256_cmp_ps::<_CMP_LT_OQ>(d2, rk2);
             if let Some(m) = mask {
                 inside = _mm256_and_ps(inside, _mm256_castsi256_ps(m));
@@ -285,7 +288,7 @@ mod avx2 {
     #[derive(Clone, Copy)]
     pub struct Consts {
         pk: [__m256; 3],
-        kn: [__m256; 4],
+        kn: [__m256; 3],
     }
 
     #[inline(always)]
@@ -294,12 +297,7 @@ mod avx2 {
         unsafe {
             Consts {
                 pk: [_mm256_set1_ps(pk[0]), _mm256_set1_ps(pk[1]), _mm256_set1_ps(pk[2])],
-                kn: [
-                    _mm256_set1_ps(kn.rk),
-                    _mm256_set1_ps(kn.rk2),
-                    _mm256_set1_ps(kn.rmin),
-                    _mm256_set1_ps(kn.dfac),
-                ],
+                kn: [_mm256_set1_ps(kn.rk), _mm256_set1_ps(kn.rk2), _mm256_set1_ps(kn.rmin)],
             }
         }
     }
@@ -325,10 +323,10 @@ mod avx2 {
             x: &pts.x[r.clone()],
             y: &pts.y[r.clone()],
             z: &pts.z[r.clone()],
-            m: &pts.m[r],
+            md: &pts.md[r],
         };
         // `group` reads the four slices at the same offsets
-        assert!(p.y.len() == p.x.len() && p.z.len() == p.x.len() && p.m.len() == p.x.len());
+        assert!(p.y.len() == p.x.len() && p.z.len() == p.x.len() && p.md.len() == p.x.len());
         let n = p.x.len();
         let n8 = n - n % LANES;
         let mut q = 0;
@@ -501,7 +499,8 @@ pub fn force(k: usize, inp: &SphInput, grid: &NeighbourGrid, option: u8, rk: f64
     let (b0, r) = b.split_at_mut(n);
     let (b1, r) = r.split_at_mut(n);
     let (b2, b3) = r.split_at_mut(n);
-    let p32 = SphPoints32::fill(inp.x, inp.y, inp.z, inp.m, SphPoints32::origin(grid, inp.z), [b0, b1, b2, b3]);
+    let kn = Kernel::new(rk, min_r_kern);
+    let p32 = SphPoints32::fill(inp.x, inp.y, inp.z, inp.m, &kn, SphPoints32::origin(grid, inp.z), [b0, b1, b2, b3]);
     force_at(
         k,
         &mut NearBands::default(),
@@ -555,8 +554,8 @@ mod tests {
         let (b0, r) = b.split_at_mut(40);
         let (b1, r) = r.split_at_mut(40);
         let (b2, b3) = r.split_at_mut(40);
-        let p32 = SphPoints32::fill(&xw, &yw, &zw, &m, org, [b0, b1, b2, b3]);
         let kn = Kernel::new(5.0, 0.001);
+        let p32 = SphPoints32::fill(&xw, &yw, &zw, &m, &kn, org, [b0, b1, b2, b3]);
         let pk = [0.3, -0.2, 1.0];
         let pk32 = [(pk[0] + off[0]) as f32, (pk[1] + off[1]) as f32, (pk[2] + off[2]) as f32];
         // the copies are the positions relative to the origin, rounded once (half an ulp of ~520 m)
@@ -567,7 +566,7 @@ mod tests {
                 p32.z[l] as f64 - (z[l] + off[2]),
             ];
             assert!(err.iter().all(|e| e.abs() <= 3.1e-5), "point {l}: {err:?}");
-            assert_eq!(p32.m[l], m[l] as f32);
+            assert_eq!(p32.md[l], m[l] as f32 * kn.dfac as f32);
         }
         check_bands::<false>(&p32, pk32, &kn);
         check_bands::<true>(&p32, pk32, &kn);
@@ -606,7 +605,7 @@ mod tests {
                 let d2 = d3[0] * d3[0] + d3[1] * d3[1] + d3[2] * d3[2];
                 if d2 < 25.0 {
                     let d = d2.sqrt().max(0.005);
-                    let c = p32.m[l] as f64 * kn.dfac * (5.0 - d) * (5.0 - d) / d;
+                    let c = p32.md[l] as f64 * (5.0 - d) * (5.0 - d) / d;
                     for q in 0..3 {
                         exact[q] += c * d3[q];
                     }
