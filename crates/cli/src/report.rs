@@ -53,6 +53,11 @@ code{font-size:.9em;background:#f5f5f5;padding:1px 4px;word-break:break-all}
 ul.files{font-size:.85em;color:#444;columns:2}
 "#;
 
+/// The simulations of a report with their own section (maps, charts, table); the others of a
+/// large run (an ensemble, many variations) get their line in the index only: 1 000 members'
+/// maps would make a page of a gigabyte that no browser opens, and their peak files are there.
+pub const MAX_SECTIONS: usize = 12;
+
 /// Write `report.html` (and the map PNGs); returns the report's path.
 pub fn write_report(ctx: &Ctx, outs: &[SimOutput]) -> Result<PathBuf> {
     write_report_with(ctx, outs, "")
@@ -79,9 +84,10 @@ pub fn write_report_with(ctx: &Ctx, outs: &[SimOutput], extra: &str) -> Result<P
     let dam_lines: Vec<Vec<[f64; 2]>> = if p.dam { lines_of(ctx.ava.dam.as_ref()) } else { vec![] };
     let mut index = String::new();
     let mut sections = String::new();
-    for o in outs {
+    for (k, o) in outs.iter().enumerate() {
         let s = &o.summary;
         let name = &o.name;
+        let own_section = k < MAX_SECTIONS;
         let anchor = format!(
             "sim-{}",
             name.replace(|c: char| !c.is_ascii_alphanumeric() && c != '-' && c != '_', "-")
@@ -104,16 +110,25 @@ pub fn write_report_with(ctx: &Ctx, outs: &[SimOutput], extra: &str) -> Result<P
                 .map(|(r, _)| r)
                 .filter(|r| r.geom.ncols == g.ncols && r.geom.nrows == g.nrows)
         };
-        // the three files read side by side
-        let (ppr, (pft, pfv)) = rayon::join(|| read("ppr"), || rayon::join(|| read("pft"), || read("pfv")));
+        // the three files read side by side (only ppr for a line of the index alone)
+        let (ppr, (pft, pfv)) = if own_section {
+            rayon::join(|| read("ppr"), || rayon::join(|| read("pft"), || read("pfv")))
+        } else {
+            (read("ppr"), (None, None))
+        };
         let area_1kpa = ppr
             .as_ref()
             .map(|r| r.data.iter().filter(|v| v.is_finite() && **v >= 1.0).count() as f64 * g.csz * g.csz)
             .unwrap_or(f64::NAN);
+        let shown = esc(name).replace('_', "_<wbr>");
         let _ = write!(
             index,
-            "<tr><td><a href=\"#{anchor}\">{}</a></td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
-            esc(name).replace('_', "_<wbr>"),
+            "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
+            if own_section {
+                format!("<a href=\"#{anchor}\">{shown}</a>")
+            } else {
+                shown
+            },
             esc(&txt(s, "release_scenario")),
             esc(&ty),
             esc(&txt(s, "friction_model")),
@@ -124,6 +139,9 @@ pub fn write_report_with(ctx: &Ctx, outs: &[SimOutput], extra: &str) -> Result<P
             big(area_1kpa),
             fmt(num(s, "wall_time_s"), 1),
         );
+        if !own_section {
+            continue;
+        }
         // maps
         let mut figures = String::new();
         let reached = |c: usize| ppr.as_ref().is_some_and(|r| r.data[c].is_finite());
@@ -386,6 +404,15 @@ pub fn write_report_with(ctx: &Ctx, outs: &[SimOutput], extra: &str) -> Result<P
             sections,
             "<section class=\"sim\" id=\"{anchor}\"><h2>{}</h2><div class=\"cols\"><div>{table}</div><div class=\"charts\">{charts}</div></div><div class=\"maps\">{figures}</div>{cloud}<details><summary>files of this simulation (in <code>{}</code>)</summary>{files}</details></section>",
             esc(name),
+            esc(&out_dir.display().to_string())
+        );
+    }
+    if outs.len() > MAX_SECTIONS {
+        let _ = writeln!(
+            sections,
+            "<section class=\"sim\" id=\"more\"><p>The maps, charts and tables of the first {MAX_SECTIONS} of the {} simulations are shown above; the other {} are in the index, and their peak files, logs and summaries in <code>{}</code>.</p></section>",
+            outs.len(),
+            outs.len() - MAX_SECTIONS,
             esc(&out_dir.display().to_string())
         );
     }

@@ -399,3 +399,44 @@ fn a_job_run_alone_is_the_member_of_the_whole_ensemble_bit_for_bit() {
     assert_eq!(format!("{e:#}").lines().count(), 1);
     assert!(!d3.join("Outputs/lawine/peakFiles").exists());
 }
+
+#[test]
+fn the_report_of_a_large_ensemble_shows_every_member_in_its_index_and_the_first_ones_in_full() {
+    let t = tempfile::tempdir().unwrap();
+    let d = ava(t.path(), Some(0.3));
+    let pa = t.path().join("probAnaCfg.ini");
+    let n = lawine::report::MAX_SECTIONS + 3;
+    std::fs::write(
+        &pa,
+        format!("[GENERAL]\npeakVar = ppr\npeakLim = 1.0\n[PROBRUN]\nvarParList = relTh\nvariationType = rangefromci\nvariationValue = ci95\nsamplingStrategy = 1\nnSample = {n}\nsampleMethod = latin\nsampleSeed = 5\n"),
+    )
+    .unwrap();
+    let o = EnsembleOpts {
+        dir: d.clone(),
+        probana: Some(pa),
+        run: RunOpts {
+            no_report: false,
+            jobs: 2,
+            ..opts(&["t_end=2"])
+        },
+    };
+    let outs = ensemble(&o).unwrap();
+    assert_eq!(outs.len(), n);
+    let html = std::fs::read_to_string(d.join("Outputs/lawine/report.html")).unwrap();
+    // every member has its line in the index, the first MAX_SECTIONS their own section
+    for (k, out) in outs.iter().enumerate() {
+        let shown = out.name.replace('_', "_<wbr>");
+        assert!(
+            html.contains(&format!("<td>{shown}</td>")) || html.contains(&format!(">{shown}</a></td>")),
+            "{k}"
+        );
+        let section = html.contains(&format!("<h2>{}</h2>", out.name));
+        assert_eq!(section, k < lawine::report::MAX_SECTIONS, "member {k}");
+    }
+    assert_eq!(
+        html.matches("<section class=\"sim\" id=\"sim-").count(),
+        lawine::report::MAX_SECTIONS
+    );
+    assert!(html.contains("the other 3 are in the index"));
+    assert!(html.contains("id=\"probability\""));
+}

@@ -22,6 +22,7 @@
 
 pub mod asc;
 pub mod atomic;
+pub mod attr;
 pub mod avadir;
 pub mod cloud_output;
 pub mod config;
@@ -32,6 +33,7 @@ mod ini_keys;
 pub mod output;
 pub mod processes;
 pub mod shp;
+pub mod shp_write;
 pub mod variation;
 
 use std::path::Path;
@@ -41,10 +43,8 @@ pub use atomic::{write_atomic, write_atomic_with};
 pub use error::IoError;
 pub use geotiff::{read_tif, write_tif, write_tif_as, TifSampleFormat};
 pub use lawine_terrain::{Crs, GeoKeys, GridGeom, Raster};
-pub use shp::{
-    read_lines, read_points, read_polygons, write_lines, write_multipolygons, write_points, write_polygons, AttrValue, LineFeature,
-    PointFeature, PolygonFeature,
-};
+pub use shp::{read_lines, read_points, read_polygons, AttrValue, LineFeature, PointFeature, PolygonFeature};
+pub use shp_write::{write_lines, write_multipolygons, write_points, write_polygons};
 
 /// Raster file formats known to [`read_raster`] / [`write_raster`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
