@@ -34,6 +34,31 @@ pub fn mass_per_particle(p: &Params, csz: f64, max_th: f64) -> (f64, f64) {
     }
 }
 
+/// The most particles one simulation may create: 50 million (about 10 GB at ~200 B each).
+pub const MAX_PARTICLES: f64 = 5e7;
+
+/// About how many particles [`place_particles`] creates for `thickness` (the expected count,
+/// before the ring of cells around polygons and the split of heavy cells): checked against
+/// [`MAX_PARTICLES`] before any is placed, so that no input can make the count overflow.
+pub fn particle_estimate(mesh: &Mesh, thickness: &[f64], p: &Params) -> f64 {
+    let csz = mesh.csz;
+    let max_th = thickness.iter().copied().filter(|h| h.is_finite()).fold(0.0, f64::max);
+    let (mpp, nppk) = mass_per_particle(p, csz, max_th);
+    thickness
+        .iter()
+        .zip(&mesh.area)
+        .filter(|(h, _)| h.is_finite() && **h > 0.0)
+        .map(|(&h, &a)| {
+            let n = if p.mass_per_particle_method == MassPerParticleMethod::MPPKR {
+                nppk * a / (std::f64::consts::PI * csz * csz)
+            } else {
+                p.rho * a * h / mpp
+            };
+            n.max(1.0)
+        })
+        .sum()
+}
+
 /// Place particles in every cell with `thickness > 0` (slope-normal \[m\]).
 /// With `polygons` (world coordinates) particles outside all of them (by
 /// more than `threshold_point_in_poly`) are dropped, as com1DFA does, so the

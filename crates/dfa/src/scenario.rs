@@ -80,6 +80,12 @@ pub enum SimError {
         /// cells of the mesh
         want: usize,
     },
+    /// the release would need more particles than [`crate::init::MAX_PARTICLES`]
+    #[error("the release would need about {estimate:.3e} particles, more than lawine's bound of 5e7 (about 10 GB) — raise the mass per particle (massPerPart, deltaTh; or lower nPPK0), or check the release thickness")]
+    TooManyParticles {
+        /// the expected number of particles
+        estimate: f64,
+    },
     /// the release produced no particle
     #[error("no particle could be created: the release areas are empty, outside the DEM or over nodata")]
     NoParticles,

@@ -29,6 +29,10 @@ impl Simulation {
             });
         }
         let p = sc.params;
+        let estimate = crate::init::particle_estimate(&sc.mesh, &sc.release_thickness, &p);
+        if estimate.is_nan() || estimate > crate::init::MAX_PARTICLES {
+            return Err(SimError::TooManyParticles { estimate });
+        }
         let mut init = place_particles(&sc.mesh, &sc.release_thickness, sc.release_polygons.as_deref(), &p, 0, 0);
         if init.particles.is_empty() {
             return Err(SimError::NoParticles);

@@ -619,3 +619,36 @@ fn a_speed_beyond_the_guard_ends_the_run_as_blown_up_with_where_and_when() {
     };
     assert_ne!(reason, StopReason::BlowUp);
 }
+
+#[test]
+fn a_release_needing_more_particles_than_the_bound_is_refused_before_any_is_placed() {
+    // a thickness of 1e12 m over a few cells would need ~1e14 particles: the count would
+    // overflow and the memory run out; the estimate refuses it at once
+    let dem = topo::inclined(200.0, 100.0, 5.0, 30.0);
+    let mut rel = vec![0.0; dem.data.len()];
+    for c in rel.iter_mut().take(5) {
+        *c = 1e12;
+    }
+    let mesh = Mesh::new(&dem);
+    let p = Params::default();
+    let est = lawine_dfa::init::particle_estimate(&mesh, &rel, &p);
+    assert!(est > lawine_dfa::init::MAX_PARTICLES, "{est}");
+    let e = Simulation::new(Scenario::null(mesh, rel.clone(), p.clone()))
+        .err()
+        .expect("refused")
+        .to_string();
+    assert!(
+        e.contains("particles") && e.contains("5e7") && e.contains("mass per particle"),
+        "{e}"
+    );
+    // a plain release: the estimate is within a few per cent of what is placed
+    let mut ok = vec![0.0; dem.data.len()];
+    for c in ok.iter_mut().skip(2 * 40).take(10) {
+        *c = 1.0;
+    }
+    let mesh = Mesh::new(&dem);
+    let est = lawine_dfa::init::particle_estimate(&mesh, &ok, &p);
+    let sim = Simulation::new(Scenario::null(mesh, ok, p)).unwrap();
+    let n = sim.particles.len() as f64;
+    assert!((est - n).abs() <= 0.25 * n + 2.0, "estimate {est}, placed {n}");
+}
