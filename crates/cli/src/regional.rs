@@ -170,7 +170,8 @@ pub fn run_directory(d: &Path, run: &RunOpts, fields: &[String]) -> DirResult {
 }
 
 /// Merge the peak rasters of one field by every method of `methods` ([`merge`]) and write
-/// `merged_<field>_<method>.<ext>` into `out`; nothing when `rasters` is empty. The paths written.
+/// `merged_<field>_<method>.<ext>` into `out`; when `rasters` is empty, none, and those of an
+/// earlier run removed. The paths written.
 pub fn write_merged(
     out: &Path,
     field: &str,
@@ -182,6 +183,17 @@ pub fn write_merged(
 ) -> Result<Vec<PathBuf>> {
     let mut paths = vec![];
     if rasters.is_empty() {
+        // no simulation of this run has the field: a merged file of an earlier run must not
+        // pass for this one's
+        for m in methods {
+            for e in ["asc", "tif", "prj"] {
+                let p = out.join(format!("merged_{field}_{m}.{e}"));
+                if p.is_file() {
+                    std::fs::remove_file(&p)
+                        .with_context(|| format!("{}: cannot remove the stale merged file — check the permissions", p.display()))?;
+                }
+            }
+        }
         return Ok(paths);
     }
     std::fs::create_dir_all(out).with_context(|| format!("{}: cannot create the folder — check the permissions", out.display()))?;
@@ -334,5 +346,22 @@ mod tests {
         assert_eq!(merge(&[a.clone(), b.clone()], "count", 1.5).unwrap().data, vec![0.0, 2.0, 0.0]);
         assert_eq!(merge(&[a.clone(), b.clone()], "sum", 0.0).unwrap().data[1], 7.0);
         assert_eq!(merge(&[a, b], "min", 0.0).unwrap().data[1], 2.0);
+    }
+
+    #[test]
+    fn a_field_no_simulation_has_leaves_no_merged_file_of_an_earlier_run() {
+        let t = tempfile::tempdir().unwrap();
+        let a = Raster {
+            geom: GridGeom::new(2, 1, 0.0, 0.0, 10.0),
+            data: vec![1.0, 2.0],
+        };
+        let m = vec!["max".to_string()];
+        let p = write_merged(t.path(), "pft", &m, 0.0, &[a], &Crs::default(), "asc").unwrap();
+        assert_eq!(p, vec![t.path().join("merged_pft_max.asc")]);
+        assert!(p[0].is_file());
+        assert!(write_merged(t.path(), "pft", &m, 0.0, &[], &Crs::default(), "asc")
+            .unwrap()
+            .is_empty());
+        assert!(!p[0].exists(), "the earlier run's merged file is gone");
     }
 }

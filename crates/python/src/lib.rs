@@ -65,11 +65,7 @@ fn ensemble(
     force: bool,
     threads: Option<usize>,
 ) -> PyResult<Vec<SimTuple>> {
-    let o = lawine::ensemble::EnsembleOpts {
-        dir: avadir,
-        probana,
-        run: run_opts(ini, overrides, jobs, force, threads),
-    };
+    let o = opts::ensemble_opts(avadir, probana, ini, overrides, jobs, force, threads);
     to_python(py.detach(|| lawine::ensemble::ensemble(&o)))
 }
 

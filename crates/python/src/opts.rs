@@ -24,3 +24,20 @@ pub fn run_opts(ini: Option<PathBuf>, overrides: Vec<String>, jobs: usize, force
         ..Default::default()
     }
 }
+
+/// The options of `lawine ensemble` a Python call gives.
+pub fn ensemble_opts(
+    avadir: PathBuf,
+    probana: Option<PathBuf>,
+    ini: Option<PathBuf>,
+    overrides: Vec<String>,
+    jobs: usize,
+    force: bool,
+    threads: Option<usize>,
+) -> lawine::ensemble::EnsembleOpts {
+    lawine::ensemble::EnsembleOpts {
+        dir: avadir,
+        probana,
+        run: run_opts(ini, overrides, jobs, force, threads),
+    }
+}

@@ -8,7 +8,7 @@
 //! little-endian f64 bytes with their grid `(ncols, nrows, xll, yll, csz)` (`xll`, `yll`: the
 //! centre of the lower-left cell, as [`lawine_io::GridGeom`] holds it).
 
-use crate::opts::{run_opts, LawineError};
+use crate::opts::{ensemble_opts, run_opts, LawineError};
 use lawine_io::{Crs, GridGeom, Raster};
 use pyo3::prelude::*;
 use pyo3::types::PyBytes;
@@ -65,21 +65,6 @@ fn crs_tuple(c: Crs) -> CrsTuple {
     (c.wkt.unwrap_or_default(), c.geokeys.map(|k| (k.directory, k.doubles, k.ascii)))
 }
 
-fn ensemble_opts(
-    avadir: PathBuf,
-    probana: Option<PathBuf>,
-    ini: Option<PathBuf>,
-    overrides: Vec<String>,
-    force: bool,
-    threads: Option<usize>,
-) -> lawine::ensemble::EnsembleOpts {
-    lawine::ensemble::EnsembleOpts {
-        dir: avadir,
-        probana,
-        run: run_opts(ini, overrides, 1, force, threads),
-    }
-}
-
 /// The plan of an ensemble: every input of every member checked, nothing run. Returns the jobs
 /// `[(release scenario, simulation type)]` in order, `peakVar`, `peakLim`, the output folder and
 /// where the settings came from.
@@ -93,7 +78,7 @@ pub fn ensemble_plan(
     ini: Option<PathBuf>,
     overrides: Vec<String>,
 ) -> PyResult<(Vec<(String, String)>, String, f64, String, String)> {
-    let o = ensemble_opts(avadir, probana, ini, overrides, false, None);
+    let o = ensemble_opts(avadir, probana, ini, overrides, 1, false, None);
     let p = py.detach(|| lawine::ensemble::ensemble_plan(&o)).map_err(err)?;
     Ok((
         p.jobs.into_iter().map(|j| (j.release, j.sim_type)).collect(),
@@ -120,7 +105,7 @@ pub fn ensemble_job<'py>(
     force: bool,
     threads: Option<usize>,
 ) -> PyResult<(String, String, Vec<String>, Bound<'py, PyBytes>, Geom, CrsTuple, String)> {
-    let o = ensemble_opts(avadir, probana, ini, overrides, force, threads);
+    let o = ensemble_opts(avadir, probana, ini, overrides, 1, force, threads);
     let (out, r, crs, ext) = py.detach(|| lawine::ensemble::ensemble_job(&o, index)).map_err(err)?;
     let bytes = PyBytes::new(py, &to_bytes(&r.data));
     Ok((

@@ -67,7 +67,7 @@ def test_the_dask_ensemble_equals_the_local_one_bit_for_bit(client, tmp_path):
         assert os.path.dirname(a.files[0]).startswith(os.path.abspath(ava))
     same_maps(dist.probability, loc.probability)
     # the rasters written by the reduction on a worker are the CLI's files, byte for byte
-    assert probability_files(ava) == {k: v for k, v in probability_files(here).items()}
+    assert probability_files(ava) == probability_files(here)
     # and the maps are not trivially equal: some cells are certain, some uncertain
     p = dist.probability["relParabola_null"]["prob"].data
     assert (p == 1).any() and ((p > 0) & (p < 1)).any()
@@ -154,7 +154,8 @@ def test_the_dask_regional_run_equals_the_local_one_bit_for_bit(client, tmp_path
         j0 = m.data.shape[0] - int(round((p.yll - m.yll) / m.cell_size)) - p.data.shape[0]  # rows from the north
         full[j0 : j0 + p.data.shape[0], i0 : i0 + p.data.shape[1]] = p.data
         placed.append(full)
-    assert placed[0].shape != lawine.read_raster(os.path.join(pdir, next(f for f in os.listdir(pdir) if f.endswith("_ppr.asc")))).data.shape
+    # the inclined plane's raster is smaller than the merged grid: its placement is exercised
+    assert p.data.shape != m.data.shape
     assert np.array_equal(np.fmax(placed[0], placed[1]), m.data, equal_nan=True)
     above = sum(np.where(np.isfinite(p) & (p > 1.0), 1.0, 0.0) for p in placed)
     assert np.array_equal(above, dist.merged["ppr_count"].data) and above.max() == 2
