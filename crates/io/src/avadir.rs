@@ -275,13 +275,17 @@ pub fn escaping_paths(root: &Path) -> Vec<String> {
     let Ok(base) = root.canonicalize() else { return vec![] };
     let mut out = vec![];
     let mut check = |p: &Path| {
-        if std::fs::symlink_metadata(p).is_err() {
+        let Ok(meta) = std::fs::symlink_metadata(p) else {
             return;
-        }
-        // a dangling link resolves nowhere: its target is named as the link says
-        let target = p
-            .canonicalize()
-            .unwrap_or_else(|_| std::fs::read_link(p).map(|t| p.parent().unwrap_or(p).join(t)).unwrap_or_default());
+        };
+        let target = match p.canonicalize() {
+            Ok(t) => t,
+            // not a link, gone since it was listed: a temporary file another run (or another
+            // member of a distributed ensemble) has just renamed — nothing that can point out
+            Err(_) if !meta.file_type().is_symlink() => return,
+            // a dangling link resolves nowhere: its target is named as the link says
+            Err(_) => std::fs::read_link(p).map(|t| p.parent().unwrap_or(p).join(t)).unwrap_or_default(),
+        };
         if !target.starts_with(&base) {
             out.push(format!(
                 "{}: points outside the avalanche directory (to {}) — lawine reads and writes only inside {}; copy the file or folder into it instead of linking",
