@@ -38,7 +38,8 @@ pub struct BenchRow {
     pub log_bytes: usize,
     /// (peak heap - rasters - logs) / largest particle count \[bytes\]
     pub bytes_per_particle: f64,
-    /// heap allocations per time step in the loop (the engine aims at none)
+    /// heap allocations per time step in the loop after the first step, which sizes the
+    /// reused buffers (the engine aims at none)
     pub allocs_per_step: f64,
     /// wall time per solver stage (the dense flow's)
     pub stages: StageTimes,
@@ -71,7 +72,7 @@ fn time_sim(
         let mut av = Avalanche::new(sim, psa.unwrap_or(&PsaParams::default())).map_err(|e| anyhow::anyhow!("configuration: {e}"))?;
         let init_peak = crate::alloc::peak().saturating_sub(heap0);
         crate::alloc::reset_peak();
-        let allocs0 = crate::alloc::count();
+        let mut allocs0 = crate::alloc::count();
         let t0 = Instant::now();
         let mut particle_steps = 0usize;
         let mut n = 0;
@@ -81,6 +82,10 @@ fn time_sim(
             max_particles = max_particles.max(av.dense.particles.len());
             n += 1;
             let stop = av.advance();
+            if n == 1 {
+                // the first step sizes the buffers the loop reuses: counted from the second on
+                allocs0 = crate::alloc::count();
+            }
             if stop.is_some() || steps.map(|s| n >= s).unwrap_or(false) {
                 break;
             }
@@ -121,7 +126,7 @@ fn time_sim(
             raster_bytes: raster,
             log_bytes: logs,
             bytes_per_particle: peak.saturating_sub(raster + logs) as f64 / max_particles.max(1) as f64,
-            allocs_per_step: allocs as f64 / n.max(1) as f64,
+            allocs_per_step: allocs as f64 / n.saturating_sub(1).max(1) as f64,
             stages: sim.times,
             cloud_s,
             cloud_substeps_per_step: substeps,

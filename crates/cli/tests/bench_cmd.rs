@@ -11,7 +11,16 @@ fn bench_reports_heap_per_particle_within_budget() {
     let dir = tempfile::tempdir().unwrap();
     let json = dir.path().join("bench.json");
     let out = Command::new(env!("CARGO_BIN_EXE_lawine"))
-        .args(["bench", "--particles", "3000,12000", "--steps", "20", "--threads", "1,2", "--json"])
+        .args([
+            "bench",
+            "--particles",
+            "3000,12000,80000",
+            "--steps",
+            "20",
+            "--threads",
+            "1,2",
+            "--json",
+        ])
         .arg(&json)
         .output()
         .unwrap();
@@ -20,7 +29,7 @@ fn bench_reports_heap_per_particle_within_budget() {
     assert!(stdout.contains("B/particle"), "{stdout}");
     let rows: serde_json::Value = serde_json::from_slice(&std::fs::read(&json).unwrap()).unwrap();
     let rows = rows.as_array().unwrap();
-    assert_eq!(rows.len(), 4);
+    assert_eq!(rows.len(), 6);
     let f = |r: &serde_json::Value, k: &str| r[k].as_f64().unwrap_or_else(|| panic!("{k} in {r}"));
     for r in rows {
         let (bpp, raster, peak, init) = (
@@ -36,11 +45,13 @@ fn bench_reports_heap_per_particle_within_budget() {
         // forces per particle), and a second copy of the store would push it past 300 B
         assert!((120.0..300.0).contains(&bpp), "bytes per particle {bpp}: {r}");
         assert!(f(r, "us_per_particle_step") > 0.0);
-        // no allocation in the time loop once its buffers have grown (the per-band buffers
-        // of the scatter still grow while the avalanche spreads over more rows: a few per
-        // step; per-band or per-chunk temporaries would be tens to hundreds per step)
+        // no allocation in the time loop after the first step (which sizes the reused
+        // buffers; they still grow now and then, by doubling, while the avalanche spreads
+        // over more rows and cells): one allocation per step (the deterministic sum of
+        // more than 16 chunks of 4 096 particles collected its chunk sums in a Vec: 80 000
+        // particles) or per-band / per-chunk temporaries would be >= 1 per step
         let allocs = f(r, "allocs_per_step");
-        assert!(allocs < 10.0, "{allocs} allocations per step: {r}");
+        assert!(allocs < 0.5, "{allocs} allocations per step: {r}");
     }
     // memory per particle does not depend on the number of threads
     for pair in rows.chunks(2) {

@@ -9,15 +9,53 @@ pub fn sum_fixed(v: &[f64]) -> f64 {
 }
 
 /// Deterministic sum of `f(0..n)`: fixed chunks, summed in order, so the
-/// result does not depend on the number of threads.
+/// result does not depend on the number of threads. Never allocates: the
+/// chunk sums of a batch of [`BATCH`] chunks are formed in parallel in an array
+/// on the stack, then added to the total in chunk order (the same additions in
+/// the same order for any batch size).
 pub fn sum_fixed_by(n: usize, f: impl Fn(usize) -> f64 + Sync) -> f64 {
     const CH: usize = 4096;
     let nch = n.div_ceil(CH);
     let chunk = |c: usize| (c * CH..((c + 1) * CH).min(n)).fold(0.0, |s, k| s + f(k));
     if nch <= 16 {
-        // the same chunks summed the same way, on this thread (and without allocating)
+        // the same chunks summed the same way, on this thread
         return (0..nch).fold(0.0, |tot, c| tot + chunk(c));
     }
-    let parts: Vec<f64> = (0..nch).into_par_iter().map(chunk).collect();
-    parts.iter().fold(0.0, |a, &b| a + b)
+    let mut tot = 0.0;
+    let mut parts = [0.0f64; BATCH];
+    for b0 in (0..nch).step_by(BATCH) {
+        let nb = BATCH.min(nch - b0);
+        parts[..nb].par_iter_mut().enumerate().for_each(|(i, p)| *p = chunk(b0 + i));
+        tot = parts[..nb].iter().fold(tot, |a, &b| a + b);
+    }
+    tot
+}
+
+/// Chunk sums formed in parallel at a time by [`sum_fixed_by`].
+const BATCH: usize = 64;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The chunk sums added in order, as the sum is defined (the reference).
+    fn reference(v: &[f64]) -> f64 {
+        v.chunks(4096).map(|c| c.iter().fold(0.0, |s, &x| s + x)).fold(0.0, |a, b| a + b)
+    }
+
+    #[test]
+    fn sums_of_many_chunks_are_the_chunk_sums_in_order_on_any_thread_count() {
+        // values whose sum depends on the order of the additions
+        let v: Vec<f64> = (0..4096 * 150 + 17)
+            .map(|k| ((k * 7919) % 1000) as f64 * 1e-3 + if k % 97 == 0 { 1e12 } else { 0.0 })
+            .collect();
+        for n in [0, 1, 4096 * 16, 4096 * 16 + 1, 4096 * 64, 4096 * 64 + 5, 4096 * 129, v.len()] {
+            let want = reference(&v[..n]);
+            for threads in [1, 2, 3] {
+                let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+                let got = pool.install(|| sum_fixed(&v[..n]));
+                assert_eq!(got.to_bits(), want.to_bits(), "n = {n}, {threads} threads");
+            }
+        }
+    }
 }
