@@ -1,28 +1,30 @@
 #!/usr/bin/env bash
-# Time com1DFA (AvaFrame 2.1) and lawine on the same avalanche directory, side by side.
-# Not part of CI. Installs avaframe into a local venv on first use.
+# Time com1DFA (AvaFrame 2.1, one core) and lawine (all cores) on the same avalanche
+# directories, side by side in one run: whole process (Python start-up and imports included for
+# com1DFA, reading inputs and writing outputs included for both). Not part of CI; installs
+# AvaFrame into bench/.venv-avaframe on first use (bench/avaframe-venv.sh).
 #
-#   bench/compare-com1dfa.sh ../shared/data/avaKot [ini]
+#   bench/compare-com1dfa.sh                  # every case of ../shared/data and the large case
+#   bench/compare-com1dfa.sh DIR [INI]        # one avalanche directory (INI: com1DFA override)
 #
-# The avalanche directory is copied to a temporary folder (both tools write Outputs/ there).
+# The large case is avaAlr with a release 5 m thick instead of 1 m (`relThFromFile = False`,
+# `relTh = 5`): 42 k particles instead of 8.4 k, on the same DEM.
+# Environment: LAWINE (the binary, default target/release/lawine, built first), LAWINE_BASE (a
+# second binary timed beside it in the same run, e.g. an older build: its ratio is printed too),
+# REPS (lawine repetitions, best reported, default 3), TABLE (also append the rows, markdown).
+# Each avalanche directory is copied to a temporary folder (both tools write Outputs/ there).
 set -euo pipefail
 here="$(cd "$(dirname "$0")/.." && pwd)"
-src="$(cd "$1" && pwd)"
-ini="${2:-$(ls "$src"/reference/null/*_com1DFACfg.ini 2>/dev/null | head -n1 || true)}"
-venv="$here/bench/.venv-avaframe"
-if [ ! -x "$venv/bin/python" ]; then
-  python3 -m venv "$venv"
-  "$venv/bin/pip" install -q "avaframe==2.1"
+source "$here/bench/avaframe-venv.sh"
+if [ -z "${LAWINE:-}" ]; then
+  (cd "$here" && cargo build --release -q -p lawine)
+  LAWINE="$here/target/release/lawine"
 fi
+reps="${REPS:-3}"
 work="$(mktemp -d)"
 trap 'rm -rf "$work"' EXIT
-name="$(basename "$src")"
-for d in "$work/$name-com1dfa" "$work/$name-lawine"; do mkdir -p "$d"; cp -r "$src/Inputs" "$d/"; done
-chmod -R u+w "$work"
-(cd "$here" && cargo build --release -q -p lawine)
-# com1DFA: run com1DFAMain with the override ini as local config
 cat > "$work/run_com1dfa.py" <<PY
-import sys, time, pathlib, shutil
+import sys, time, pathlib
 from avaframe.in3Utils import cfgUtils
 from avaframe.com1DFA import com1DFA
 ava = pathlib.Path(sys.argv[1]); ini = sys.argv[2]
@@ -32,27 +34,66 @@ t0 = time.time()
 com1DFA.com1DFAMain(cfgMain, cfgInfo=ini if ini else '')
 print('COM1DFA_WALL %.3f' % (time.time() - t0))
 PY
-# whole process wall time for both tools (Python start-up and imports included for com1DFA,
-# reading inputs and writing outputs included for both)
-t0=$(date +%s.%N)
-if "$venv/bin/python" "$work/run_com1dfa.py" "$work/$name-com1dfa" "$ini" > "$work/com1dfa.log" 2>&1; then
-  t1=$(date +%s.%N)
-  t_com=$(echo "$t1 - $t0" | bc -l)
-  t_loop=$(grep -o 'COM1DFA_WALL [0-9.]*' "$work/com1dfa.log" | awk '{print $2}')
-else
-  echo "com1DFA failed; last lines of its log:" >&2; tail -n 20 "$work/com1dfa.log" >&2
-  t_com=""
+now() { date +%s.%N; }
+# best wall time of `reps` runs of binary $1 on directory $2 with ini $3
+best_of() {
+  local bin="$1" dir="$2" ini="$3" best="" t0 t1 t
+  for _ in $(seq "$reps"); do
+    rm -rf "$dir/Outputs"
+    t0=$(now)
+    "$bin" run "$dir" -q ${ini:+--ini "$ini"} > /dev/null 2>&1
+    t1=$(now)
+    t=$(echo "$t1 - $t0" | bc -l)
+    if [ -z "$best" ] || [ "$(echo "$t < $best" | bc -l)" = 1 ]; then best=$t; fi
+  done
+  echo "$best"
+}
+particles() {
+  python3 -c "import json,glob,sys; d=json.load(open(sorted(glob.glob(sys.argv[1]+'/Outputs/lawine/*_summary.json'))[0])); print(d['particles_start'])" "$1" 2>/dev/null || echo "?"
+}
+# one case: name, source directory, ini
+one() {
+  local name="$1" src="$2" ini="$3" d="$work/$1"
+  for t in com1dfa lawine; do mkdir -p "$d/$t"; cp -r "$src/Inputs" "$d/$t/"; done
+  chmod -R u+w "$d"
+  local t0 t1 t_com="" t_loop="?"
+  t0=$(now)
+  if "$avaframe_py" "$work/run_com1dfa.py" "$d/com1dfa" "$ini" > "$d/com1dfa.log" 2>&1; then
+    t1=$(now)
+    t_com=$(echo "$t1 - $t0" | bc -l)
+    t_loop=$(grep -o 'COM1DFA_WALL [0-9.]*' "$d/com1dfa.log" | awk '{print $2}')
+  else
+    echo "$name: com1DFA failed; last lines of its log:" >&2; tail -n 20 "$d/com1dfa.log" >&2
+  fi
+  local t_law t_base="" np
+  t_law=$(best_of "$LAWINE" "$d/lawine" "$ini")
+  np=$(particles "$d/lawine")
+  if [ -n "${LAWINE_BASE:-}" ]; then t_base=$(best_of "$LAWINE_BASE" "$d/lawine" "$ini"); fi
+  local ratio="-" rbase="-"
+  if [ -n "$t_com" ]; then
+    ratio=$(printf '%.1fx' "$(echo "$t_com / $t_law" | bc -l)")
+    if [ -n "$t_base" ]; then rbase=$(printf '%.1fx' "$(echo "$t_com / $t_base" | bc -l)"); fi
+  fi
+  local row
+  row=$(printf '| %s | %s | %s | %s | %.3f | %s | %s | %s |' "$name" "$np" "$(printf '%.1f' "${t_com:-0}")" "$t_loop" \
+    "$t_law" "$ratio" "${t_base:+$(printf '%.3f' "$t_base")}" "$rbase")
+  echo "$row"
+  if [ -n "${TABLE:-}" ]; then echo "$row" >> "$TABLE"; fi
+}
+header='| case | particles | com1DFA wall s | com1DFAMain s | lawine wall s (best of '"$reps"') | ratio | LAWINE_BASE wall s | ratio |'
+echo "$header"; echo '|---|---|---|---|---|---|---|---|'
+if [ $# -ge 1 ]; then
+  src="$(cd "$1" && pwd)"
+  one "$(basename "$src")" "$src" "${2:-$(ls "$src"/reference/null/*_com1DFACfg.ini 2>/dev/null | head -n1 || true)}"
+  exit 0
 fi
-# lawine three times (the shared machine is noisy): the best of three is reported
-t_law=""; all=""
-for rep in 1 2 3; do
-  rm -rf "$work/$name-lawine/Outputs"
-  t0=$(date +%s.%N)
-  "$here/target/release/lawine" run "$work/$name-lawine" -q ${ini:+--ini "$ini"}
-  t1=$(date +%s.%N)
-  t=$(echo "$t1 - $t0" | bc -l)
-  all="$all $(printf '%.3f' "$t")"
-  if [ -z "$t_law" ] || [ "$(echo "$t < $t_law" | bc -l)" = 1 ]; then t_law=$t; fi
+data="$here/../shared/data"
+[ -d "$data" ] || { echo "compare-com1dfa.sh: $data not found: give an avalanche directory (bench/compare-com1dfa.sh DIR [INI])" >&2; exit 2; }
+data="$(cd "$data" && pwd)"
+for ref in "$data"/*/reference/*/; do
+  ava="$(basename "$(dirname "$(dirname "$ref")")")"
+  one "$ava $(basename "$ref")" "$data/$ava" "$(ls "$ref"*_com1DFACfg.ini | head -n1)"
 done
-printf 'case %s\ncom1DFA wall %s s (com1DFAMain alone %s s)\nlawine  wall %.3f s (best of:%s)\n' "$name" "${t_com:-failed}" "${t_loop:-?}" "$t_law" "$all"
-if [ -n "${t_com:-}" ]; then printf 'ratio %.1fx\n' "$(echo "$t_com / $t_law" | bc -l)"; fi
+# the large case: avaAlr's release 5 m thick
+sed '0,/^\[GENERAL\]/s//[GENERAL]\nrelThFromFile = False\nrelTh = 5.0/' "$data/avaAlr/reference/null/avaAlr_com1DFACfg.ini" > "$work/avaAlr_relTh5.ini"
+one "avaAlr relTh 5 m (large)" "$data/avaAlr" "$work/avaAlr_relTh5.ini"

@@ -17,11 +17,8 @@ src="$(cd "$1" && pwd)"
 py="${2:-$here/target/ci-venv/bin/python}"
 n="${3:-40}"
 ini="$(ls "$src"/reference/null/*_com1DFACfg.ini | head -n1)"
-venv="$here/bench/.venv-avaframe"
-if [ ! -x "$venv/bin/python" ]; then
-  python3 -m venv "$venv"
-  "$venv/bin/pip" install -q "avaframe==2.1"
-fi
+source "$here/bench/avaframe-venv.sh"
+venv="$avaframe_venv"
 avaf=""
 work="$(mktemp -d)"
 trap 'rm -rf "$work"; rm -f "$avaf/local_avaframeCfg.ini"' EXIT
