@@ -227,22 +227,30 @@ pub fn bench(
         let cfg = crate::run::load_config(d, &opts)?;
         let ava = lawine_io::avadir::AvaDir::discover(d)?;
         let terrain = lawine_io::avadir::read_terrain(&ava.dem, &cfg.params)?;
+        // every simulation type of the configuration, as `lawine run` makes them (e.g. `ent`:
+        // the two-pass step with mass exchange)
+        let types = crate::run::sim_types(d, &ava, &cfg)?;
+        let inputs = lawine_io::processes::load_inputs(&ava, &terrain, &types, &cfg.params)?;
         for rel in ava.releases(&cfg.release_scenarios)? {
-            let (sc, _) = lawine_io::avadir::build_scenario(&ava.dem, &terrain, &rel, &cfg.params)?;
-            for &t in threads {
-                let name = rel.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
-                let r = time_sim(&name, || sc.clone(), None, t, None).with_context(|| format!("{}", rel.display()))?;
-                print_row(&r);
-                if cfg.psa.psa {
-                    // the coupled run right after the dense one: the ratio of the two, side by side
-                    let c = time_sim(&format!("{name}+psa"), || sc.clone(), None, t, Some(&cfg.psa))
-                        .with_context(|| format!("{}", rel.display()))?;
-                    print_row(&c);
-                    println!("{:<22} coupled / dense-only wall time: {:.2}x", "", c.wall_s / r.wall_s.max(1e-12));
-                    rows.push(r);
-                    rows.push(c);
-                } else {
-                    rows.push(r);
+            let (base, _) = lawine_io::avadir::build_scenario(&ava.dem, &terrain, &rel, &cfg.params)?;
+            for ty in &types {
+                let sc = lawine_io::processes::scenario_for(&base, &inputs, ty, &rel)?;
+                for &t in threads {
+                    let stem = rel.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+                    let name = format!("{stem} {ty}");
+                    let r = time_sim(&name, || sc.clone(), None, t, None).with_context(|| format!("{}", rel.display()))?;
+                    print_row(&r);
+                    if cfg.psa.psa {
+                        // the coupled run right after the dense one: the ratio of the two, side by side
+                        let c = time_sim(&format!("{name}+psa"), || sc.clone(), None, t, Some(&cfg.psa))
+                            .with_context(|| format!("{}", rel.display()))?;
+                        print_row(&c);
+                        println!("{:<22} coupled / dense-only wall time: {:.2}x", "", c.wall_s / r.wall_s.max(1e-12));
+                        rows.push(r);
+                        rows.push(c);
+                    } else {
+                        rows.push(r);
+                    }
                 }
             }
         }

@@ -70,7 +70,7 @@ pub struct PlannedJob {
 
 /// The simulation types of a run (com1DFA names), `available` expanded for `ava`; an error names
 /// a type whose input is missing.
-fn sim_types(dir: &Path, ava: &AvaDir, cfg: &RunConfig) -> Result<Vec<String>> {
+pub(crate) fn sim_types(dir: &Path, ava: &AvaDir, cfg: &RunConfig) -> Result<Vec<String>> {
     let mut types: Vec<String> = vec![];
     let mut add = |t: &str| {
         if !types.iter().any(|x| x == t) {

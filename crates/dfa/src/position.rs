@@ -5,7 +5,9 @@
 //! ([`Simulation::stage_position`]) and the one-pass step (`one_pass.rs`).
 
 use crate::ctx::{blocks, normalize_block, pos_chunk, ForceOut, StepCtx, StepSums, FORCE_BLOCK};
+use crate::neighbours::NearBands;
 use crate::particles::Particles;
+use crate::pressure::particle::{sph_copies, PressureCtx};
 use crate::state::{step_ctx, Simulation};
 use lawine_terrain::{cross, dot, norm, normalize, Stencil};
 use rayon::prelude::*;
@@ -16,9 +18,21 @@ impl Simulation {
     /// position, reprojection, dams; the particle's new normal goes to the
     /// cache and `keep` marks the particles still on the DEM. The chunk sums
     /// are added in chunk order (independent of the thread count).
-    pub(crate) fn stage_position(&mut self, dt: f64) -> StepSums {
+    ///
+    /// With `with_pressure`, step 7 too, block by block before the block moves: the lateral
+    /// pressure force added to the block's forces (the two-pass step with mass exchange, where
+    /// the pressure reads the masses after it; the same force as [`Simulation::stage_pressure`]
+    /// from the same inputs, added the same way, one pass over the particles less). Only for a
+    /// pressure that reads no neighbour that moves meanwhile (not sphOption 3: the copies of
+    /// the positions are made before the pass).
+    pub(crate) fn stage_position(&mut self, dt: f64, with_pressure: bool) -> StepSums {
         let ctx = step_ctx!(self, dt);
-        let (dams, fo) = (&self.dams, &self.fout);
+        let p32 = with_pressure.then(|| {
+            let pp = &self.particles;
+            sph_copies(&self.params, &pp.x, &pp.y, &pp.z, &pp.m, &self.grid, &mut self.scratch)
+        });
+        let press = p32.map(|p32| PressureCtx::new(&self.params, None, p32, &self.mesh, &self.fields, &self.grid, self.rk));
+        let (dams, fo, mout) = (&self.dams, &self.fout, &self.mout);
         let n = self.particles.len();
         self.keep.clear();
         self.keep.resize(n, true);
@@ -30,9 +44,26 @@ impl Simulation {
             .enumerate()
             .map(|(ci, mut c)| {
                 let mut s = StepSums::default();
+                let mut near = NearBands::default();
                 for r in blocks(c.x.len()) {
                     let g = ci * pc + r.start..ci * pc + r.end;
-                    position_block(&ctx, dams, &fo[g.clone()], &m[g], c.block(r), &mut s);
+                    match &press {
+                        None => position_block(&ctx, dams, &fo[g.clone()], &m[g], c.block(r), &mut s),
+                        Some(press) => {
+                            // the block's forces with the pressure added (`mout` holds g3 with mass exchange)
+                            let mut fb = [ForceOut::default(); FORCE_BLOCK];
+                            for (q, k) in g.clone().enumerate() {
+                                let l = r.start + q;
+                                let u = [c.u[0][l], c.u[1][l], c.u[2][l]];
+                                let fs = press.at(k, &mut near, [c.x[l], c.y[l], m[k]], c.nrm[l], u, mout[k].g3);
+                                fb[q] = fo[k];
+                                for d in 0..3 {
+                                    fb[q].f[d] += fs[d];
+                                }
+                            }
+                            position_block(&ctx, dams, &fb[..g.len()], &m[g], c.block(r), &mut s);
+                        }
+                    }
                 }
                 s
             })

@@ -9,7 +9,7 @@ use crate::fields::Fields;
 use crate::friction::Friction;
 use crate::init::place_particles;
 use crate::neighbours::NeighbourGrid;
-use crate::params::StopCritType;
+use crate::params::{PressureMethod, StopCritType};
 use crate::results::{MassRecord, SimResult, StageTimes, StepInfo, StepReport, StopReason};
 use crate::scenario::{Scenario, SecondaryRelease, SimError};
 use crate::state::Simulation;
@@ -267,13 +267,16 @@ impl Simulation {
             // 5-6: entrainment (limited by the cell's snow) and detrainment (entrainment.rs)
             let (step_ent, step_det) = self.apply_mass_exchange();
             lap(&mut times.mass_exchange);
-            // 7: lateral pressure (pressure/stage.rs)
-            if !fused {
+            // 7: lateral pressure (pressure/stage.rs), inside the position pass when it reads no
+            // neighbour that moves meanwhile (all but sphOption 3)
+            let reads_moving = matches!(self.params.pressure_method, PressureMethod::Sph) && self.params.sph_option == 3;
+            let in_position = !fused && !reads_moving;
+            if !fused && !in_position {
                 self.stage_pressure();
             }
             lap(&mut times.pressure);
             // 8: velocity and position update, in place (position.rs)
-            let sums = self.stage_position(dt);
+            let sums = self.stage_position(dt, in_position);
             lap(&mut times.position);
             (sums, step_ent, step_det)
         };

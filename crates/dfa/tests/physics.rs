@@ -243,6 +243,29 @@ fn one_pass_and_two_pass_steps_agree() {
     assert_eq!(one_pass.ke_log, two_pass.ke_log);
 }
 
+/// sphOption 3 reads the neighbours' f64 positions, so its pressure cannot run inside the
+/// position pass: without mass exchange it runs in the forces pass, with (nothing to
+/// exchange here) in a stage of its own; both give the same bits. The other options run it
+/// inside the position pass with mass exchange (`one_pass_and_two_pass_steps_agree`).
+#[test]
+fn sph_option_3_pressure_in_the_forces_pass_and_on_its_own_agree() {
+    let dem = topo::parabola(600.0, 200.0, 5.0, 200.0, 450.0, 10.0);
+    let rel = topo::disc_release(&dem, 60.0, 100.0, 20.0, 1.5);
+    let p = Params {
+        t_end: 10.0,
+        sph_option: 3,
+        ..Params::default()
+    };
+    let in_forces = run(&dem, rel.clone(), p.clone());
+    let mut sc = Scenario::null(Mesh::new(&dem), rel, p);
+    sc.entrainment_thickness = Some(vec![0.0; dem.geom.len()]);
+    let own_stage = Simulation::new(sc).expect("valid scenario").run(|_| {});
+    assert!(in_forces.steps > 50);
+    assert_eq!(in_forces.steps, own_stage.steps);
+    assert!(in_forces.fields.pft == own_stage.fields.pft && in_forces.fields.pfv == own_stage.fields.pfv);
+    assert!(in_forces.particles.x == own_stage.particles.x && in_forces.particles.uz == own_stage.particles.uz);
+}
+
 /// After a step the particles' `h` is the thickness of the forces pass (before the
 /// move); `refresh_particle_h` and the result give the current fields interpolated at
 /// the current positions, bit for bit.

@@ -1,7 +1,8 @@
 //! Step 7 on its own (model.md §4.7): the lateral pressure force of every particle, added
-//! to the forces, in the two-pass step (with mass exchange the pressure reads the masses
-//! after entrainment and detrainment). The one-pass step computes the same force per
-//! block inside its pass (`one_pass.rs`).
+//! to the forces, in the two-pass step with sphOption 3 (with mass exchange the pressure reads
+//! the masses after entrainment and detrainment; sphOption 3 reads the f64 positions, so it
+//! cannot run inside the position pass as the other options do, `position.rs`). The one-pass
+//! step computes the same force per block inside its pass (`one_pass.rs`).
 
 use super::particle::{sph_copies, PressureCtx};
 use crate::ctx::MIN_LEN;
