@@ -10,7 +10,7 @@ pub fn sum_fixed(v: &[f64]) -> f64 {
 
 /// Deterministic sum of `f(0..n)`: fixed chunks, summed in order, so the
 /// result does not depend on the number of threads. Never allocates: the
-/// chunk sums of a batch of [`BATCH`] chunks are formed in parallel in an array
+/// chunk sums of a batch of 64 chunks are formed in parallel in an array
 /// on the stack, then added to the total in chunk order (the same additions in
 /// the same order for any batch size).
 pub fn sum_fixed_by(n: usize, f: impl Fn(usize) -> f64 + Sync) -> f64 {
