@@ -164,8 +164,8 @@ impl Kernel32 {
 }
 
 /// One group of [`LANES`] candidates: adds `m_l dW/dr / r (x_l - x_k)` to the
-/// lane sums, all in f32 (IEEE sub, mul, div, sqrt, max: the same bits on every
-/// CPU). The particle itself (and any coincident one) has zero distances and adds
+/// lane sums, all in f32 (IEEE sub, mul, fused multiply-add, div, sqrt, max: the same
+/// bits on every CPU). The particle itself (and any coincident one) has zero distances and adds
 /// nothing; a candidate outside r_k adds zero.
 #[cfg_attr(all(target_arch = "x86_64", target_feature = "avx2"), allow(dead_code))]
 #[inline(always)]
@@ -182,15 +182,16 @@ fn group<const THREE_D: bool>(
         let dx = xq[l] - pk[0];
         let dy = yq[l] - pk[1];
         let dz = if THREE_D { zq[l] - pk[2] } else { 0.0 };
-        let d2 = dx * dx + dy * dy + dz * dz;
+        // fused multiply-adds, as the AVX2 path (`mul_add` rounds once, in hardware or not)
+        let d2 = dx.mul_add(dx, dy.mul_add(dy, dz * dz));
         let d = d2.sqrt().max(kn.rmin);
         let hr = kn.rk - d;
         // `mq` holds m * dfac (rounded as `mq * dfac` would be here)
         let c = if d2 < kn.rk2 { mq[l] * hr * hr / d } else { 0.0 };
-        acc[0][l] += c * dx;
-        acc[1][l] += c * dy;
+        acc[0][l] = c.mul_add(dx, acc[0][l]);
+        acc[1][l] = c.mul_add(dy, acc[1][l]);
         if THREE_D {
-            acc[2][l] += c * dz;
+            acc[2][l] = c.mul_add(dz, acc[2][l]);
         }
     }
     acc
@@ -224,7 +225,7 @@ fn band<const THREE_D: bool>(pts: &SphPoints32, r: std::ops::Range<usize>, pk: [
 }
 
 /// AVX2 version of [`group`] and [`band`]: the same operations lane by lane
-/// (no FMA), so it gives the same bits as the portable code.
+/// (the same fused multiply-adds), so it gives the same bits as the portable code.
 #[cfg(all(target_arch = "x86_64", target_feature = "avx2"))]
 mod avx2 {
     use super::{Kernel32, SphPoints32, LANES};
@@ -265,7 +266,8 @@ mod avx2 {
                 _mm256_setzero_ps()
             };
             let fm = load8(p.md, o, mask);
-            let d2 = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(dx, dx), _mm256_mul_ps(dy, dy)), _mm256_mul_ps(dz, dz));
+            // fused multiply-adds (IEEE, one rounding each: the same bits as `f32::mul_add`)
+            let d2 = _mm256_fmadd_ps(dx, dx, _mm256_fmadd_ps(dy, dy, _mm256_mul_ps(dz, dz)));
             // max(sqrt(d2), rmin): sqrt(d2) is never NaN for finite positions
             let d = _mm256_max_ps(_mm256_sqrt_ps(d2), rmin);
             let hr = _mm256_sub_ps(rk, d);
@@ -276,10 +278,10 @@ mod avx2 {
                 inside = _mm256_and_ps(inside, _mm256_castsi256_ps(m));
             }
             let k = _mm256_and_ps(k, inside);
-            acc[0] = _mm256_add_ps(acc[0], _mm256_mul_ps(k, dx));
-            acc[1] = _mm256_add_ps(acc[1], _mm256_mul_ps(k, dy));
+            acc[0] = _mm256_fmadd_ps(k, dx, acc[0]);
+            acc[1] = _mm256_fmadd_ps(k, dy, acc[1]);
             if THREE_D {
-                acc[2] = _mm256_add_ps(acc[2], _mm256_mul_ps(k, dz));
+                acc[2] = _mm256_fmadd_ps(k, dz, acc[2]);
             }
         }
     }
