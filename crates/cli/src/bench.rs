@@ -218,42 +218,7 @@ pub fn bench(
 ) -> Result<()> {
     let mut rows = vec![];
     if let Some(d) = dir {
-        let opts = crate::RunOpts {
-            ini: ini.map(|p| p.to_path_buf()),
-            set: set.to_vec(),
-            quiet: true,
-            ..Default::default()
-        };
-        let cfg = crate::run::load_config(d, &opts)?;
-        let ava = lawine_io::avadir::AvaDir::discover(d)?;
-        let terrain = lawine_io::avadir::read_terrain(&ava.dem, &cfg.params)?;
-        // every simulation type of the configuration, as `lawine run` makes them (e.g. `ent`:
-        // the two-pass step with mass exchange)
-        let types = crate::run::sim_types(d, &ava, &cfg)?;
-        let inputs = lawine_io::processes::load_inputs(&ava, &terrain, &types, &cfg.params)?;
-        for rel in ava.releases(&cfg.release_scenarios)? {
-            let (base, _) = lawine_io::avadir::build_scenario(&ava.dem, &terrain, &rel, &cfg.params)?;
-            for ty in &types {
-                let sc = lawine_io::processes::scenario_for(&base, &inputs, ty, &rel)?;
-                for &t in threads {
-                    let stem = rel.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
-                    let name = format!("{stem} {ty}");
-                    let r = time_sim(&name, || sc.clone(), None, t, None).with_context(|| format!("{}", rel.display()))?;
-                    print_row(&r);
-                    if cfg.psa.psa {
-                        // the coupled run right after the dense one: the ratio of the two, side by side
-                        let c = time_sim(&format!("{name}+psa"), || sc.clone(), None, t, Some(&cfg.psa))
-                            .with_context(|| format!("{}", rel.display()))?;
-                        print_row(&c);
-                        println!("{:<22} coupled / dense-only wall time: {:.2}x", "", c.wall_s / r.wall_s.max(1e-12));
-                        rows.push(r);
-                        rows.push(c);
-                    } else {
-                        rows.push(r);
-                    }
-                }
-            }
-        }
+        rows = bench_dir(d, threads, ini, set)?;
     } else {
         for &n in particles {
             for &t in threads {
@@ -267,4 +232,47 @@ pub fn bench(
         lawine_io::write_atomic(j, serde_json::to_string_pretty(&rows)?.as_bytes())?;
     }
     Ok(())
+}
+
+/// The rows of `lawine bench --dir`: every release scenario and simulation type of the
+/// avalanche directory `d` (as `lawine run` builds them), on each thread count.
+fn bench_dir(d: &Path, threads: &[usize], ini: Option<&Path>, set: &[String]) -> Result<Vec<BenchRow>> {
+    let mut rows = vec![];
+    let opts = crate::RunOpts {
+        ini: ini.map(|p| p.to_path_buf()),
+        set: set.to_vec(),
+        quiet: true,
+        ..Default::default()
+    };
+    let cfg = crate::run::load_config(d, &opts)?;
+    let ava = lawine_io::avadir::AvaDir::discover(d)?;
+    let terrain = lawine_io::avadir::read_terrain(&ava.dem, &cfg.params)?;
+    // every simulation type of the configuration, as `lawine run` makes them (e.g. `ent`:
+    // the two-pass step with mass exchange)
+    let types = crate::run::sim_types(d, &ava, &cfg)?;
+    let inputs = lawine_io::processes::load_inputs(&ava, &terrain, &types, &cfg.params)?;
+    for rel in ava.releases(&cfg.release_scenarios)? {
+        let (base, _) = lawine_io::avadir::build_scenario(&ava.dem, &terrain, &rel, &cfg.params)?;
+        for ty in &types {
+            let sc = lawine_io::processes::scenario_for(&base, &inputs, ty, &rel)?;
+            let stem = rel.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+            let name = format!("{stem} {ty}");
+            for &t in threads {
+                let r = time_sim(&name, || sc.clone(), None, t, None).with_context(|| format!("{}", rel.display()))?;
+                print_row(&r);
+                if cfg.psa.psa {
+                    // the coupled run right after the dense one: the ratio of the two, side by side
+                    let c = time_sim(&format!("{name}+psa"), || sc.clone(), None, t, Some(&cfg.psa))
+                        .with_context(|| format!("{}", rel.display()))?;
+                    print_row(&c);
+                    println!("{:<22} coupled / dense-only wall time: {:.2}x", "", c.wall_s / r.wall_s.max(1e-12));
+                    rows.push(r);
+                    rows.push(c);
+                } else {
+                    rows.push(r);
+                }
+            }
+        }
+    }
+    Ok(rows)
 }

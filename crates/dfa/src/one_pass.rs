@@ -28,8 +28,13 @@ impl Simulation {
     /// no pressure that reads the other particles' positions as they move (sphOption 3 reads
     /// the f64 arrays; options 1 and 2 read the copies made before the pass).
     pub(crate) fn one_pass(&self) -> bool {
-        let p = &self.params;
-        self.ent_mass.is_none() && self.res_cells.is_none() && !(matches!(p.pressure_method, PressureMethod::Sph) && p.sph_option == 3)
+        self.ent_mass.is_none() && self.res_cells.is_none() && !self.pressure_reads_moving()
+    }
+
+    /// Whether the lateral pressure reads the other particles' f64 positions (sphOption 3), so
+    /// that it cannot run inside a pass that moves them (options 1 and 2 read copies made before).
+    pub(crate) fn pressure_reads_moving(&self) -> bool {
+        matches!(self.params.pressure_method, PressureMethod::Sph) && self.params.sph_option == 3
     }
 
     /// Steps 1-8 in one pass over the particles (when [`Simulation::one_pass`]): each block of

@@ -9,7 +9,7 @@ use crate::fields::Fields;
 use crate::friction::Friction;
 use crate::init::place_particles;
 use crate::neighbours::NeighbourGrid;
-use crate::params::{PressureMethod, StopCritType};
+use crate::params::StopCritType;
 use crate::results::{MassRecord, SimResult, StageTimes, StepInfo, StepReport, StopReason};
 use crate::scenario::{Scenario, SecondaryRelease, SimError};
 use crate::state::Simulation;
@@ -269,8 +269,7 @@ impl Simulation {
             lap(&mut times.mass_exchange);
             // 7: lateral pressure (pressure/stage.rs), inside the position pass when it reads no
             // neighbour that moves meanwhile (all but sphOption 3)
-            let reads_moving = matches!(self.params.pressure_method, PressureMethod::Sph) && self.params.sph_option == 3;
-            let in_position = !fused && !reads_moving;
+            let in_position = !fused && !self.pressure_reads_moving();
             if !fused && !in_position {
                 self.stage_pressure();
             }
