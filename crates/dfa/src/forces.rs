@@ -6,7 +6,6 @@
 //! ([`Simulation::stage_forces`]) and the one-pass step (`one_pass.rs`).
 
 use crate::ctx::{blocks, normalize_block, ForceOut, MassOut, StepCtx, FORCE_BLOCK, FORCE_CHUNK, MIN_LEN};
-use crate::neighbours::NearBands;
 use crate::particles::Particles;
 use crate::pressure::particle::{sph_copies, PressureCtx};
 use crate::pressure::sph::SphPoints;
@@ -56,9 +55,9 @@ impl Simulation {
         let (x, y, z, m) = (&x[..], &y[..], &z[..], &m[..]);
         let nrm = &self.nrm[..];
         let pc = with_pressure.then(|| {
-            let p32 = sph_copies(&self.params, x, y, z, m, &self.grid, &mut self.scratch);
+            let grad = sph_copies(&self.params, x, y, z, m, &self.grid, &mut self.scratch);
             let all = SphPoints { x, y, z, m };
-            PressureCtx::new(&self.params, Some(all), p32, &self.mesh, &self.fields, &self.grid, self.rk)
+            PressureCtx::new(&self.params, Some(all), grad, &self.mesh, &self.fields, &self.grid, self.rk)
         });
         let mout = crate::neighbours::SharedSlice::new(&mut self.mout);
         (
@@ -215,9 +214,8 @@ pub(crate) fn forces_block<F: Fn(usize, MassOut)>(
         }
     }
     if let Some(pc) = pc {
-        let mut near = NearBands::default();
         for q in 0..nb {
-            let fs = pc.at(b.k0 + q, &mut near, [x[q], y[q], m[q]], nrm[q], [ux[q], uy[q], uz[q]], g3[q]);
+            let fs = pc.at(b.k0 + q, [x[q], y[q], m[q]], nrm[q], [ux[q], uy[q], uz[q]], g3[q]);
             for c in 0..3 {
                 fo[q].f[c] += fs[c];
             }

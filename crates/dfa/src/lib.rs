@@ -14,7 +14,8 @@
 //!
 //! 1. `sum.rs` (deterministic sums); the data and physics modules `params.rs`,
 //!    `friction.rs`, `stop.rs`, `particles.rs`, `neighbours.rs`, `fields.rs`, `init.rs`,
-//!    `dam.rs`, `pressure/sph.rs`, `pressure/grid.rs`.
+//!    `dam.rs`, `pressure/sph.rs`, `pressure/grid.rs`, `pressure/pairs.rs` (the SPH sums over
+//!    the pairs of neighbours; uses `pressure/sph.rs` and `neighbours.rs`).
 //! 2. `scenario.rs` (what goes in), `results.rs` (what comes out), `ctx.rs` (what the
 //!    per-particle stages of a step share), `pressure/particle.rs` (the pressure force of
 //!    one particle).

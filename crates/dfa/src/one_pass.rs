@@ -54,8 +54,8 @@ impl Simulation {
         let ctx = step_ctx!(self, dt);
         let dams = &self.dams;
         let pp = &self.particles;
-        let p32 = sph_copies(&self.params, &pp.x, &pp.y, &pp.z, &pp.m, &self.grid, &mut self.scratch);
-        let pc = PressureCtx::new(&self.params, None, p32, &self.mesh, &self.fields, &self.grid, self.rk);
+        let grad = sph_copies(&self.params, &pp.x, &pp.y, &pp.z, &pp.m, &self.grid, &mut self.scratch);
+        let pc = PressureCtx::new(&self.params, None, grad, &self.mesh, &self.fields, &self.grid, self.rk);
         let mut chunks = std::mem::take(&mut self.chunk_sums);
         let ch = FORCE_CHUNK;
         let (m, parts) = move_chunks(&mut self.particles, &mut self.nrm, &mut self.keep, ch);

@@ -288,19 +288,26 @@ impl PermuteScratch {
         &mut self.u[0]
     }
 
-    /// Four `f32` arrays of `n` elements in two of the `f64` buffers, which hold nothing
-    /// between permutations (the solver keeps the single-precision copies of the SPH points
-    /// there, `pressure::sph::SphPoints32`: no memory of their own).
-    pub fn free_f32x4(&mut self, n: usize) -> [&mut [f32]; 4] {
-        let [a, b, _] = &mut self.f;
-        for v in [&mut *a, &mut *b] {
+    /// Seven `f32` arrays of `n` elements in the three `f64` buffers and the `u32` one, which
+    /// hold nothing between permutations (the solver keeps the single-precision copies of the
+    /// SPH points there, `pressure::sph::SphPoints32`, and their gradient sums,
+    /// `pressure::sph::GradSums`: no memory of their own).
+    pub fn free_f32x7(&mut self, n: usize) -> [&mut [f32]; 7] {
+        let [a, b, c] = &mut self.f;
+        for v in [&mut *a, &mut *b, &mut *c] {
             if v.len() < n {
                 v.resize(n, 0.0);
             }
         }
+        let u = &mut self.u[0];
+        if u.len() < n {
+            u.resize(n, 0);
+        }
         let (a0, a1) = bytemuck::cast_slice_mut::<f64, f32>(&mut a[..n]).split_at_mut(n);
         let (b0, b1) = bytemuck::cast_slice_mut::<f64, f32>(&mut b[..n]).split_at_mut(n);
-        [a0, a1, b0, b1]
+        let (c0, c1) = bytemuck::cast_slice_mut::<f64, f32>(&mut c[..n]).split_at_mut(n);
+        let u0 = bytemuck::cast_slice_mut::<u32, f32>(&mut u[..n]);
+        [a0, a1, b0, b1, c0, c1, u0]
     }
 }
 

@@ -5,7 +5,6 @@
 //! ([`Simulation::stage_position`]) and the one-pass step (`one_pass.rs`).
 
 use crate::ctx::{blocks, normalize_block, pos_chunk, ForceOut, StepCtx, StepSums, FORCE_BLOCK};
-use crate::neighbours::NearBands;
 use crate::particles::Particles;
 use crate::pressure::particle::{sph_copies, PressureCtx};
 use crate::state::{step_ctx, Simulation};
@@ -27,11 +26,11 @@ impl Simulation {
     /// the positions are made before the pass).
     pub(crate) fn stage_position(&mut self, dt: f64, with_pressure: bool) -> StepSums {
         let ctx = step_ctx!(self, dt);
-        let p32 = with_pressure.then(|| {
+        let grad = with_pressure.then(|| {
             let pp = &self.particles;
             sph_copies(&self.params, &pp.x, &pp.y, &pp.z, &pp.m, &self.grid, &mut self.scratch)
         });
-        let press = p32.map(|p32| PressureCtx::new(&self.params, None, p32, &self.mesh, &self.fields, &self.grid, self.rk));
+        let press = grad.map(|grad| PressureCtx::new(&self.params, None, grad, &self.mesh, &self.fields, &self.grid, self.rk));
         let (dams, fo, mout) = (&self.dams, &self.fout, &self.mout);
         let n = self.particles.len();
         self.keep.clear();
@@ -44,7 +43,6 @@ impl Simulation {
             .enumerate()
             .map(|(ci, mut c)| {
                 let mut s = StepSums::default();
-                let mut near = NearBands::default();
                 for r in blocks(c.x.len()) {
                     let g = ci * pc + r.start..ci * pc + r.end;
                     match &press {
@@ -55,7 +53,7 @@ impl Simulation {
                             for (q, k) in g.clone().enumerate() {
                                 let l = r.start + q;
                                 let u = [c.u[0][l], c.u[1][l], c.u[2][l]];
-                                let fs = press.at(k, &mut near, [c.x[l], c.y[l], m[k]], c.nrm[l], u, mout[k].g3);
+                                let fs = press.at(k, [c.x[l], c.y[l], m[k]], c.nrm[l], u, mout[k].g3);
                                 fb[q] = fo[k];
                                 for d in 0..3 {
                                     fb[q].f[d] += fs[d];

@@ -42,7 +42,7 @@ fn isolated_particle_feels_no_sph_force_but_grid_pushes_it_to_its_cell_centre() 
         n: &n,
     };
     for opt in [1u8, 2, 3] {
-        let f = pressure::sph::force(0, &inp, &grid, opt, 5.0, 0.001, 200.0, 1e-6);
+        let f = pressure::particle::force(0, &inp, &grid, opt, 5.0, 0.001, 200.0, 1e-6);
         assert_eq!(f, [0.0, 0.0, 0.0], "sphOption {opt}");
     }
     // legacy grid: force towards (12.5, 12.5)

@@ -1,17 +1,19 @@
 //! The lateral pressure force of one particle as the time step asks for it (step 7,
-//! model.md §4.7): [`PressureCtx`] picks the method (SPH, legacy grid, none) once per step
-//! and holds what it reads; [`sph_copies`] makes the single-precision copies of the
-//! positions and masses that the SPH sum of options 1 and 2 reads. Depends on `sph.rs`,
-//! `grid.rs` and the data modules; `forces.rs` and `stage.rs` depend on it.
+//! model.md §4.7): `PressureCtx` picks the method (SPH, legacy grid, none) once per step
+//! and holds what it reads; `sph_copies` makes the single-precision copies of the
+//! positions and masses and from them the SPH gradient sums of options 1 and 2. Depends on
+//! `sph.rs`, `pairs.rs`, `grid.rs` and the data modules; `forces.rs`, `position.rs`,
+//! `one_pass.rs` and `stage.rs` depend on it.
 
 use crate::fields::Fields;
-use crate::neighbours::{NearBands, NeighbourGrid};
+use crate::neighbours::NeighbourGrid;
 use crate::params::{Params, PressureMethod};
 use crate::pressure;
 use lawine_terrain::Mesh;
 
-/// The single-precision copies of the sorted positions and masses that the SPH sum of
-/// options 1 and 2 reads, made in the permutation's free buffers (empty otherwise).
+/// The SPH gradient sums of options 1 and 2 for the current (sorted) order, from
+/// single-precision copies of the positions and masses, both in the permutation's free
+/// buffers (no sums otherwise).
 pub(crate) fn sph_copies<'a>(
     p: &Params,
     x: &[f64],
@@ -20,19 +22,18 @@ pub(crate) fn sph_copies<'a>(
     m: &[f64],
     grid: &NeighbourGrid,
     scratch: &'a mut crate::particles::PermuteScratch,
-) -> pressure::sph::SphPoints32<'a> {
+) -> pressure::pairs::GradSums<'a> {
+    use pressure::pairs::GradSums;
     use pressure::sph::SphPoints32;
     if !(matches!(p.pressure_method, PressureMethod::Sph) && matches!(p.sph_option, 1 | 2)) {
-        return SphPoints32 {
-            x: &[],
-            y: &[],
-            z: &[],
-            md: &[],
-        };
+        return GradSums::NONE;
     }
     // the kernel of `PressureCtx::new` (the grid's cells are one kernel radius)
     let kn = pressure::sph::Kernel::new(grid.rk, p.min_r_kern);
-    SphPoints32::fill(x, y, z, m, &kn, SphPoints32::origin(grid, z), scratch.free_f32x4(x.len()))
+    let [c0, c1, c2, c3, s0, s1, s2] = scratch.free_f32x7(x.len());
+    let p32 = SphPoints32::fill(x, y, z, m, &kn, SphPoints32::origin(grid, z), [c0, c1, c2, c3]);
+    pressure::pairs::gradient_sums(&p32, grid, &kn, p.sph_option == 2, [&mut *s0, &mut *s1, &mut *s2]);
+    GradSums { x: s0, y: s1, z: s2 }
 }
 
 /// What the lateral pressure force of one particle reads (step 7).
@@ -41,9 +42,8 @@ pub(crate) struct PressureCtx<'a> {
     /// the f64 positions and masses of all particles (only sphOption 3 reads its neighbours
     /// there; `None` in the one-pass step, where they move meanwhile)
     pts: Option<pressure::sph::SphPoints<'a>>,
-    /// single-precision copies of the positions and masses (empty unless the SPH sum of
-    /// options 1 and 2 reads them)
-    p32: pressure::sph::SphPoints32<'a>,
+    /// the gradient sums of options 1 and 2 (empty otherwise)
+    grad: pressure::pairs::GradSums<'a>,
     kn: pressure::sph::Kernel,
     grid: &'a NeighbourGrid,
     mesh: &'a Mesh,
@@ -60,7 +60,7 @@ impl<'a> PressureCtx<'a> {
     pub(crate) fn new(
         p: &Params,
         pts: Option<pressure::sph::SphPoints<'a>>,
-        p32: pressure::sph::SphPoints32<'a>,
+        grad: pressure::pairs::GradSums<'a>,
         mesh: &'a Mesh,
         fields: &'a Fields,
         grid: &'a NeighbourGrid,
@@ -73,7 +73,7 @@ impl<'a> PressureCtx<'a> {
                 p.pressure_method
             },
             pts,
-            p32,
+            grad,
             kn: pressure::sph::Kernel::new(rk, p.min_r_kern),
             grid,
             mesh,
@@ -86,20 +86,17 @@ impl<'a> PressureCtx<'a> {
     }
 
     /// The lateral pressure force on particle `k` at `own = [x, y, m]` with unit normal `n`,
-    /// velocity `u` (after the viscosity) and normal acceleration `g3`; `near` keeps the SPH
-    /// neighbour bands of the last particle's cell for the next (one per block of particles).
+    /// velocity `u` (after the viscosity) and normal acceleration `g3`.
     #[inline]
-    #[allow(clippy::too_many_arguments)]
-    pub(crate) fn at(&self, k: usize, near: &mut NearBands, own: [f64; 3], n: [f64; 3], u: [f64; 3], g3: f64) -> [f64; 3] {
+    pub(crate) fn at(&self, k: usize, own: [f64; 3], n: [f64; 3], u: [f64; 3], g3: f64) -> [f64; 3] {
         match self.method {
             PressureMethod::Sph => {
                 let g3 = if self.opt == 1 { self.g } else { g3 };
-                pressure::sph::force_at(
+                force_at(
                     k,
-                    near,
                     own,
                     self.pts.as_ref(),
-                    &self.p32,
+                    &self.grad,
                     self.grid,
                     &self.kn,
                     self.opt,
@@ -117,4 +114,91 @@ impl<'a> PressureCtx<'a> {
             PressureMethod::None => [0.0; 3],
         }
     }
+}
+
+/// Force on particle `k` \[N\] for `sphOption` `option`, with its position and mass
+/// `own = [x, y, m]` (f64; the position finds its neighbour cells for option 3), effective
+/// gravity `g3`, unit normal `n` and velocity `u` (the last two for option 3). Options 1 and 2
+/// read the particle's sum in `grad`, option 3 sums its neighbours in `pts` (the f64 arrays of
+/// all particles; it panics without them).
+#[allow(clippy::too_many_arguments)]
+#[inline]
+pub fn force_at(
+    k: usize,
+    own: [f64; 3],
+    pts: Option<&pressure::sph::SphPoints>,
+    grad: &pressure::pairs::GradSums,
+    grid: &NeighbourGrid,
+    kn: &pressure::sph::Kernel,
+    option: u8,
+    g3: f64,
+    n: [f64; 3],
+    u: [f64; 3],
+    rho: f64,
+    vel_mag_min: f64,
+) -> [f64; 3] {
+    let s = match option {
+        1 | 2 => [grad.x[k] as f64, grad.y[k] as f64, grad.z[k] as f64],
+        3 => pressure::sph::gradient_sum_tangent(k, pts.expect("sphOption 3 reads the f64 positions"), grid, kn, n, u, vel_mag_min),
+        _ => [0.0; 3],
+    };
+    let f = own[2] * g3 / rho;
+    [s[0] * f, s[1] * f, s[2] * f]
+}
+
+/// Force on particle `k` \[N\]: `F = -m_k g_3 grad h_k` with
+/// `grad h_k = (1/rho) sum_l m_l dW/dr(r_kl) (x_k - x_l)/r_kl`. Makes the
+/// single-precision copies and the gradient sums of all particles on every call (for tests;
+/// the solver makes them once per step and calls [`force_at`]).
+#[allow(clippy::too_many_arguments)]
+pub fn force(
+    k: usize,
+    inp: &pressure::sph::SphInput,
+    grid: &NeighbourGrid,
+    option: u8,
+    rk: f64,
+    min_r_kern: f64,
+    rho: f64,
+    vel_mag_min: f64,
+) -> [f64; 3] {
+    let pts = pressure::sph::SphPoints {
+        x: inp.x,
+        y: inp.y,
+        z: inp.z,
+        m: inp.m,
+    };
+    let u = [inp.ux[k], inp.uy[k], inp.uz[k]];
+    let n = inp.x.len();
+    let mut b = vec![vec![0.0f32; n]; 7];
+    let [b0, b1, b2, b3, s0, s1, s2] = &mut b[..] else {
+        unreachable!("seven buffers")
+    };
+    let kn = pressure::sph::Kernel::new(rk, min_r_kern);
+    let p32 = pressure::sph::SphPoints32::fill(
+        inp.x,
+        inp.y,
+        inp.z,
+        inp.m,
+        &kn,
+        pressure::sph::SphPoints32::origin(grid, inp.z),
+        [b0, b1, b2, b3],
+    );
+    if matches!(option, 1 | 2) {
+        pressure::pairs::gradient_sums(&p32, grid, &kn, option == 2, [&mut *s0, &mut *s1, &mut *s2]);
+    }
+    let grad = pressure::pairs::GradSums { x: s0, y: s1, z: s2 };
+    force_at(
+        k,
+        [inp.x[k], inp.y[k], inp.m[k]],
+        Some(&pts),
+        &grad,
+        grid,
+        &kn,
+        option,
+        inp.g3[k],
+        inp.n[k],
+        u,
+        rho,
+        vel_mag_min,
+    )
 }

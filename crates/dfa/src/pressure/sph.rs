@@ -2,14 +2,13 @@
 //! `W(r) = 10/(pi r_k^5) (r_k - r)^3`, `dW/dr = -30/(pi r_k^5) (r_k - r)^2`
 //! (model.md §4.7). Particles must be sorted by the neighbour grid.
 //!
-//! The neighbour sum of options 1 and 2 runs over contiguous slices of
-//! single-precision copies of the sorted positions (relative to an origin near
-//! the flow) and masses ([`SphPoints32`]) in groups of `LANES` (8) candidates with
-//! one partial sum per lane (one AVX2 vector per group); the lanes are added in
-//! f64 in a fixed order at the end, so the result depends only on the particle
-//! order, never on the thread count.
+//! Options 1 and 2 read single-precision copies of the sorted positions (relative to an
+//! origin near the flow) and masses ([`SphPoints32`]); their sums over each pair of
+//! neighbours once are in `pairs.rs` (`GradSums`), and depend only on the particle order,
+//! never on the thread count. Option 3 (the kernel in the tangent plane) sums per particle
+//! over the f64 positions here.
 
-use crate::neighbours::{NearBands, NeighbourGrid};
+use crate::neighbours::NeighbourGrid;
 use lawine_terrain::{cross, normalize};
 
 /// Inputs of the SPH force for one particle order.
@@ -121,7 +120,6 @@ impl<'a> SphPoints32<'a> {
 pub struct Kernel {
     /// kernel radius r_k \[m\]
     pub rk: f64,
-    rk2: f64,
     /// distances below this are clamped (minRKern * r_k)
     rmin: f64,
     /// -30 / (pi r_k^5)
@@ -129,281 +127,24 @@ pub struct Kernel {
 }
 
 impl Kernel {
+    /// Distances below this are clamped \[m\].
+    pub fn rmin(&self) -> f64 {
+        self.rmin
+    }
+
     /// The spiky kernel of radius `rk` \[m\]; distances below `min_r_kern rk` are clamped.
     pub fn new(rk: f64, min_r_kern: f64) -> Self {
         Kernel {
             rk,
-            rk2: rk * rk,
             rmin: min_r_kern * rk,
             dfac: -30.0 / (std::f64::consts::PI * rk.powi(5)),
         }
     }
 }
 
-/// Candidates per group: one AVX2 vector of eight f32.
-const LANES: usize = 8;
-/// Partial sums per lane of the three components.
-type Acc = [[f32; LANES]; 3];
-
-/// Kernel constants in single precision.
-#[derive(Clone, Copy)]
-struct Kernel32 {
-    rk: f32,
-    rk2: f32,
-    rmin: f32,
-}
-
-impl Kernel32 {
-    fn of(kn: &Kernel) -> Self {
-        Kernel32 {
-            rk: kn.rk as f32,
-            rk2: kn.rk2 as f32,
-            rmin: kn.rmin as f32,
-        }
-    }
-}
-
-/// One group of [`LANES`] candidates: adds `m_l dW/dr / r (x_l - x_k)` to the
-/// lane sums, all in f32 (IEEE sub, mul, fused multiply-add, div, sqrt, max: the same
-/// bits on every CPU). The particle itself (and any coincident one) has zero distances and adds
-/// nothing; a candidate outside r_k adds zero.
-#[cfg_attr(all(target_arch = "x86_64", target_feature = "avx2"), allow(dead_code))]
-#[inline(always)]
-fn group<const THREE_D: bool>(
-    xq: [f32; LANES],
-    yq: [f32; LANES],
-    zq: [f32; LANES],
-    mq: [f32; LANES],
-    pk: [f32; 3],
-    kn: &Kernel32,
-    mut acc: Acc,
-) -> Acc {
-    for l in 0..LANES {
-        let dx = xq[l] - pk[0];
-        let dy = yq[l] - pk[1];
-        let dz = if THREE_D { zq[l] - pk[2] } else { 0.0 };
-        // fused multiply-adds, as the AVX2 path (`mul_add` rounds once, in hardware or not)
-        let d2 = dx.mul_add(dx, dy.mul_add(dy, dz * dz));
-        let d = d2.sqrt().max(kn.rmin);
-        let hr = kn.rk - d;
-        // `mq` holds m * dfac (rounded as `mq * dfac` would be here)
-        let c = if d2 < kn.rk2 { mq[l] * hr * hr / d } else { 0.0 };
-        acc[0][l] = c.mul_add(dx, acc[0][l]);
-        acc[1][l] = c.mul_add(dy, acc[1][l]);
-        if THREE_D {
-            acc[2][l] = c.mul_add(dz, acc[2][l]);
-        }
-    }
-    acc
-}
-
-/// Sum over one contiguous band of candidates `r` (options 1 and 2); the
-/// last, partial group is padded with massless points beyond r_k.
-#[cfg_attr(all(target_arch = "x86_64", target_feature = "avx2"), allow(dead_code))]
-#[inline(always)]
-fn band<const THREE_D: bool>(pts: &SphPoints32, r: std::ops::Range<usize>, pk: [f32; 3], kn: &Kernel32, mut acc: Acc) -> Acc {
-    // contiguous slices of the sorted arrays: no bounds checks in the loop
-    let (xs, ys, zs, ms) = (&pts.x[r.clone()], &pts.y[r.clone()], &pts.z[r.clone()], &pts.md[r]);
-    let n = xs.len();
-    let n8 = n - n % LANES;
-    let arr = |v: &[f32]| -> [f32; LANES] { v.try_into().expect("a group has LANES candidates") };
-    let mut q = 0;
-    while q < n8 {
-        let e = q + LANES;
-        acc = group::<THREE_D>(arr(&xs[q..e]), arr(&ys[q..e]), arr(&zs[q..e]), arr(&ms[q..e]), pk, kn, acc);
-        q = e;
-    }
-    if n8 < n {
-        let far = pk[0] + 2.0 * kn.rk;
-        let (mut xq, mut yq, mut zq, mut mq) = ([far; LANES], [pk[1]; LANES], [pk[2]; LANES], [0.0; LANES]);
-        for l in 0..n - n8 {
-            (xq[l], yq[l], zq[l], mq[l]) = (xs[n8 + l], ys[n8 + l], zs[n8 + l], ms[n8 + l]);
-        }
-        acc = group::<THREE_D>(xq, yq, zq, mq, pk, kn, acc);
-    }
-    acc
-}
-
-/// AVX2 version of [`group`] and [`band`]: the same operations lane by lane
-/// (the same fused multiply-adds), so it gives the same bits as the portable code.
-#[cfg(all(target_arch = "x86_64", target_feature = "avx2"))]
-mod avx2 {
-    use super::{Kernel32, SphPoints32, LANES};
-    use std::arch::x86_64::*;
-
-    /// Partial sums of the three components.
-    pub type VAcc = [__m256; 3];
-
-    /// Eight f32 from `v[o..o + 8]`, the lanes of `mask` only (the others 0).
-    ///
-    /// # Safety
-    /// `o + 8 <= v.len()`, or with a mask, every enabled lane lies inside `v`.
-    #[inline(always)]
-    unsafe fn load8(v: &[f32], o: usize, mask: Option<__m256i>) -> __m256 {
-        debug_assert!(mask.is_some() || o + 8 <= v.len());
-        // SAFETY: by the caller's contract; unaligned (masked) loads
-        unsafe {
-            match mask {
-                None => _mm256_loadu_ps(v.as_ptr().add(o)),
-                Some(m) => _mm256_maskload_ps(v.as_ptr().add(o), m),
-            }
-        }
-    }
-
-    /// One group of eight candidates from offset `o`; with `mask` only the
-    /// enabled lanes take part, the others add an exact zero.
-    #[inline(always)]
-    fn group<const THREE_D: bool>(p: &SphPoints32, o: usize, mask: Option<__m256i>, c: &Consts, acc: &mut VAcc) {
-        let [rk, rk2, rmin] = c.kn;
-        // SAFETY: AVX2 is enabled for this build (cfg above); the caller passes `o + 8 <= len`
-        // (all four slices have the same length) or a mask that enables only lanes inside them
-        unsafe {
-            let dx = _mm256_sub_ps(load8(p.x, o, mask), c.pk[0]);
-            let dy = _mm256_sub_ps(load8(p.y, o, mask), c.pk[1]);
-            let dz = if THREE_D {
-                _mm256_sub_ps(load8(p.z, o, mask), c.pk[2])
-            } else {
-                _mm256_setzero_ps()
-            };
-            let fm = load8(p.md, o, mask);
-            // fused multiply-adds (IEEE, one rounding each: the same bits as `f32::mul_add`)
-            let d2 = _mm256_fmadd_ps(dx, dx, _mm256_fmadd_ps(dy, dy, _mm256_mul_ps(dz, dz)));
-            // max(sqrt(d2), rmin): sqrt(d2) is never NaN for finite positions
-            let d = _mm256_max_ps(_mm256_sqrt_ps(d2), rmin);
-            let hr = _mm256_sub_ps(rk, d);
-            // `fm` is m * dfac, formed once per step in the copies (the same product)
-            let k = _mm256_div_ps(_mm256_mul_ps(_mm256_mul_ps(fm, hr), hr), d);
-            let mut inside = _mm256_cmp_ps::<_CMP_LT_OQ>(d2, rk2);
-            if let Some(m) = mask {
-                inside = _mm256_and_ps(inside, _mm256_castsi256_ps(m));
-            }
-            let k = _mm256_and_ps(k, inside);
-            acc[0] = _mm256_fmadd_ps(k, dx, acc[0]);
-            acc[1] = _mm256_fmadd_ps(k, dy, acc[1]);
-            if THREE_D {
-                acc[2] = _mm256_fmadd_ps(k, dz, acc[2]);
-            }
-        }
-    }
-
-    /// The broadcast constants of one particle's sum.
-    #[derive(Clone, Copy)]
-    pub struct Consts {
-        pk: [__m256; 3],
-        kn: [__m256; 3],
-    }
-
-    #[inline(always)]
-    pub fn consts(pk: [f32; 3], kn: &Kernel32) -> Consts {
-        // SAFETY: AVX2 is enabled for this build; broadcasts only
-        unsafe {
-            Consts {
-                pk: [_mm256_set1_ps(pk[0]), _mm256_set1_ps(pk[1]), _mm256_set1_ps(pk[2])],
-                kn: [_mm256_set1_ps(kn.rk), _mm256_set1_ps(kn.rk2), _mm256_set1_ps(kn.rmin)],
-            }
-        }
-    }
-
-    /// Lane masks of a last group of `rem` candidates (lanes `< rem` on).
-    const TAIL: [[i32; LANES]; LANES] = {
-        let mut t = [[0i32; LANES]; LANES];
-        let mut r = 0;
-        while r < LANES {
-            let mut l = 0;
-            while l < r {
-                t[r][l] = -1;
-                l += 1;
-            }
-            r += 1;
-        }
-        t
-    };
-
-    #[inline(always)]
-    pub fn band<const THREE_D: bool>(pts: &SphPoints32, r: std::ops::Range<usize>, c: &Consts, acc: &mut VAcc) {
-        let p = SphPoints32 {
-            x: &pts.x[r.clone()],
-            y: &pts.y[r.clone()],
-            z: &pts.z[r.clone()],
-            md: &pts.md[r],
-        };
-        // `group` reads the four slices at the same offsets
-        assert!(p.y.len() == p.x.len() && p.z.len() == p.x.len() && p.md.len() == p.x.len());
-        let n = p.x.len();
-        let n8 = n - n % LANES;
-        let mut q = 0;
-        while q < n8 {
-            group::<THREE_D>(&p, q, None, c, acc);
-            q += LANES;
-        }
-        if n8 < n {
-            // the last 1-7 candidates by masked loads (masked-off lanes read nothing and add 0)
-            // SAFETY: AVX2 is enabled; a row of `TAIL` holds 8 i32; the mask enables only the
-            // lanes n8..n, inside the slices
-            let mask = unsafe { _mm256_loadu_si256(TAIL[n - n8].as_ptr() as *const __m256i) };
-            group::<THREE_D>(&p, n8, Some(mask), c, acc);
-        }
-    }
-
-    #[inline(always)]
-    pub fn zero() -> VAcc {
-        // SAFETY: AVX2 is enabled for this build
-        unsafe { [_mm256_setzero_ps(); 3] }
-    }
-
-    #[inline(always)]
-    pub fn lanes(acc: &VAcc) -> [[f32; LANES]; 3] {
-        let mut out = [[0.0; LANES]; 3];
-        for c in 0..3 {
-            // SAFETY: `out[c]` holds 8 f32; an unaligned store
-            unsafe { _mm256_storeu_ps(out[c].as_mut_ptr(), acc[c]) };
-        }
-        out
-    }
-}
-
-/// `sum_l m_l dW/dr(r_kl) (x_l - x_k) / r_kl` (= -rho grad h) over the
-/// neighbours of particle `k`, options 1 (horizontal) and 2 (3-D distances), from
-/// the single-precision copies `p32`; `bands`: the row bands of its neighbour cells
-/// ([`NeighbourGrid::near_bands`]).
-#[inline]
-fn gradient_sum_xy<const THREE_D: bool>(k: usize, bands: &[[u32; 2]], p32: &SphPoints32, kn: &Kernel) -> [f64; 3] {
-    let pk = [p32.x[k], p32.y[k], p32.z[k]];
-    let k32 = Kernel32::of(kn);
-    let range = |b: &[u32; 2]| b[0] as usize..b[1] as usize;
-    #[cfg(all(target_arch = "x86_64", target_feature = "avx2"))]
-    let acc = {
-        let mut v = avx2::zero();
-        let c = avx2::consts(pk, &k32);
-        for b in bands {
-            avx2::band::<THREE_D>(p32, range(b), &c, &mut v);
-        }
-        avx2::lanes(&v)
-    };
-    #[cfg(not(all(target_arch = "x86_64", target_feature = "avx2")))]
-    let acc = {
-        let mut a: Acc = [[0.0; LANES]; 3];
-        for b in bands {
-            a = band::<THREE_D>(p32, range(b), pk, &k32, a);
-        }
-        a
-    };
-    lane_sums(&acc)
-}
-
-/// The lanes of the partial sums added in f64 in a fixed order.
-#[inline]
-fn lane_sums(acc: &Acc) -> [f64; 3] {
-    let lanes = |a: [f32; LANES]| {
-        let a = a.map(f64::from);
-        ((a[0] + a[1]) + (a[2] + a[3])) + ((a[4] + a[5]) + (a[6] + a[7]))
-    };
-    [lanes(acc[0]), lanes(acc[1]), lanes(acc[2])]
-}
-
 /// The same sum for option 3: the kernel is evaluated in the tangent plane in
 /// flow / cross-flow axes (`n` unit normal, `u` velocity of particle `k`).
-fn gradient_sum_tangent(
+pub(crate) fn gradient_sum_tangent(
     k: usize,
     pts: &SphPoints,
     grid: &NeighbourGrid,
@@ -449,180 +190,39 @@ fn gradient_sum_tangent(
     s
 }
 
-/// Force on particle `k` \[N\] for `sphOption` `option`, with its position and mass
-/// `own = [x, y, m]` (f64; the position finds its neighbour cells), effective gravity
-/// `g3`, unit normal `n` and velocity `u` (the last two for option 3). Options 1 and 2
-/// read the neighbours in `p32`, option 3 in `pts` (the f64 arrays of all particles; it
-/// panics without them). `near` keeps the neighbour bands of the last particle's cell
-/// for the next (see [`NeighbourGrid::near_bands`]).
-#[allow(clippy::too_many_arguments)]
-#[inline]
-pub fn force_at(
-    k: usize,
-    near: &mut NearBands,
-    own: [f64; 3],
-    pts: Option<&SphPoints>,
-    p32: &SphPoints32,
-    grid: &NeighbourGrid,
-    kn: &Kernel,
-    option: u8,
-    g3: f64,
-    n: [f64; 3],
-    u: [f64; 3],
-    rho: f64,
-    vel_mag_min: f64,
-) -> [f64; 3] {
-    let s = match option {
-        1 => gradient_sum_xy::<false>(k, grid.near_bands(own[0], own[1], near), p32, kn),
-        2 => gradient_sum_xy::<true>(k, grid.near_bands(own[0], own[1], near), p32, kn),
-        3 => gradient_sum_tangent(k, pts.expect("sphOption 3 reads the f64 positions"), grid, kn, n, u, vel_mag_min),
-        _ => [0.0; 3],
-    };
-    let f = own[2] * g3 / rho;
-    [s[0] * f, s[1] * f, s[2] * f]
-}
-
-/// Force on particle `k` \[N\]: `F = -m_k g_3 grad h_k` with
-/// `grad h_k = (1/rho) sum_l m_l dW/dr(r_kl) (x_k - x_l)/r_kl`. Makes the
-/// single-precision copies of all particles on every call (for tests; the solver
-/// keeps them per step and calls [`force_at`]).
-#[allow(clippy::too_many_arguments)]
-#[inline]
-pub fn force(k: usize, inp: &SphInput, grid: &NeighbourGrid, option: u8, rk: f64, min_r_kern: f64, rho: f64, vel_mag_min: f64) -> [f64; 3] {
-    let pts = SphPoints {
-        x: inp.x,
-        y: inp.y,
-        z: inp.z,
-        m: inp.m,
-    };
-    let u = [inp.ux[k], inp.uy[k], inp.uz[k]];
-    let n = inp.x.len();
-    let mut b = vec![0.0f32; 4 * n];
-    let (b0, r) = b.split_at_mut(n);
-    let (b1, r) = r.split_at_mut(n);
-    let (b2, b3) = r.split_at_mut(n);
-    let kn = Kernel::new(rk, min_r_kern);
-    let p32 = SphPoints32::fill(inp.x, inp.y, inp.z, inp.m, &kn, SphPoints32::origin(grid, inp.z), [b0, b1, b2, b3]);
-    force_at(
-        k,
-        &mut NearBands::default(),
-        [inp.x[k], inp.y[k], inp.m[k]],
-        Some(&pts),
-        &p32,
-        grid,
-        &Kernel::new(rk, min_r_kern),
-        option,
-        inp.g3[k],
-        inp.n[k],
-        u,
-        rho,
-        vel_mag_min,
-    )
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
 
-    /// Pseudo-random points in a 12 m square around the origin, masses 50-150 kg.
-    fn points(n: usize) -> (Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>) {
+    /// The copies hold the positions relative to the origin (here ~520 m from the points)
+    /// rounded once, and the mass times the kernel factor in f32.
+    #[test]
+    fn copies_are_the_positions_from_the_origin_rounded_once() {
         let mut s = 7u64;
         let mut r = || {
             s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
             (s >> 11) as f64 / (1u64 << 53) as f64
         };
-        let mut v = (vec![], vec![], vec![], vec![]);
-        for _ in 0..n {
-            v.0.push(12.0 * r() - 6.0);
-            v.1.push(12.0 * r() - 6.0);
-            v.2.push(3.0 * r());
-            v.3.push(50.0 + 100.0 * r());
-        }
-        v
-    }
-
-    /// The vector sum equals the portable one bit for bit (every band length
-    /// 0..40, so every remainder of a group; options 1 and 2), and both agree with
-    /// the f64 formula on the same coordinates to single precision; the copies hold
-    /// the positions relative to the origin (here ~520 m from the points) rounded once.
-    #[test]
-    fn band_sums_are_the_same_bits_on_every_path_and_close_to_f64() {
-        let (x, y, z, m) = points(40);
         let org = [2503.0, -1201.0, 1500.0];
         let off = [517.25, -211.5, 37.75];
-        let w = |v: &[f64], c: usize| v.iter().map(|a| a + org[c] + off[c]).collect::<Vec<_>>();
-        let (xw, yw, zw) = (w(&x, 0), w(&y, 1), w(&z, 2));
-        let mut b = vec![0.0f32; 160];
-        let (b0, r) = b.split_at_mut(40);
-        let (b1, r) = r.split_at_mut(40);
-        let (b2, b3) = r.split_at_mut(40);
+        let pts: Vec<[f64; 4]> = (0..40)
+            .map(|_| [12.0 * r() - 6.0, 12.0 * r() - 6.0, 3.0 * r(), 50.0 + 100.0 * r()])
+            .collect();
+        let w = |c: usize| pts.iter().map(|p| p[c] + org[c] + off[c]).collect::<Vec<_>>();
+        let (xw, yw, zw) = (w(0), w(1), w(2));
+        let m: Vec<f64> = pts.iter().map(|p| p[3]).collect();
+        let mut b = vec![vec![0.0f32; 40]; 4];
+        let [b0, b1, b2, b3] = &mut b[..] else { unreachable!() };
         let kn = Kernel::new(5.0, 0.001);
         let p32 = SphPoints32::fill(&xw, &yw, &zw, &m, &kn, org, [b0, b1, b2, b3]);
-        let pk = [0.3, -0.2, 1.0];
-        let pk32 = [(pk[0] + off[0]) as f32, (pk[1] + off[1]) as f32, (pk[2] + off[2]) as f32];
-        // the copies are the positions relative to the origin, rounded once (half an ulp of ~520 m)
-        for l in 0..40 {
+        for (l, p) in pts.iter().enumerate() {
             let err = [
-                p32.x[l] as f64 - (x[l] + off[0]),
-                p32.y[l] as f64 - (y[l] + off[1]),
-                p32.z[l] as f64 - (z[l] + off[2]),
+                p32.x[l] as f64 - (p[0] + off[0]),
+                p32.y[l] as f64 - (p[1] + off[1]),
+                p32.z[l] as f64 - (p[2] + off[2]),
             ];
             assert!(err.iter().all(|e| e.abs() <= 3.1e-5), "point {l}: {err:?}");
             assert_eq!(p32.md[l], m[l] as f32 * kn.dfac as f32);
-        }
-        check_bands::<false>(&p32, pk32, &kn);
-        check_bands::<true>(&p32, pk32, &kn);
-    }
-
-    /// [`band`] against the AVX2 path (the same bits) and against the f64 formula on the
-    /// same coordinates, for every band length 0..40 (every remainder of a group).
-    fn check_bands<const THREE_D: bool>(p32: &SphPoints32, pk32: [f32; 3], kn: &Kernel) {
-        let k32 = Kernel32::of(kn);
-        for n in 0..=40 {
-            let portable = band::<THREE_D>(p32, 0..n, pk32, &k32, [[0.0; LANES]; 3]);
-            #[cfg(all(target_arch = "x86_64", target_feature = "avx2"))]
-            {
-                let mut v = avx2::zero();
-                avx2::band::<THREE_D>(p32, 0..n, &avx2::consts(pk32, &k32), &mut v);
-                let vec = avx2::lanes(&v);
-                for c in 0..3 {
-                    for l in 0..LANES {
-                        assert_eq!(
-                            vec[c][l].to_bits(),
-                            portable[c][l].to_bits(),
-                            "3-D {THREE_D} n {n} comp {c} lane {l}"
-                        );
-                    }
-                }
-            }
-            // reference in f64 from the same (rounded) coordinates: the f32 arithmetic
-            let mut exact = [0.0f64; 3];
-            let mut scale = 0.0f64;
-            for l in 0..n {
-                let d3 = [
-                    p32.x[l] as f64 - pk32[0] as f64,
-                    p32.y[l] as f64 - pk32[1] as f64,
-                    if THREE_D { p32.z[l] as f64 - pk32[2] as f64 } else { 0.0 },
-                ];
-                let d2 = d3[0] * d3[0] + d3[1] * d3[1] + d3[2] * d3[2];
-                if d2 < 25.0 {
-                    let d = d2.sqrt().max(0.005);
-                    let c = p32.md[l] as f64 * (5.0 - d) * (5.0 - d) / d;
-                    for q in 0..3 {
-                        exact[q] += c * d3[q];
-                    }
-                    scale += (c * d).abs();
-                }
-            }
-            let got = lane_sums(&portable);
-            for q in 0..3 {
-                let got = got[q];
-                assert!(
-                    (got - exact[q]).abs() <= 1e-5 * scale.max(1e-30),
-                    "3-D {THREE_D} n {n} comp {q}: {got} vs {}",
-                    exact[q]
-                );
-            }
         }
     }
 }

@@ -6,7 +6,6 @@
 
 use super::particle::{sph_copies, PressureCtx};
 use crate::ctx::MIN_LEN;
-use crate::neighbours::NearBands;
 use crate::pressure;
 use crate::state::Simulation;
 use rayon::prelude::*;
@@ -15,28 +14,23 @@ impl Simulation {
     /// Step 7: the lateral pressure force per particle, added to `fout.f`.
     pub(crate) fn stage_pressure(&mut self) {
         let pp = &self.particles;
-        let p32 = sph_copies(&self.params, &pp.x, &pp.y, &pp.z, &pp.m, &self.grid, &mut self.scratch);
+        let grad = sph_copies(&self.params, &pp.x, &pp.y, &pp.z, &pp.m, &self.grid, &mut self.scratch);
         let all = pressure::sph::SphPoints {
             x: &pp.x,
             y: &pp.y,
             z: &pp.z,
             m: &pp.m,
         };
-        let pc = PressureCtx::new(&self.params, Some(all), p32, &self.mesh, &self.fields, &self.grid, self.rk);
+        let pc = PressureCtx::new(&self.params, Some(all), grad, &self.mesh, &self.fields, &self.grid, self.rk);
         let (x, y, m, nrm) = (&pp.x, &pp.y, &pp.m, &self.nrm);
         let (ux, uy, uz) = (&pp.ux, &pp.uy, &pp.uz);
         // the pressure stage runs on its own only with mass exchange, so `mout` holds g3
         let mout = &self.mout;
-        // one cache of neighbour bands per task (the grid does not change in the stage)
-        self.fout
-            .par_iter_mut()
-            .enumerate()
-            .with_min_len(MIN_LEN)
-            .for_each_init(NearBands::default, |near, (k, fo)| {
-                let fs = pc.at(k, near, [x[k], y[k], m[k]], nrm[k], [ux[k], uy[k], uz[k]], mout[k].g3);
-                for c in 0..3 {
-                    fo.f[c] += fs[c];
-                }
-            });
+        self.fout.par_iter_mut().enumerate().with_min_len(MIN_LEN).for_each(|(k, fo)| {
+            let fs = pc.at(k, [x[k], y[k], m[k]], nrm[k], [ux[k], uy[k], uz[k]], mout[k].g3);
+            for c in 0..3 {
+                fo.f[c] += fs[c];
+            }
+        });
     }
 }

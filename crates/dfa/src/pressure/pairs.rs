@@ -1,0 +1,488 @@
+//! The SPH gradient sums of options 1 and 2 for every particle at once, each pair of
+//! neighbours evaluated once (model.md §4.7):
+//! `s_k = sum_l m_l dW/dr(r_kl) (x_l - x_k) / r_kl` and `s_l` gets the same kernel
+//! factor `w_kl = dW/dr(r_kl) / r_kl` with `m_k` and the opposite sign. The kernel (a square
+//! root and a division per pair, the cost of the sum) is evaluated half as often as by a
+//! sum per particle over its 3 x 3 neighbour cells.
+//!
+//! Particles are sorted by the neighbour grid ([`NeighbourGrid`], cells of one kernel
+//! radius, row by row). A particle `k` of cell `(i, j)` takes the pairs with the particles
+//! after it in its row's band (the rest of its cell and cell `i + 1`) and with the whole band
+//! of row `j + 1` (cells `i - 1 ..= i + 1`): every pair of the 3 x 3 neighbourhoods once.
+//! The pairs of row `j` write the sums of rows `j` and `j + 1` only, so all even rows run
+//! in parallel, then all odd rows: every particle's sum receives its terms in one order
+//! fixed by the particle order alone (row `j`'s own pairs in particle order, the pairs of
+//! row `j - 1` before or after them by the parity of `j`), never by the thread count.
+//!
+//! Per particle the pairs run over contiguous slices of the single-precision copies
+//! ([`SphPoints32`]) in groups of `LANES` (8) candidates: one AVX2 vector per group with
+//! the particle's own partial sums per lane (added in f64 in a fixed order at the end) and
+//! the candidates' sums updated in place (load, fused multiply-add, store). The portable
+//! path does the same operations lane by lane: the same bits.
+
+use super::sph::{Kernel, SphPoints32};
+use crate::neighbours::{NeighbourGrid, SharedSlice};
+use rayon::prelude::*;
+
+/// Candidates per group: one AVX2 vector of eight f32.
+pub(crate) const LANES: usize = 8;
+
+/// Fewest particles for the parallel rows (fewer: one thread, the same sums).
+const PAR_MIN: usize = 2048;
+
+/// The gradient sums `s_k = sum_l m_l dW/dr(r_kl) (x_l - x_k) / r_kl` (= -rho grad h) of
+/// options 1 and 2 for every particle of one order (x, y, z components;
+/// `gradient_sums` computes them).
+#[derive(Clone, Copy)]
+pub struct GradSums<'a> {
+    /// x components
+    pub x: &'a [f32],
+    /// y components
+    pub y: &'a [f32],
+    /// z components (zero for option 1)
+    pub z: &'a [f32],
+}
+
+impl GradSums<'_> {
+    /// No sums (the pressure of this run reads none).
+    pub const NONE: GradSums<'static> = GradSums { x: &[], y: &[], z: &[] };
+}
+
+/// Kernel constants in single precision.
+#[derive(Clone, Copy)]
+pub(crate) struct Kernel32 {
+    rk: f32,
+    rk2: f32,
+    rmin: f32,
+}
+
+impl Kernel32 {
+    pub(crate) fn of(kn: &Kernel) -> Self {
+        Kernel32 {
+            rk: kn.rk as f32,
+            rk2: (kn.rk * kn.rk) as f32,
+            rmin: kn.rmin() as f32,
+        }
+    }
+}
+
+/// The gradient sums `s_k` ([`GradSums`]) of every particle (options 1 and 2; `three_d`: option 2, the
+/// distances in 3-D) into `out` (x, y, z components, each as long as the particles; the z
+/// component stays zero for option 1), from the single-precision copies `p` of the
+/// particles sorted by `grid`.
+pub(crate) fn gradient_sums(p: &SphPoints32, grid: &NeighbourGrid, kn: &Kernel, three_d: bool, out: [&mut [f32]; 3]) {
+    sums_by::<false>(p, grid, kn, three_d, out)
+}
+
+/// [`gradient_sums`], with `PORTABLE` by the portable pairs on every build (tests).
+fn sums_by<const PORTABLE: bool>(p: &SphPoints32, grid: &NeighbourGrid, kn: &Kernel, three_d: bool, out: [&mut [f32]; 3]) {
+    let n = p.x.len();
+    assert!(p.y.len() == n && p.z.len() == n && p.md.len() == n && out.iter().all(|o| o.len() == n));
+    let (ni, nj) = (grid.ni, grid.nj);
+    if n == 0 || ni == 0 || nj == 0 {
+        return;
+    }
+    assert!(
+        grid.start.len() == ni * nj + 1 && grid.start[ni * nj] as usize == n,
+        "the grid sorted these particles"
+    );
+    let k32 = Kernel32::of(kn);
+    let sh = out.map(SharedSlice::new);
+    let job = |j: usize, phase: usize| {
+        let lo = grid.start[j * ni] as usize;
+        let hi = grid.start[(j + 2).min(nj) * ni] as usize;
+        // SAFETY: the sums of rows j and j + 1; the jobs of one phase are the rows of one
+        // parity (two apart, so their ranges do not overlap) and the phases run one after the
+        // other; `lo..hi` lies in the particles (the cell starts are sorted, the last is n)
+        let mut acc = [0, 1, 2].map(|c| unsafe { sh[c].slice(lo..hi) });
+        if phase == 0 {
+            // the first writes to rows j and j + 1 (even j): from zero
+            for a in acc.iter_mut() {
+                a.fill(0.0);
+            }
+        }
+        if three_d {
+            row::<true, PORTABLE>(j, p, grid, &k32, lo, &mut acc);
+        } else {
+            row::<false, PORTABLE>(j, p, grid, &k32, lo, &mut acc);
+        }
+    };
+    for phase in 0..2 {
+        let rows = (nj - phase).div_ceil(2);
+        if n < PAR_MIN || rayon::current_num_threads() == 1 {
+            (0..rows).for_each(|q| job(2 * q + phase, phase));
+        } else {
+            (0..rows).into_par_iter().for_each(|q| job(2 * q + phase, phase));
+        }
+    }
+}
+
+/// The pairs of the particles of row `j`; `acc` holds the sums of rows `j` and `j + 1`
+/// (particles `base..`).
+fn row<const THREE_D: bool, const PORTABLE: bool>(
+    j: usize,
+    p: &SphPoints32,
+    grid: &NeighbourGrid,
+    kn: &Kernel32,
+    base: usize,
+    acc: &mut [&mut [f32]; 3],
+) {
+    let (ni, nj, st) = (grid.ni, grid.nj, &grid.start);
+    let r0 = j * ni;
+    let comps = if THREE_D { 3 } else { 2 };
+    for i in 0..ni {
+        let (a, b) = (st[r0 + i] as usize, st[r0 + i + 1] as usize);
+        if a == b {
+            continue;
+        }
+        let last = (i + 1).min(ni - 1);
+        let own_end = st[r0 + last + 1] as usize;
+        let next = if j + 1 < nj {
+            st[r0 + ni + i.saturating_sub(1)] as usize..st[r0 + ni + last + 1] as usize
+        } else {
+            0..0
+        };
+        for k in a..b {
+            let s = pair_sums::<THREE_D, PORTABLE>(p, k, [k + 1..own_end, next.clone()], kn, base, acc);
+            // the particle's own lanes added to what the pairs before it gave
+            for c in 0..comps {
+                let v = &mut acc[c][k - base];
+                *v = (*v as f64 + s[c]) as f32;
+            }
+        }
+    }
+}
+
+/// The lanes of the partial sums added in f64 in a fixed order.
+#[inline]
+fn lane_sums(acc: &[[f32; LANES]; 3]) -> [f64; 3] {
+    let lanes = |a: [f32; LANES]| {
+        let a = a.map(f64::from);
+        ((a[0] + a[1]) + (a[2] + a[3])) + ((a[4] + a[5]) + (a[6] + a[7]))
+    };
+    [lanes(acc[0]), lanes(acc[1]), lanes(acc[2])]
+}
+
+/// The pairs of particle `k` with the candidates of `bands` (after `k` in the sorted
+/// order, inside `base..base + acc[0].len()`): returns `k`'s own part of its sum and
+/// subtracts the candidates' parts from their sums in `acc`.
+#[inline(always)]
+fn pair_sums<const THREE_D: bool, const PORTABLE: bool>(
+    p: &SphPoints32,
+    k: usize,
+    bands: [std::ops::Range<usize>; 2],
+    kn: &Kernel32,
+    base: usize,
+    acc: &mut [&mut [f32]; 3],
+) -> [f64; 3] {
+    let len = acc[0].len();
+    assert!(acc[1].len() == len && acc[2].len() == len && base + len <= p.x.len());
+    for r in &bands {
+        assert!(r.is_empty() || (r.start >= base && r.end <= base + len));
+    }
+    #[cfg(all(target_arch = "x86_64", target_feature = "avx2"))]
+    if !PORTABLE {
+        return avx2::pair_sums::<THREE_D>(p, k, bands, kn, base, acc);
+    }
+    portable::pair_sums::<THREE_D>(p, k, bands, kn, base, acc)
+}
+
+/// The pairs lane by lane (IEEE sub, mul, fused multiply-add, div, sqrt, max: the same bits
+/// as the AVX2 path on every CPU).
+mod portable {
+    use super::{lane_sums, Kernel32, SphPoints32, LANES};
+
+    #[inline(always)]
+    pub(super) fn pair_sums<const THREE_D: bool>(
+        p: &SphPoints32,
+        k: usize,
+        bands: [std::ops::Range<usize>; 2],
+        kn: &Kernel32,
+        base: usize,
+        acc: &mut [&mut [f32]; 3],
+    ) -> [f64; 3] {
+        let (pk, mdk) = ([p.x[k], p.y[k], p.z[k]], p.md[k]);
+        let mut s = [[0.0f32; LANES]; 3];
+        for r in bands {
+            let mut q = 0;
+            for l in r {
+                let dx = p.x[l] - pk[0];
+                let dy = p.y[l] - pk[1];
+                let dz = if THREE_D { p.z[l] - pk[2] } else { 0.0 };
+                // fused multiply-adds, as the AVX2 path (`mul_add` rounds once, in hardware or not)
+                let d2 = dx.mul_add(dx, dy.mul_add(dy, dz * dz));
+                let d = d2.sqrt().max(kn.rmin);
+                let hr = kn.rk - d;
+                let w = if d2 < kn.rk2 { hr * hr / d } else { 0.0 };
+                // `md` holds m * dfac
+                let (t, t2) = (p.md[l] * w, mdk * w);
+                s[0][q] = t.mul_add(dx, s[0][q]);
+                s[1][q] = t.mul_add(dy, s[1][q]);
+                let a = l - base;
+                acc[0][a] = (-t2).mul_add(dx, acc[0][a]);
+                acc[1][a] = (-t2).mul_add(dy, acc[1][a]);
+                if THREE_D {
+                    s[2][q] = t.mul_add(dz, s[2][q]);
+                    acc[2][a] = (-t2).mul_add(dz, acc[2][a]);
+                }
+                // lane of the candidate in its group of eight from the band's start
+                q = (q + 1) % LANES;
+            }
+        }
+        lane_sums(&s)
+    }
+}
+
+/// AVX2 version of [`portable`]: the same operations lane by lane (the same fused
+/// multiply-adds), so it gives the same bits.
+#[cfg(all(target_arch = "x86_64", target_feature = "avx2"))]
+mod avx2 {
+    use super::{lane_sums, Kernel32, SphPoints32, LANES};
+    use std::arch::x86_64::*;
+
+    /// Lane masks of a last group of `rem` candidates (lanes `< rem` on).
+    const TAIL: [[i32; LANES]; LANES] = {
+        let mut t = [[0i32; LANES]; LANES];
+        let mut r = 0;
+        while r < LANES {
+            let mut l = 0;
+            while l < r {
+                t[r][l] = -1;
+                l += 1;
+            }
+            r += 1;
+        }
+        t
+    };
+
+    /// Eight f32 from `ptr` (the lanes of `mask` only, the others 0).
+    ///
+    /// # Safety
+    /// Every lane read (all eight without a mask) lies inside one live allocation.
+    #[inline(always)]
+    unsafe fn load8(ptr: *const f32, mask: Option<__m256i>) -> __m256 {
+        // SAFETY: by the caller's contract; unaligned (masked) loads
+        unsafe {
+            match mask {
+                None => _mm256_loadu_ps(ptr),
+                Some(m) => _mm256_maskload_ps(ptr, m),
+            }
+        }
+    }
+
+    /// Eight f32 to `ptr` (the lanes of `mask` only).
+    ///
+    /// # Safety
+    /// As for [`load8`], and no other reference to those lanes is live.
+    #[inline(always)]
+    unsafe fn store8(ptr: *mut f32, mask: Option<__m256i>, v: __m256) {
+        // SAFETY: by the caller's contract; unaligned (masked) stores
+        unsafe {
+            match mask {
+                None => _mm256_storeu_ps(ptr, v),
+                Some(m) => _mm256_maskstore_ps(ptr, m, v),
+            }
+        }
+    }
+
+    #[inline(always)]
+    pub(super) fn pair_sums<const THREE_D: bool>(
+        p: &SphPoints32,
+        k: usize,
+        bands: [std::ops::Range<usize>; 2],
+        kn: &Kernel32,
+        base: usize,
+        acc: &mut [&mut [f32]; 3],
+    ) -> [f64; 3] {
+        let (px, py, pz, pm) = (p.x.as_ptr(), p.y.as_ptr(), p.z.as_ptr(), p.md.as_ptr());
+        let (ax, ay, az) = (acc[0].as_mut_ptr(), acc[1].as_mut_ptr(), acc[2].as_mut_ptr());
+        // `acc` covers particles `base..base + len`, inside the copies
+        let len = acc[0].len();
+        let mut out = [[0.0f32; LANES]; 3];
+        // SAFETY: AVX2 is enabled for this build (cfg above). The caller checked that every
+        // band lies inside the copies and inside `base..base + len` (all three sums of that
+        // length, `base + len` at most the particles); full groups read and write `o..o + 8`
+        // inside a band, the last group of a band `o..o + 8` where that lies in `base..base +
+        // len`, else only the lanes inside the band (mask)
+        unsafe {
+            let pk = [_mm256_set1_ps(p.x[k]), _mm256_set1_ps(p.y[k]), _mm256_set1_ps(p.z[k])];
+            let mdk = _mm256_set1_ps(p.md[k]);
+            let (rk, rk2, rmin) = (_mm256_set1_ps(kn.rk), _mm256_set1_ps(kn.rk2), _mm256_set1_ps(kn.rmin));
+            let mut s = [_mm256_setzero_ps(); 3];
+            // `mask`: the lanes of the group inside its band; `mem`: the lanes read and written
+            // (`None`: all eight, which lie in the particles and in `acc`; the lanes outside
+            // the band add an exact zero to their sums, which leaves them as they are)
+            let mut group = |o: usize, mask: Option<__m256i>, mem: Option<__m256i>| {
+                let dx = _mm256_sub_ps(load8(px.add(o), mem), pk[0]);
+                let dy = _mm256_sub_ps(load8(py.add(o), mem), pk[1]);
+                let dz = if THREE_D {
+                    _mm256_sub_ps(load8(pz.add(o), mem), pk[2])
+                } else {
+                    _mm256_setzero_ps()
+                };
+                let fm = load8(pm.add(o), mem);
+                // fused multiply-adds (IEEE, one rounding each: the same bits as `f32::mul_add`)
+                let d2 = _mm256_fmadd_ps(dx, dx, _mm256_fmadd_ps(dy, dy, _mm256_mul_ps(dz, dz)));
+                // max(sqrt(d2), rmin): sqrt(d2) is never NaN for finite positions
+                let d = _mm256_max_ps(_mm256_sqrt_ps(d2), rmin);
+                let hr = _mm256_sub_ps(rk, d);
+                let w = _mm256_div_ps(_mm256_mul_ps(hr, hr), d);
+                let mut inside = _mm256_cmp_ps::<_CMP_LT_OQ>(d2, rk2);
+                if let Some(m) = mask {
+                    inside = _mm256_and_ps(inside, _mm256_castsi256_ps(m));
+                }
+                let w = _mm256_and_ps(w, inside);
+                // `md` holds m * dfac
+                let (t, t2) = (_mm256_mul_ps(fm, w), _mm256_mul_ps(mdk, w));
+                s[0] = _mm256_fmadd_ps(t, dx, s[0]);
+                s[1] = _mm256_fmadd_ps(t, dy, s[1]);
+                let a = o - base;
+                store8(ax.add(a), mem, _mm256_fnmadd_ps(t2, dx, load8(ax.add(a), mem)));
+                store8(ay.add(a), mem, _mm256_fnmadd_ps(t2, dy, load8(ay.add(a), mem)));
+                if THREE_D {
+                    s[2] = _mm256_fmadd_ps(t, dz, s[2]);
+                    store8(az.add(a), mem, _mm256_fnmadd_ps(t2, dz, load8(az.add(a), mem)));
+                }
+            };
+            for r in bands {
+                let n8 = r.len() - r.len() % LANES;
+                let mut o = r.start;
+                while o < r.start + n8 {
+                    group(o, None, None);
+                    o += LANES;
+                }
+                if o < r.end {
+                    // the last 1-7 candidates: the other lanes add 0; they are read and written
+                    // whole where all eight lie in `acc` (masked stores are slow on some CPUs),
+                    // else by masked loads and stores (masked-off lanes touch nothing); a row of
+                    // `TAIL` holds 8 i32
+                    let mask = _mm256_loadu_si256(TAIL[r.end - o].as_ptr() as *const __m256i);
+                    let mem = (o + LANES > base + len).then_some(mask);
+                    group(o, Some(mask), mem);
+                }
+            }
+            for c in 0..3 {
+                _mm256_storeu_ps(out[c].as_mut_ptr(), s[c]);
+            }
+        }
+        lane_sums(&out)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Pseudo-random points on a `w` x `h` m patch with clusters (several per cell),
+    /// elevations 0-3 m, masses 50-150 kg.
+    fn points(n: usize, w: f64, h: f64) -> (Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>) {
+        let mut s = 11u64;
+        let mut r = || {
+            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (s >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mut v = (vec![], vec![], vec![], vec![]);
+        for q in 0..n {
+            let (x, y) = if q % 5 == 4 && q > 0 {
+                // a coincident or nearly coincident particle
+                (v.0[q - 1] + 1e-3 * r(), v.1[q - 1])
+            } else {
+                (w * r() + 2503.0, h * r() - 1201.0)
+            };
+            v.0.push(x);
+            v.1.push(y);
+            v.2.push(1500.0 + 3.0 * r());
+            v.3.push(50.0 + 100.0 * r());
+        }
+        v
+    }
+
+    /// Sorted copies of the points and the grid.
+    fn sorted(n: usize, w: f64, h: f64, rk: f64) -> (NeighbourGrid, [Vec<f64>; 4]) {
+        let (x, y, z, m) = points(n, w, h);
+        let mut g = NeighbourGrid::new(rk);
+        let mut perm = vec![];
+        g.sort(&x, &y, &mut perm);
+        let by = |v: &[f64]| perm.iter().map(|&p| v[p as usize]).collect::<Vec<_>>();
+        (g, [by(&x), by(&y), by(&z), by(&m)])
+    }
+
+    fn sums(g: &NeighbourGrid, v: &[Vec<f64>; 4], kn: &Kernel, three_d: bool) -> (Vec<[f32; 4]>, [Vec<f32>; 3]) {
+        sums_with::<false>(g, v, kn, three_d)
+    }
+
+    /// The copies `[x, y, z, md]` and the sums of the sorted points `v`.
+    fn sums_with<const PORTABLE: bool>(g: &NeighbourGrid, v: &[Vec<f64>; 4], kn: &Kernel, three_d: bool) -> (Vec<[f32; 4]>, [Vec<f32>; 3]) {
+        let n = v[0].len();
+        let mut b = vec![vec![0.0f32; n]; 4];
+        let [b0, b1, b2, b3] = &mut b[..] else { unreachable!() };
+        let org = SphPoints32::origin(g, &v[2]);
+        let p = SphPoints32::fill(&v[0], &v[1], &v[2], &v[3], kn, org, [b0, b1, b2, b3]);
+        let copies = (0..n).map(|l| [p.x[l], p.y[l], p.z[l], p.md[l]]).collect();
+        let mut out = [vec![f32::NAN; n], vec![f32::NAN; n], vec![f32::NAN; n]];
+        let [o0, o1, o2] = &mut out;
+        sums_by::<PORTABLE>(&p, g, kn, three_d, [o0, o1, o2]);
+        (copies, out)
+    }
+
+    /// Every particle's sum equals the definition, the sum over all particles within r_k
+    /// (brute force, f64 from the same single-precision copies), to single precision; the
+    /// z component is zero for option 1; and the sums are the same bits on 1 and 3 threads
+    /// (the parallel rows) and by the portable path.
+    #[test]
+    fn pair_sums_are_the_sums_over_all_neighbours_on_every_thread_count_and_path() {
+        let rk = 5.0;
+        let kn = Kernel::new(rk, 0.001);
+        for (n, w, h) in [(3000, 90.0, 60.0), (200, 300.0, 4.0), (1, 1.0, 1.0), (37, 7.0, 9.0)] {
+            let (g, v) = sorted(n, w, h, rk);
+            for three_d in [false, true] {
+                let one = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
+                let three = rayon::ThreadPoolBuilder::new().num_threads(3).build().unwrap();
+                let (cp, s1) = one.install(|| sums(&g, &v, &kn, three_d));
+                let (_, s3) = three.install(|| sums(&g, &v, &kn, three_d));
+                for c in 0..3 {
+                    assert!(s1[c].iter().zip(&s3[c]).all(|(a, b)| a.to_bits() == b.to_bits()), "n {n} comp {c}");
+                }
+                for k in 0..n {
+                    let mut exact = [0.0f64; 3];
+                    let mut scale = 0.0f64;
+                    for l in 0..n {
+                        let d3 = [
+                            (cp[l][0] - cp[k][0]) as f64,
+                            (cp[l][1] - cp[k][1]) as f64,
+                            if three_d { (cp[l][2] - cp[k][2]) as f64 } else { 0.0 },
+                        ];
+                        let d2 = d3[0] * d3[0] + d3[1] * d3[1] + d3[2] * d3[2];
+                        if d2 < rk * rk {
+                            let d = d2.sqrt().max(0.001 * rk);
+                            let c = cp[l][3] as f64 * (rk - d) * (rk - d) / d;
+                            for q in 0..3 {
+                                exact[q] += c * d3[q];
+                            }
+                            scale += (c * d).abs();
+                        }
+                    }
+                    for q in 0..3 {
+                        let got = s1[q][k] as f64;
+                        assert!(
+                            (got - exact[q]).abs() <= 2e-6 * scale.max(1e-30),
+                            "n {n} 3-D {three_d} particle {k} comp {q}: {got} vs {}",
+                            exact[q]
+                        );
+                    }
+                    if !three_d {
+                        assert_eq!(s1[2][k], 0.0);
+                    }
+                }
+                // the portable path: the same bits
+                let (_, pa) = three.install(|| sums_with::<true>(&g, &v, &kn, three_d));
+                for c in 0..3 {
+                    assert!(
+                        s1[c].iter().zip(&pa[c]).all(|(a, b)| a.to_bits() == b.to_bits()),
+                        "portable n {n} comp {c}"
+                    );
+                }
+            }
+        }
+    }
+}
