@@ -303,51 +303,6 @@ impl NeighbourGrid {
             }
         }
     }
-
-    /// The row bands of [`NeighbourGrid::for_each_near`]`(x, y)` (the same ranges in the same
-    /// order), from `cache` when (x, y) lies in the cell of the last call with it: the
-    /// particles are sorted by cell, so consecutive ones mostly share their bands. A cache
-    /// holds bands of one grid state only: make a new one ([`NearBands::default`]) after a sort.
-    #[inline]
-    pub fn near_bands<'c>(&self, x: f64, y: f64, cache: &'c mut NearBands) -> &'c [[u32; 2]] {
-        if self.ni == 0 {
-            return &[];
-        }
-        let cell = [self.cell_index(x), self.cell_index(y)];
-        if cell != cache.cell {
-            cache.cell = cell;
-            let mut n = 0;
-            self.for_each_near_cell(cell[0], cell[1], |r| {
-                cache.bands[n] = [r.start as u32, r.end as u32];
-                n += 1;
-            });
-            cache.n = n;
-        }
-        &cache.bands[..cache.n]
-    }
-}
-
-/// The row bands of one cell's neighbourhood, kept between calls of
-/// [`NeighbourGrid::near_bands`] (at most three: one per row of the 3x3 block).
-#[derive(Clone, Copy, Debug)]
-pub struct NearBands {
-    /// the cell (grid indices) the bands belong to
-    cell: [i64; 2],
-    /// bands in use
-    n: usize,
-    /// `[start, end)` of each band
-    bands: [[u32; 2]; 3],
-}
-
-impl Default for NearBands {
-    /// No cell yet: the first call computes its bands.
-    fn default() -> Self {
-        NearBands {
-            cell: [i64::MIN; 2],
-            n: 0,
-            bands: [[0; 2]; 3],
-        }
-    }
 }
 
 #[cfg(test)]
@@ -415,30 +370,6 @@ mod tests {
                 .filter(|&l| ((xs[l] - xs[k]).powi(2) + (ys[l] - ys[k]).powi(2)).sqrt() < 5.0)
                 .count();
             assert_eq!(found, brute);
-        }
-    }
-
-    /// The cached bands are those of `for_each_near`, for particles in sorted order (the
-    /// cache hit) and in reverse (cells change at every particle), and none on an empty grid.
-    #[test]
-    fn near_bands_are_the_bands_of_for_each_near() {
-        let mut s = 5u64;
-        let mut r = || {
-            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            (s >> 11) as f64 / (1u64 << 53) as f64
-        };
-        let (x, y): (Vec<f64>, Vec<f64>) = (0..700).map(|_| (40.0 * r() - 7.0, 25.0 * r() + 3.0)).unzip();
-        let mut g = NeighbourGrid::new(4.0);
-        assert!(g.near_bands(1.0, 2.0, &mut NearBands::default()).is_empty());
-        let mut perm = vec![];
-        g.sort(&x, &y, &mut perm);
-        let (xs, ys): (Vec<f64>, Vec<f64>) = perm.iter().map(|&p| (x[p as usize], y[p as usize])).unzip();
-        let mut cache = NearBands::default();
-        let order: Vec<usize> = (0..xs.len()).chain((0..xs.len()).rev()).collect();
-        for k in order {
-            let mut want = vec![];
-            g.for_each_near(xs[k], ys[k], |r| want.push([r.start as u32, r.end as u32]));
-            assert_eq!(g.near_bands(xs[k], ys[k], &mut cache), &want[..]);
         }
     }
 }
