@@ -19,9 +19,9 @@ use crate::particles::{Particles, ScatterCols};
 use lawine_terrain::Mesh;
 use rayon::prelude::*;
 
-/// Neighbour-grid rows per scatter band (with `r_k = csz` a band of 2 rows
+/// Neighbour-grid rows per scatter band: two kernel radii (with `r_k = csz` a band
 /// touches 4 mesh rows, so bands two apart are disjoint).
-const BAND_ROWS: usize = 2;
+const BAND_ROWS: usize = 2 * crate::neighbours::REACH;
 
 /// Fewest particles for the parallel scatter (below, one thread scatters
 /// them faster than two can be started).

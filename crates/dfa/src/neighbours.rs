@@ -1,9 +1,17 @@
-//! Cell-linked neighbour grid (model.md §4.7): cells of size `r_k`, a
-//! particle belongs to the cell of index `round(x / r_k)`, and looks in its
-//! own and the 8 surrounding cells. Particles are counting-sorted by cell
-//! every step over the active window only, so the arrays stream in cell order.
+//! Cell-linked neighbour grid (model.md §4.7): cells of size `r_k / REACH`, a particle
+//! belongs to the cell of index `round(x / cell)`, and its neighbours within `r_k` lie in
+//! the `(2 REACH + 1)^2` cells around its own. Particles are counting-sorted by cell every
+//! step over the active window only, so the arrays stream in cell order.
 
 use rayon::prelude::*;
+
+/// Cells per kernel radius: the grid's cells are `r_k / REACH`, and a particle's
+/// neighbours lie at most `REACH` cells away in each direction. 1: cells of `r_k`, 3 x 3
+/// cells (9 `r_k^2`) per neighbourhood. 2 would cover 6.25 `r_k^2` (30 % fewer SPH
+/// candidates) but, measured in round 10 (docs/performance.md), gains 8 % only on a dense
+/// release and loses 3-7 % on avaAlr and avaHelixChannel: four times the cells in the
+/// sort's window, and shorter bands (more partial groups of candidates).
+pub const REACH: usize = 1;
 
 /// Fewest particles per chunk of the parallel sort.
 const SORT_MIN_CHUNK: usize = 8192;
@@ -54,20 +62,22 @@ impl<T: Copy> SharedSlice<T> {
     }
 }
 
-/// Round half up: `floor(x / rk + 0.5)` (as `x * (1 / rk)`); `floor` is one instruction
+/// Round half up: `floor(x / cell + 0.5)` (as `x * (1 / cell)`); `floor` is one instruction
 /// on the x86-64-v3 build (no libm call), the saturating cast gives 0 for NaN.
 #[inline]
-fn cell_of(inv_rk: f64, x: f64) -> i64 {
-    (x * inv_rk + 0.5).floor() as i64
+fn cell_of(inv_cell: f64, x: f64) -> i64 {
+    (x * inv_cell + 0.5).floor() as i64
 }
 
 /// Neighbour cells of the current particle order.
 #[derive(Clone, Debug, Default)]
 pub struct NeighbourGrid {
-    /// cell size of the grid: the kernel radius \[m\]
+    /// the kernel radius \[m\] (the cells are `rk / REACH`)
     pub rk: f64,
-    /// `1 / rk`
-    inv_rk: f64,
+    /// cell size `rk / REACH` \[m\]
+    pub cell: f64,
+    /// `1 / cell`
+    inv_cell: f64,
     /// window origin (cell indices) and size
     pub i0: i64,
     /// (see `i0`)
@@ -84,11 +94,13 @@ pub struct NeighbourGrid {
 }
 
 impl NeighbourGrid {
-    /// An empty grid of cell size `rk` \[m\].
+    /// An empty grid for the kernel radius `rk` \[m\] (cells of `rk / REACH`).
     pub fn new(rk: f64) -> Self {
+        let cell = rk / REACH as f64;
         NeighbourGrid {
             rk,
-            inv_rk: 1.0 / rk,
+            cell,
+            inv_cell: 1.0 / cell,
             ..Default::default()
         }
     }
@@ -101,7 +113,7 @@ impl NeighbourGrid {
     /// Grid cell index of the coordinate `x` (either axis, local coordinates) \[cells\].
     #[inline]
     pub fn cell_index(&self, x: f64) -> i64 {
-        cell_of(self.inv_rk, x)
+        cell_of(self.inv_cell, x)
     }
 
     /// Counting-sort particles by cell. Returns the permutation
@@ -133,7 +145,7 @@ impl NeighbourGrid {
             max_chunks.clamp(1, n / SORT_MIN_CHUNK)
         };
         let ch = n.div_ceil(nch);
-        let rk = self.inv_rk;
+        let ic = self.inv_cell;
         if nch == 1 {
             self.sort_serial(x, y, perm);
             return;
@@ -147,7 +159,7 @@ impl NeighbourGrid {
             .map(|(x, y)| {
                 let mut w = none;
                 for (&xk, &yk) in x.iter().zip(y) {
-                    let (i, j) = (cell_of(rk, xk), cell_of(rk, yk));
+                    let (i, j) = (cell_of(ic, xk), cell_of(ic, yk));
                     w = lim(w, (i, i, j, j));
                 }
                 w
@@ -173,7 +185,7 @@ impl NeighbourGrid {
             .zip(hist.par_iter_mut())
             .for_each(|((keys, (x, y)), h)| {
                 for (key, (&xk, &yk)) in keys.iter_mut().zip(x.iter().zip(y)) {
-                    let (i, j) = (cell_of(rk, xk), cell_of(rk, yk));
+                    let (i, j) = (cell_of(ic, xk), cell_of(ic, yk));
                     let c = ((j - jmin) as usize) * ni + (i - imin) as usize;
                     *key = c as u32;
                     h[c] += 1;
@@ -227,14 +239,14 @@ impl NeighbourGrid {
     /// order within a cell), leaving each cell's start in place.
     fn sort_serial(&mut self, x: &[f64], y: &[f64], perm: &mut Vec<u32>) {
         let n = x.len();
-        let rk = self.inv_rk;
+        let ic = self.inv_cell;
         // window pass: the cell coordinates (two's complement bits) and their bounds
         self.keys.clear();
         self.keys.resize(n, 0);
         perm.resize(n, 0);
         let (mut imin, mut imax, mut jmin, mut jmax) = (i64::MAX, i64::MIN, i64::MAX, i64::MIN);
         for (((ki, kj), &xk), &yk) in self.keys.iter_mut().zip(perm.iter_mut()).zip(x).zip(y) {
-            let (i, j) = (cell_of(rk, xk), cell_of(rk, yk));
+            let (i, j) = (cell_of(ic, xk), cell_of(ic, yk));
             (imin, imax, jmin, jmax) = (imin.min(i), imax.max(i), jmin.min(j), jmax.max(j));
             (*ki, *kj) = (i as u32, j as u32);
         }
@@ -269,8 +281,9 @@ impl NeighbourGrid {
         self.start[nc] = n as u32;
     }
 
-    /// Ranges of particle indices (in sorted order) in the 3x3 block of
-    /// cells around the cell of (x, y). Calls `f(range)` for each row band.
+    /// Ranges of particle indices (in sorted order) in the `(2 REACH + 1)^2` block of
+    /// cells around the cell of (x, y), which holds every particle within `rk` (horizontal
+    /// distance). Calls `f(range)` for each row band.
     #[inline]
     pub fn for_each_near(&self, x: f64, y: f64, f: impl FnMut(std::ops::Range<usize>)) {
         if self.ni == 0 {
@@ -285,12 +298,13 @@ impl NeighbourGrid {
     fn for_each_near_cell(&self, ci: i64, cj: i64, mut f: impl FnMut(std::ops::Range<usize>)) {
         let ci = ci - self.i0;
         let cj = cj - self.j0;
-        let ia = (ci - 1).max(0);
-        let ib = (ci + 1).min(self.ni as i64 - 1);
+        let r = REACH as i64;
+        let ia = (ci - r).max(0);
+        let ib = (ci + r).min(self.ni as i64 - 1);
         if ia > ib {
             return;
         }
-        for dj in -1..=1 {
+        for dj in -r..=r {
             let j = cj + dj;
             if j < 0 || j >= self.nj as i64 {
                 continue;

@@ -3,16 +3,17 @@
 //! `s_k = sum_l m_l dW/dr(r_kl) (x_l - x_k) / r_kl` and `s_l` gets the same kernel
 //! factor `w_kl = dW/dr(r_kl) / r_kl` with `m_k` and the opposite sign. The kernel (a square
 //! root and a division per pair, the cost of the sum) is evaluated half as often as by a
-//! sum per particle over its 3 x 3 neighbour cells.
+//! sum per particle over its neighbour cells.
 //!
-//! Particles are sorted by the neighbour grid ([`NeighbourGrid`], cells of one kernel
-//! radius, row by row). A particle `k` of cell `(i, j)` takes the pairs with the particles
-//! after it in its row's band (the rest of its cell and cell `i + 1`) and with the whole band
-//! of row `j + 1` (cells `i - 1 ..= i + 1`): every pair of the 3 x 3 neighbourhoods once.
-//! The pairs of row `j` write the sums of rows `j` and `j + 1` only, so all even rows run
-//! in parallel, then all odd rows: every particle's sum receives its terms in one order
-//! fixed by the particle order alone (row `j`'s own pairs in particle order, the pairs of
-//! row `j - 1` before or after them by the parity of `j`), never by the thread count.
+//! Particles are sorted by the neighbour grid ([`NeighbourGrid`], cells of `r_k / R` with
+//! `R = REACH` (2), row by row). A particle `k` of cell `(i, j)` takes the pairs with the
+//! particles after it in its row's band (the rest of its cell and cells `i + 1 ..= i + R`)
+//! and with the whole bands of rows `j + 1 ..= j + R` (cells `i - R ..= i + R`): every pair
+//! of the `(2 R + 1)^2` neighbourhoods once. The pairs of row `j` write the sums of rows
+//! `j ..= j + R` only, so the rows `j = 0 mod (R + 1)` run in parallel, then the rows
+//! `j = 1 mod (R + 1)`, and so on: every particle's sum receives its terms in one order fixed
+//! by the particle order alone (row by row in that order of phases, each row's pairs in
+//! particle order), never by the thread count.
 //!
 //! Per particle the pairs run over contiguous slices of the single-precision copies
 //! ([`SphPoints32`]) in groups of `LANES` (8) candidates: one AVX2 vector per group with
@@ -21,7 +22,7 @@
 //! path does the same operations lane by lane: the same bits.
 
 use super::sph::{Kernel, SphPoints32};
-use crate::neighbours::{NeighbourGrid, SharedSlice};
+use crate::neighbours::{NeighbourGrid, SharedSlice, REACH};
 use rayon::prelude::*;
 
 /// Candidates per group: one AVX2 vector of eight f32.
@@ -90,13 +91,14 @@ fn sums_by<const PORTABLE: bool>(p: &SphPoints32, grid: &NeighbourGrid, kn: &Ker
     let sh = out.map(SharedSlice::new);
     let job = |j: usize, phase: usize| {
         let lo = grid.start[j * ni] as usize;
-        let hi = grid.start[(j + 2).min(nj) * ni] as usize;
-        // SAFETY: the sums of rows j and j + 1; the jobs of one phase are the rows of one
-        // parity (two apart, so their ranges do not overlap) and the phases run one after the
-        // other; `lo..hi` lies in the particles (the cell starts are sorted, the last is n)
+        let hi = grid.start[(j + REACH + 1).min(nj) * ni] as usize;
+        // SAFETY: the sums of rows j ..= j + REACH; the jobs of one phase are the rows
+        // j = phase mod (REACH + 1) (REACH + 1 apart, so their ranges do not overlap) and the
+        // phases run one after the other; `lo..hi` lies in the particles (the cell starts are
+        // sorted, the last is n)
         let mut acc = [0, 1, 2].map(|c| unsafe { sh[c].slice(lo..hi) });
         if phase == 0 {
-            // the first writes to rows j and j + 1 (even j): from zero
+            // the first writes to rows j ..= j + REACH (j = 0 mod REACH + 1): from zero
             for a in acc.iter_mut() {
                 a.fill(0.0);
             }
@@ -107,17 +109,18 @@ fn sums_by<const PORTABLE: bool>(p: &SphPoints32, grid: &NeighbourGrid, kn: &Ker
             row::<false, PORTABLE>(j, p, grid, &k32, lo, &mut acc);
         }
     };
-    for phase in 0..2 {
-        let rows = (nj - phase).div_ceil(2);
+    const PHASES: usize = REACH + 1;
+    for phase in 0..PHASES.min(nj) {
+        let rows = (nj - phase).div_ceil(PHASES);
         if n < PAR_MIN || rayon::current_num_threads() == 1 {
-            (0..rows).for_each(|q| job(2 * q + phase, phase));
+            (0..rows).for_each(|q| job(PHASES * q + phase, phase));
         } else {
-            (0..rows).into_par_iter().for_each(|q| job(2 * q + phase, phase));
+            (0..rows).into_par_iter().for_each(|q| job(PHASES * q + phase, phase));
         }
     }
 }
 
-/// The pairs of the particles of row `j`; `acc` holds the sums of rows `j` and `j + 1`
+/// The pairs of the particles of row `j`; `acc` holds the sums of rows `j ..= j + REACH`
 /// (particles `base..`).
 fn row<const THREE_D: bool, const PORTABLE: bool>(
     j: usize,
@@ -130,26 +133,37 @@ fn row<const THREE_D: bool, const PORTABLE: bool>(
     let (ni, nj, st) = (grid.ni, grid.nj, &grid.start);
     let r0 = j * ni;
     let comps = if THREE_D { 3 } else { 2 };
-    for i in 0..ni {
-        let (a, b) = (st[r0 + i] as usize, st[r0 + i + 1] as usize);
-        if a == b {
-            continue;
-        }
-        let last = (i + 1).min(ni - 1);
+    // the row's cell starts; its occupied cells found by bisection, not cell by cell (the
+    // window of a long, narrow flow is mostly empty)
+    let cells = &st[r0..=r0 + ni];
+    let (mut a, end) = (cells[0] as usize, cells[ni] as usize);
+    while a < end {
+        // the cell of particle `a`: the last one that starts at or before it
+        let i = cells.partition_point(|&c| c as usize <= a) - 1;
+        let b = cells[i + 1] as usize;
+        let (first, last) = (i.saturating_sub(REACH), (i + REACH).min(ni - 1));
+        // the bands of the rows above: cells first ..= last
+        let above: [std::ops::Range<usize>; REACH] = std::array::from_fn(|d| {
+            let r = r0 + (d + 1) * ni;
+            if j + d + 1 < nj {
+                st[r + first] as usize..st[r + last + 1] as usize
+            } else {
+                0..0
+            }
+        });
         let own_end = st[r0 + last + 1] as usize;
-        let next = if j + 1 < nj {
-            st[r0 + ni + i.saturating_sub(1)] as usize..st[r0 + ni + last + 1] as usize
-        } else {
-            0..0
-        };
         for k in a..b {
-            let s = pair_sums::<THREE_D, PORTABLE>(p, k, [k + 1..own_end, next.clone()], kn, base, acc);
+            let mut bands: [std::ops::Range<usize>; REACH + 1] = Default::default();
+            bands[0] = k + 1..own_end;
+            bands[1..].clone_from_slice(&above);
+            let s = pair_sums::<THREE_D, PORTABLE>(p, k, bands, kn, base, acc);
             // the particle's own lanes added to what the pairs before it gave
             for c in 0..comps {
                 let v = &mut acc[c][k - base];
                 *v = (*v as f64 + s[c]) as f32;
             }
         }
+        a = b;
     }
 }
 
@@ -170,7 +184,7 @@ fn lane_sums(acc: &[[f32; LANES]; 3]) -> [f64; 3] {
 fn pair_sums<const THREE_D: bool, const PORTABLE: bool>(
     p: &SphPoints32,
     k: usize,
-    bands: [std::ops::Range<usize>; 2],
+    bands: [std::ops::Range<usize>; REACH + 1],
     kn: &Kernel32,
     base: usize,
     acc: &mut [&mut [f32]; 3],
@@ -190,13 +204,13 @@ fn pair_sums<const THREE_D: bool, const PORTABLE: bool>(
 /// The pairs lane by lane (IEEE sub, mul, fused multiply-add, div, sqrt, max: the same bits
 /// as the AVX2 path on every CPU).
 mod portable {
-    use super::{lane_sums, Kernel32, SphPoints32, LANES};
+    use super::{lane_sums, Kernel32, SphPoints32, LANES, REACH};
 
     #[inline(always)]
     pub(super) fn pair_sums<const THREE_D: bool>(
         p: &SphPoints32,
         k: usize,
-        bands: [std::ops::Range<usize>; 2],
+        bands: [std::ops::Range<usize>; REACH + 1],
         kn: &Kernel32,
         base: usize,
         acc: &mut [&mut [f32]; 3],
@@ -237,7 +251,7 @@ mod portable {
 /// multiply-adds), so it gives the same bits.
 #[cfg(all(target_arch = "x86_64", target_feature = "avx2"))]
 mod avx2 {
-    use super::{lane_sums, Kernel32, SphPoints32, LANES};
+    use super::{lane_sums, Kernel32, SphPoints32, LANES, REACH};
     use std::arch::x86_64::*;
 
     /// Lane masks of a last group of `rem` candidates (lanes `< rem` on).
@@ -289,7 +303,7 @@ mod avx2 {
     pub(super) fn pair_sums<const THREE_D: bool>(
         p: &SphPoints32,
         k: usize,
-        bands: [std::ops::Range<usize>; 2],
+        bands: [std::ops::Range<usize>; REACH + 1],
         kn: &Kernel32,
         base: usize,
         acc: &mut [&mut [f32]; 3],

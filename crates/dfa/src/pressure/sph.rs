@@ -70,8 +70,8 @@ impl<'a> SphPoints32<'a> {
     /// the neighbour window, and the elevation of the first particle.
     pub fn origin(grid: &NeighbourGrid, z: &[f64]) -> [f64; 3] {
         [
-            (grid.i0 as f64 + (grid.ni / 2) as f64) * grid.rk,
-            (grid.j0 as f64 + (grid.nj / 2) as f64) * grid.rk,
+            (grid.i0 as f64 + (grid.ni / 2) as f64) * grid.cell,
+            (grid.j0 as f64 + (grid.nj / 2) as f64) * grid.cell,
             z.first().copied().unwrap_or(0.0),
         ]
     }
