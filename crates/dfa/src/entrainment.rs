@@ -32,27 +32,37 @@ impl Simulation {
         let (rho, dep_min, vel_min) = (self.params.rho, self.params.dep_min, self.params.vel_mag_min);
         if let Some(em) = self.ent_mass.as_mut() {
             let area = &self.mesh.area;
-            // demand per cell, summed in particle order (deterministic)
-            let mut demand: std::collections::BTreeMap<usize, f64> = std::collections::BTreeMap::new();
-            for o in self.mout.iter().filter(|o| o.dm_ent > 0.0) {
-                *demand.entry(o.cell).or_insert(0.0) += o.dm_ent;
+            // the demanding particles by (cell, particle): each cell's demand summed in particle
+            // order, in a buffer kept between steps (no allocation in the time loop)
+            let by_cell = &mut self.demand_order;
+            by_cell.clear();
+            crate::grow::reserve(by_cell, self.mout.iter().filter(|o| o.dm_ent > 0.0).count());
+            for (k, o) in self.mout.iter().enumerate().filter(|(_, o)| o.dm_ent > 0.0) {
+                let c = u32::try_from(o.cell).expect("mesh cell index fits in u32");
+                by_cell.push((c, k as u32));
             }
-            let mut scale: std::collections::BTreeMap<usize, f64> = std::collections::BTreeMap::new();
-            for (&c, &d) in &demand {
+            by_cell.sort_unstable();
+            // each cell's demand limited to what it holds: the demands scaled in place
+            for grp in by_cell.chunk_by(|a, b| a.0 == b.0) {
+                let c = grp[0].0 as usize;
+                let d = grp.iter().fold(0.0, |d, &(_, k)| d + self.mout[k as usize].dm_ent);
                 let avail = em[c] * area[c];
-                if d >= avail {
-                    scale.insert(c, avail / d);
+                let scale = if d >= avail {
                     em[c] = 0.0;
+                    avail / d
                 } else {
-                    scale.insert(c, 1.0);
                     em[c] = (avail - d) / area[c];
+                    1.0
+                };
+                for &(_, k) in grp {
+                    self.mout[k as usize].dm_ent *= scale;
                 }
             }
             let pp = &mut self.particles;
             for (k, (o, mo)) in self.fout.iter_mut().zip(self.mout.iter_mut()).enumerate() {
+                // (a demand scaled to exactly zero, an underflow, takes nothing)
                 if mo.dm_ent > 0.0 {
-                    let dm = mo.dm_ent * scale.get(&mo.cell).copied().unwrap_or(1.0);
-                    mo.dm_ent = dm;
+                    let dm = mo.dm_ent;
                     let m = pp.m[k];
                     let mut u = [pp.ux[k], pp.uy[k], pp.uz[k]];
                     for c in 0..3 {

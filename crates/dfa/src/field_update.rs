@@ -20,6 +20,8 @@ impl Simulation {
         let travel = self.params.travel_angle;
         if travel {
             let pp = &self.particles;
+            let extra = pp.len().saturating_sub(self.ta.len());
+            crate::grow::reserve(&mut self.ta, extra);
             (0..pp.len())
                 .into_par_iter()
                 .with_min_len(MIN_LEN)

@@ -24,6 +24,9 @@ impl Simulation {
             return;
         }
         let (mesh, pp) = (&self.mesh, &self.particles);
+        // room for n (and a sixteenth more) before `collect_into_vec`, which would double it
+        let extra = n.saturating_sub(self.nrm.len());
+        crate::grow::reserve(&mut self.nrm, extra);
         (0..n)
             .into_par_iter()
             .with_min_len(MIN_LEN)
@@ -43,10 +46,10 @@ impl Simulation {
         self.ensure_normals();
         let n = self.particles.len();
         let exchange = self.ent_mass.is_some() || self.res_cells.is_some();
-        self.fout.resize(n, ForceOut::default());
+        crate::grow::resize(&mut self.fout, n, ForceOut::default());
         self.mout.clear();
         if exchange {
-            self.mout.resize(n, MassOut::default());
+            crate::grow::resize(&mut self.mout, n, MassOut::default());
         }
         let ctx = step_ctx!(self, dt);
         let Particles {

@@ -12,7 +12,7 @@
 //! The files form layers; a file uses only files of the layers below it, and in layer 4 the
 //! files noted (no import circles):
 //!
-//! 1. `sum.rs` (deterministic sums); the data and physics modules `params.rs`,
+//! 1. `sum.rs` (deterministic sums), `grow.rs` (growth of the per-particle arrays); the data and physics modules `params.rs`,
 //!    `friction.rs`, `stop.rs`, `particles.rs`, `neighbours.rs`, `fields.rs`, `init.rs`,
 //!    `dam.rs`, `pressure/sph.rs`, `pressure/grid.rs`, `pressure/pairs.rs` (the SPH sums over
 //!    the pairs of neighbours; uses `pressure/sph.rs` and `neighbours.rs`).
@@ -37,6 +37,7 @@ mod field_update;
 pub mod fields;
 mod forces;
 pub mod friction;
+mod grow;
 pub mod init;
 pub mod neighbours;
 mod one_pass;

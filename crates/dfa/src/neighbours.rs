@@ -171,7 +171,7 @@ impl NeighbourGrid {
         self.nj = (jmax - jmin + 1) as usize;
         let (ni, nc) = (self.ni, self.ni * self.nj);
         self.keys.clear();
-        self.keys.resize(n, 0);
+        crate::grow::resize(&mut self.keys, n, 0);
         // keys and per-chunk histograms
         let mut hist = std::mem::take(&mut self.hist);
         hist.resize_with(n.div_ceil(ch), Vec::new);
@@ -204,7 +204,7 @@ impl NeighbourGrid {
             }
         }
         self.start[nc] = run;
-        perm.resize(n, 0);
+        crate::grow::resize(perm, n, 0);
         let out = SharedSlice::new(perm);
         hist.par_iter_mut()
             .zip(self.keys.par_chunks(ch))
@@ -242,8 +242,8 @@ impl NeighbourGrid {
         let ic = self.inv_cell;
         // window pass: the cell coordinates (two's complement bits) and their bounds
         self.keys.clear();
-        self.keys.resize(n, 0);
-        perm.resize(n, 0);
+        crate::grow::resize(&mut self.keys, n, 0);
+        crate::grow::resize(perm, n, 0);
         let (mut imin, mut imax, mut jmin, mut jmax) = (i64::MAX, i64::MIN, i64::MAX, i64::MIN);
         for (((ki, kj), &xk), &yk) in self.keys.iter_mut().zip(perm.iter_mut()).zip(x).zip(y) {
             let (i, j) = (cell_of(ic, xk), cell_of(ic, yk));

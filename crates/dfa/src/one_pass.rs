@@ -48,7 +48,7 @@ impl Simulation {
         self.ensure_normals();
         let n = self.particles.len();
         self.keep.clear();
-        self.keep.resize(n, true);
+        crate::grow::resize(&mut self.keep, n, true);
         self.mout.clear();
         // (`one_pass`: no entrainment, no resistance)
         let ctx = step_ctx!(self, dt);

@@ -163,6 +163,12 @@ impl Particles {
 
     /// Append one particle at rest.
     pub fn push(&mut self, x: f64, y: f64, z: f64, m: f64, h: f64, id: u32) {
+        if self.x.len() == self.x.capacity() {
+            // a sixteenth more room in every array (`grow.rs`), not twice as much
+            let apply = |v: &mut Vec<f64>| crate::grow::reserve(v, 1);
+            each_f64!(self, apply);
+            crate::grow::reserve(&mut self.id, 1);
+        }
         self.x.push(x);
         self.y.push(y);
         self.z.push(z);
@@ -174,8 +180,8 @@ impl Particles {
         self.id.push(id);
         let i = id as usize;
         if self.z0_of.len() <= i {
-            self.z0_of.resize(i + 1, f64::NAN);
-            self.parent_of.resize(i + 1, u32::MAX);
+            crate::grow::resize(&mut self.z0_of, i + 1, f64::NAN);
+            crate::grow::resize(&mut self.parent_of, i + 1, u32::MAX);
         }
         debug_assert!(self.parent_of[i] == u32::MAX, "particle id {id} given twice");
         self.parent_of[i] = id;
@@ -296,12 +302,12 @@ impl PermuteScratch {
         let [a, b, c] = &mut self.f;
         for v in [&mut *a, &mut *b, &mut *c] {
             if v.len() < n {
-                v.resize(n, 0.0);
+                crate::grow::resize(v, n, 0.0);
             }
         }
         let u = &mut self.u[0];
         if u.len() < n {
-            u.resize(n, 0);
+            crate::grow::resize(u, n, 0);
         }
         let (a0, a1) = bytemuck::cast_slice_mut::<f64, f32>(&mut a[..n]).split_at_mut(n);
         let (b0, b1) = bytemuck::cast_slice_mut::<f64, f32>(&mut b[..n]).split_at_mut(n);
@@ -363,10 +369,10 @@ fn gather_region<const F: usize, const U: usize>(
     let mut v3 = v3;
     {
         for v in bufs.iter_mut() {
-            v.resize(n, 0.0);
+            crate::grow::resize(v, n, 0.0);
         }
         for v in ubufs.iter_mut() {
-            v.resize(n, 0);
+            crate::grow::resize(v, n, 0);
         }
         let d: [SharedSlice<f64>; F] = std::array::from_fn(|i| SharedSlice::new(&mut bufs[i][..]));
         let du: [SharedSlice<u32>; U] = std::array::from_fn(|i| SharedSlice::new(&mut ubufs[i][..]));
@@ -374,7 +380,7 @@ fn gather_region<const F: usize, const U: usize>(
         let usrcs: [&[u32]; U] = std::array::from_fn(|i| &ucols[i][..]);
         let (esrc, de) = match v3.as_mut() {
             Some((src, b)) => {
-                b.resize(n, [0.0; 3]);
+                crate::grow::resize(b, n, [0.0; 3]);
                 (Some(&src[..]), Some(SharedSlice::new(&mut b[..])))
             }
             None => (None, None),

@@ -34,7 +34,7 @@ impl Simulation {
         let (dams, fo, mout) = (&self.dams, &self.fout, &self.mout);
         let n = self.particles.len();
         self.keep.clear();
-        self.keep.resize(n, true);
+        crate::grow::resize(&mut self.keep, n, true);
         let mut chunks = std::mem::take(&mut self.chunk_sums);
         // chunks of a size set by the particle count alone (the sums are per chunk)
         let pc = pos_chunk(n);

@@ -127,6 +127,7 @@ impl Simulation {
             scratch: Default::default(),
             fout: Vec::new(),
             mout: Vec::new(),
+            demand_order: Vec::new(),
             nrm: Vec::new(),
             nrm_valid: false,
             h_fresh: true,
@@ -422,7 +423,7 @@ impl Simulation {
         let m = &mut self.particles.m;
         let keep = &mut self.keep;
         keep.clear();
-        keep.resize(n, true);
+        crate::grow::resize(keep, n, true);
         for k in 0..n {
             let mn = after(m[k], fraction[k]);
             m[k] = mn;

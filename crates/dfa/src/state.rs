@@ -103,6 +103,9 @@ pub struct Simulation {
     pub(crate) fout: Vec<ForceOut>,
     /// mass exchange demands (empty without entrainment and resistance)
     pub(crate) mout: Vec<MassOut>,
+    /// the entraining particles by (cell, particle) of the step (`entrainment.rs`; kept between
+    /// steps)
+    pub(crate) demand_order: Vec<(u32, u32)>,
     /// unit surface normal per particle (see `ensure_normals`)
     pub(crate) nrm: Vec<[f64; 3]>,
     pub(crate) nrm_valid: bool,
