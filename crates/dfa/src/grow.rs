@@ -10,12 +10,13 @@ pub(crate) fn slack(len: usize) -> usize {
 }
 
 /// Make room for `extra` more elements of `v`: when its capacity is short, it grows to the
-/// new length plus [`slack`] (a reallocation once every sixteenth of growth).
+/// new length plus [`slack`] (a reallocation once every sixteenth of growth); an array
+/// without any capacity yet (its first sizing) gets exactly the new length.
 #[inline]
 pub(crate) fn reserve<T>(v: &mut Vec<T>, extra: usize) {
     if v.capacity() - v.len() < extra {
-        let need = v.len() + extra;
-        v.reserve_exact(need - v.len() + slack(need));
+        let spare = if v.capacity() == 0 { 0 } else { slack(v.len() + extra) };
+        v.reserve_exact(extra + spare);
     }
 }
 
@@ -31,7 +32,7 @@ mod tests {
     use super::*;
 
     /// One particle more than the capacity adds a sixteenth (or 256), not as much again;
-    /// a shorter or equal length leaves the capacity alone.
+    /// a shorter or equal length leaves the capacity alone; a first sizing is exact.
     #[test]
     fn arrays_grow_by_a_sixteenth_not_by_doubling() {
         let mut v = vec![0.0f64; 32_000];
@@ -49,6 +50,10 @@ mod tests {
         resize(&mut v, c, 0.0);
         assert_eq!(v.capacity(), c);
         // with doubling the same push would give about 64 000
+        // the first sizing is exact
+        let mut e: Vec<f64> = Vec::new();
+        resize(&mut e, 1000, 0.0);
+        assert_eq!(e.capacity(), 1000);
         let mut w = vec![0u32; 32_000];
         w.shrink_to_fit();
         w.push(1);

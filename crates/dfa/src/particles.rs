@@ -163,12 +163,11 @@ impl Particles {
 
     /// Append one particle at rest.
     pub fn push(&mut self, x: f64, y: f64, z: f64, m: f64, h: f64, id: u32) {
-        if self.x.len() == self.x.capacity() {
-            // a sixteenth more room in every array (`grow.rs`), not twice as much
-            let apply = |v: &mut Vec<f64>| crate::grow::reserve(v, 1);
-            each_f64!(self, apply);
-            crate::grow::reserve(&mut self.id, 1);
-        }
+        // a sixteenth more room in a full array (`grow.rs`), not twice as much (each array
+        // on its own: the permutation swaps them with buffers of other capacities)
+        let apply = |v: &mut Vec<f64>| crate::grow::reserve(v, 1);
+        each_f64!(self, apply);
+        crate::grow::reserve(&mut self.id, 1);
         self.x.push(x);
         self.y.push(y);
         self.z.push(z);
