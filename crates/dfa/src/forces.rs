@@ -7,8 +7,7 @@
 
 use crate::ctx::{blocks, normalize_block, ForceOut, MassOut, StepCtx, FORCE_BLOCK, FORCE_CHUNK, MIN_LEN};
 use crate::particles::Particles;
-use crate::pressure::particle::{sph_copies, PressureCtx};
-use crate::pressure::sph::SphPoints;
+use crate::pressure::particle::{pressure_ctx, PressureCtx};
 use crate::state::{step_ctx, Simulation};
 use crate::{entrainment, resistance};
 use lawine_terrain::{norm, normalize, Stencil};
@@ -57,11 +56,7 @@ impl Simulation {
         } = &mut self.particles;
         let (x, y, z, m) = (&x[..], &y[..], &z[..], &m[..]);
         let nrm = &self.nrm[..];
-        let pc = with_pressure.then(|| {
-            let grad = sph_copies(&self.params, x, y, z, m, &self.grid, &mut self.scratch);
-            let all = SphPoints { x, y, z, m };
-            PressureCtx::new(&self.params, Some(all), grad, &self.mesh, &self.fields, &self.grid, self.rk)
-        });
+        let pc = with_pressure.then(|| pressure_ctx!(self, [x, y, z, m], f64));
         let mout = crate::neighbours::SharedSlice::new(&mut self.mout);
         (
             ux.par_chunks_mut(FORCE_CHUNK),

@@ -18,7 +18,7 @@ use crate::ctx::{blocks, ForceOut, MassOut, StepSums, FORCE_BLOCK, FORCE_CHUNK};
 use crate::forces::{forces_block, ForceBlock};
 use crate::params::PressureMethod;
 use crate::position::{move_chunks, position_block};
-use crate::pressure::particle::{sph_copies, PressureCtx};
+use crate::pressure::particle::pressure_ctx;
 use crate::state::{step_ctx, Simulation};
 use rayon::prelude::*;
 
@@ -54,8 +54,7 @@ impl Simulation {
         let ctx = step_ctx!(self, dt);
         let dams = &self.dams;
         let pp = &self.particles;
-        let grad = sph_copies(&self.params, &pp.x, &pp.y, &pp.z, &pp.m, &self.grid, &mut self.scratch);
-        let pc = PressureCtx::new(&self.params, None, grad, &self.mesh, &self.fields, &self.grid, self.rk);
+        let pc = pressure_ctx!(self, [&pp.x, &pp.y, &pp.z, &pp.m]);
         let mut chunks = std::mem::take(&mut self.chunk_sums);
         let ch = FORCE_CHUNK;
         let (m, parts) = move_chunks(&mut self.particles, &mut self.nrm, &mut self.keep, ch);

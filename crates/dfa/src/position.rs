@@ -6,7 +6,7 @@
 
 use crate::ctx::{blocks, normalize_block, pos_chunk, ForceOut, StepCtx, StepSums, FORCE_BLOCK};
 use crate::particles::Particles;
-use crate::pressure::particle::{sph_copies, PressureCtx};
+use crate::pressure::particle::pressure_ctx;
 use crate::state::{step_ctx, Simulation};
 use lawine_terrain::{cross, dot, norm, normalize, Stencil};
 use rayon::prelude::*;
@@ -26,11 +26,8 @@ impl Simulation {
     /// the positions are made before the pass).
     pub(crate) fn stage_position(&mut self, dt: f64, with_pressure: bool) -> StepSums {
         let ctx = step_ctx!(self, dt);
-        let grad = with_pressure.then(|| {
-            let pp = &self.particles;
-            sph_copies(&self.params, &pp.x, &pp.y, &pp.z, &pp.m, &self.grid, &mut self.scratch)
-        });
-        let press = grad.map(|grad| PressureCtx::new(&self.params, None, grad, &self.mesh, &self.fields, &self.grid, self.rk));
+        let pp = &self.particles;
+        let press = with_pressure.then(|| pressure_ctx!(self, [&pp.x, &pp.y, &pp.z, &pp.m]));
         let (dams, fo, mout) = (&self.dams, &self.fout, &self.mout);
         let n = self.particles.len();
         self.keep.clear();

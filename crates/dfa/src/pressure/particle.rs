@@ -36,6 +36,30 @@ pub(crate) fn sph_copies<'a>(
     GradSums { x: s0, y: s1, z: s2 }
 }
 
+/// The [`PressureCtx`] of this step of a `Simulation` from the particle arrays `[x, y, z, m]`
+/// (sorted by the grid): the SPH gradient sums made in the permutation's free buffers
+/// ([`sph_copies`]); with `f64` it also reads the f64 arrays (sphOption 3, where the positions
+/// do not move meanwhile; without, the context holds no borrow of them). A macro, not a
+/// method, so that it borrows only the fields it reads (the stages hold the particles
+/// mutably beside it).
+macro_rules! pressure_ctx {
+    ($sim:ident, [$x:expr, $y:expr, $z:expr, $m:expr]) => {{
+        let grad = $crate::pressure::particle::sph_copies(&$sim.params, $x, $y, $z, $m, &$sim.grid, &mut $sim.scratch);
+        $crate::pressure::particle::PressureCtx::new(&$sim.params, None, grad, &$sim.mesh, &$sim.fields, &$sim.grid, $sim.rk)
+    }};
+    ($sim:ident, [$x:expr, $y:expr, $z:expr, $m:expr], f64) => {{
+        let grad = $crate::pressure::particle::sph_copies(&$sim.params, $x, $y, $z, $m, &$sim.grid, &mut $sim.scratch);
+        let all = $crate::pressure::sph::SphPoints {
+            x: $x,
+            y: $y,
+            z: $z,
+            m: $m,
+        };
+        $crate::pressure::particle::PressureCtx::new(&$sim.params, Some(all), grad, &$sim.mesh, &$sim.fields, &$sim.grid, $sim.rk)
+    }};
+}
+pub(crate) use pressure_ctx;
+
 /// What the lateral pressure force of one particle reads (step 7).
 pub(crate) struct PressureCtx<'a> {
     method: PressureMethod,

@@ -4,9 +4,8 @@
 //! cannot run inside the position pass as the other options do, `position.rs`). The one-pass
 //! step computes the same force per block inside its pass (`one_pass.rs`).
 
-use super::particle::{sph_copies, PressureCtx};
+use super::particle::pressure_ctx;
 use crate::ctx::MIN_LEN;
-use crate::pressure;
 use crate::state::Simulation;
 use rayon::prelude::*;
 
@@ -14,14 +13,7 @@ impl Simulation {
     /// Step 7: the lateral pressure force per particle, added to `fout.f`.
     pub(crate) fn stage_pressure(&mut self) {
         let pp = &self.particles;
-        let grad = sph_copies(&self.params, &pp.x, &pp.y, &pp.z, &pp.m, &self.grid, &mut self.scratch);
-        let all = pressure::sph::SphPoints {
-            x: &pp.x,
-            y: &pp.y,
-            z: &pp.z,
-            m: &pp.m,
-        };
-        let pc = PressureCtx::new(&self.params, Some(all), grad, &self.mesh, &self.fields, &self.grid, self.rk);
+        let pc = pressure_ctx!(self, [&pp.x, &pp.y, &pp.z, &pp.m], f64);
         let (x, y, m, nrm) = (&pp.x, &pp.y, &pp.m, &self.nrm);
         let (ux, uy, uz) = (&pp.ux, &pp.uy, &pp.uz);
         // the pressure stage runs on its own only with mass exchange, so `mout` holds g3
