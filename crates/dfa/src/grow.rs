@@ -49,14 +49,9 @@ mod tests {
         resize(&mut v, 31_000, 0.0);
         resize(&mut v, c, 0.0);
         assert_eq!(v.capacity(), c);
-        // with doubling the same push would give about 64 000
         // the first sizing is exact
         let mut e: Vec<f64> = Vec::new();
         resize(&mut e, 1000, 0.0);
         assert_eq!(e.capacity(), 1000);
-        let mut w = vec![0u32; 32_000];
-        w.shrink_to_fit();
-        w.push(1);
-        assert!(w.capacity() >= 60_000, "std doubles ({})", w.capacity());
     }
 }

@@ -3,8 +3,9 @@
 //! second step on. A counting global allocator of this test binary counts every
 //! allocation and reallocation of the steps.
 
+mod common;
 use lawine_dfa::{Params, Scenario, Simulation};
-use lawine_terrain::{topo, Mesh};
+use lawine_terrain::Mesh;
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
@@ -35,8 +36,7 @@ static GLOBAL: Counting = Counting;
 /// exchange (two `BTreeMap`s per step, a node per entraining cell) made hundreds.
 #[test]
 fn entrainment_steps_do_not_allocate() {
-    let dem = topo::parabola(600.0, 200.0, 5.0, 200.0, 450.0, 10.0);
-    let rel = topo::disc_release(&dem, 60.0, 100.0, 20.0, 1.5);
+    let (dem, rel) = common::slope_case();
     let p = Params {
         t_end: 60.0,
         ..Params::default()

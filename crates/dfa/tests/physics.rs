@@ -1,6 +1,7 @@
 //! Physics tests on generated terrain that pin the seed paper's claims
 //! (Granig et al. 2015) and the basic invariants of the solver.
 
+mod common;
 use lawine_dfa::fields::Fields;
 use lawine_dfa::neighbours::NeighbourGrid;
 use lawine_dfa::params::{FrictionModel, MassPerParticleMethod, PressureMethod};
@@ -174,8 +175,7 @@ fn rotating_dem_and_release_by_90_degrees_rotates_the_footprint() {
 
 #[test]
 fn identical_results_for_one_and_two_threads() {
-    let dem = topo::parabola(600.0, 200.0, 5.0, 200.0, 450.0, 10.0);
-    let rel = topo::disc_release(&dem, 60.0, 100.0, 20.0, 1.5);
+    let (dem, rel) = common::slope_case();
     let p = Params {
         t_end: 20.0,
         ..Params::default()
@@ -199,8 +199,7 @@ fn identical_results_for_one_and_two_threads() {
 /// results do not depend on the threads either.
 #[test]
 fn identical_results_for_one_and_two_threads_with_entrainment() {
-    let dem = topo::parabola(600.0, 200.0, 5.0, 200.0, 450.0, 10.0);
-    let rel = topo::disc_release(&dem, 60.0, 100.0, 20.0, 1.5);
+    let (dem, rel) = common::slope_case();
     let p = Params {
         t_end: 20.0,
         ..Params::default()
@@ -224,8 +223,7 @@ fn identical_results_for_one_and_two_threads_with_entrainment() {
 /// pressure and position update, only run in one pass over the particles or in four.
 #[test]
 fn one_pass_and_two_pass_steps_agree() {
-    let dem = topo::parabola(600.0, 200.0, 5.0, 200.0, 450.0, 10.0);
-    let rel = topo::disc_release(&dem, 60.0, 100.0, 20.0, 1.5);
+    let (dem, rel) = common::slope_case();
     let p = Params {
         t_end: 20.0,
         ..Params::default()
@@ -249,8 +247,7 @@ fn one_pass_and_two_pass_steps_agree() {
 /// inside the position pass with mass exchange (`one_pass_and_two_pass_steps_agree`).
 #[test]
 fn sph_option_3_pressure_in_the_forces_pass_and_on_its_own_agree() {
-    let dem = topo::parabola(600.0, 200.0, 5.0, 200.0, 450.0, 10.0);
-    let rel = topo::disc_release(&dem, 60.0, 100.0, 20.0, 1.5);
+    let (dem, rel) = common::slope_case();
     let p = Params {
         t_end: 10.0,
         sph_option: 3,
@@ -271,8 +268,7 @@ fn sph_option_3_pressure_in_the_forces_pass_and_on_its_own_agree() {
 /// the current positions, bit for bit.
 #[test]
 fn particle_thickness_is_refreshed_for_readers_between_steps() {
-    let dem = topo::parabola(600.0, 200.0, 5.0, 200.0, 450.0, 10.0);
-    let rel = topo::disc_release(&dem, 60.0, 100.0, 20.0, 1.5);
+    let (dem, rel) = common::slope_case();
     let p = Params {
         t_end: 6.0,
         ..Params::default()

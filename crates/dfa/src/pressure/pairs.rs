@@ -28,6 +28,12 @@ use rayon::prelude::*;
 /// Candidates per group: one AVX2 vector of eight f32.
 pub(crate) const LANES: usize = 8;
 
+/// The candidate bands of one particle: the rest of its row's band, then one band per row above.
+type Bands = [std::ops::Range<usize>; REACH + 1];
+
+/// The x, y, z sums of the rows one job writes.
+type Sums<'a> = [&'a mut [f32]; 3];
+
 /// Fewest particles for the parallel rows (fewer: one thread, the same sums).
 const PAR_MIN: usize = 2048;
 
@@ -128,7 +134,7 @@ fn row<const THREE_D: bool, const PORTABLE: bool>(
     grid: &NeighbourGrid,
     kn: &Kernel32,
     base: usize,
-    acc: &mut [&mut [f32]; 3],
+    acc: &mut Sums,
 ) {
     let (ni, nj, st) = (grid.ni, grid.nj, &grid.start);
     let r0 = j * ni;
@@ -153,7 +159,7 @@ fn row<const THREE_D: bool, const PORTABLE: bool>(
         });
         let own_end = st[r0 + last + 1] as usize;
         for k in a..b {
-            let mut bands: [std::ops::Range<usize>; REACH + 1] = Default::default();
+            let mut bands: Bands = Default::default();
             bands[0] = k + 1..own_end;
             bands[1..].clone_from_slice(&above);
             let s = pair_sums::<THREE_D, PORTABLE>(p, k, bands, kn, base, acc);
@@ -184,10 +190,10 @@ fn lane_sums(acc: &[[f32; LANES]; 3]) -> [f64; 3] {
 fn pair_sums<const THREE_D: bool, const PORTABLE: bool>(
     p: &SphPoints32,
     k: usize,
-    bands: [std::ops::Range<usize>; REACH + 1],
+    bands: Bands,
     kn: &Kernel32,
     base: usize,
-    acc: &mut [&mut [f32]; 3],
+    acc: &mut Sums,
 ) -> [f64; 3] {
     let len = acc[0].len();
     assert!(acc[1].len() == len && acc[2].len() == len && base + len <= p.x.len());
@@ -204,16 +210,16 @@ fn pair_sums<const THREE_D: bool, const PORTABLE: bool>(
 /// The pairs lane by lane (IEEE sub, mul, fused multiply-add, div, sqrt, max: the same bits
 /// as the AVX2 path on every CPU).
 mod portable {
-    use super::{lane_sums, Kernel32, SphPoints32, LANES, REACH};
+    use super::{lane_sums, Bands, Kernel32, SphPoints32, Sums, LANES};
 
     #[inline(always)]
     pub(super) fn pair_sums<const THREE_D: bool>(
         p: &SphPoints32,
         k: usize,
-        bands: [std::ops::Range<usize>; REACH + 1],
+        bands: Bands,
         kn: &Kernel32,
         base: usize,
-        acc: &mut [&mut [f32]; 3],
+        acc: &mut Sums,
     ) -> [f64; 3] {
         let (pk, mdk) = ([p.x[k], p.y[k], p.z[k]], p.md[k]);
         let mut s = [[0.0f32; LANES]; 3];
@@ -251,7 +257,7 @@ mod portable {
 /// multiply-adds), so it gives the same bits.
 #[cfg(all(target_arch = "x86_64", target_feature = "avx2"))]
 mod avx2 {
-    use super::{lane_sums, Kernel32, SphPoints32, LANES, REACH};
+    use super::{lane_sums, Bands, Kernel32, SphPoints32, Sums, LANES};
     use std::arch::x86_64::*;
 
     /// Lane masks of a last group of `rem` candidates (lanes `< rem` on).
@@ -303,10 +309,10 @@ mod avx2 {
     pub(super) fn pair_sums<const THREE_D: bool>(
         p: &SphPoints32,
         k: usize,
-        bands: [std::ops::Range<usize>; REACH + 1],
+        bands: Bands,
         kn: &Kernel32,
         base: usize,
-        acc: &mut [&mut [f32]; 3],
+        acc: &mut Sums,
     ) -> [f64; 3] {
         let (px, py, pz, pm) = (p.x.as_ptr(), p.y.as_ptr(), p.z.as_ptr(), p.md.as_ptr());
         let (ax, ay, az) = (acc[0].as_mut_ptr(), acc[1].as_mut_ptr(), acc[2].as_mut_ptr());
