@@ -1,7 +1,9 @@
 //! Cell-linked neighbour grid (model.md §4.7): cells of size `r_k / REACH`, a particle
 //! belongs to the cell of index `round(x / cell)`, and its neighbours within `r_k` lie in
 //! the `(2 REACH + 1)^2` cells around its own. Particles are counting-sorted by cell every
-//! step over the active window only, so the arrays stream in cell order.
+//! step over the active window only, so the arrays stream in cell order, and within each
+//! cell by x, so that every row of cells is sorted by x (the SPH pair sum trims its rows
+//! to the candidates within `r_k` in x).
 
 use rayon::prelude::*;
 
@@ -116,14 +118,15 @@ impl NeighbourGrid {
         cell_of(self.inv_cell, x)
     }
 
-    /// Counting-sort particles by cell. Returns the permutation
-    /// (new `k` = old `perm[k]`); particles within a cell keep their order.
+    /// Counting-sort particles by cell, then each cell by x. Returns the permutation
+    /// (new `k` = old `perm[k]`); particles of a cell at the same x keep their order.
     ///
     /// Parallel in three passes over as many contiguous chunks of particles as
     /// there are threads: cell indices and the window (min / max), keys and one
     /// histogram per chunk, then the scatter of each chunk from its own offsets
-    /// (the chunk histograms combined in chunk order). A stable counting sort has
-    /// one result, so the permutation does not depend on the number of chunks.
+    /// (the chunk histograms combined in chunk order), and the cells by x. A stable
+    /// counting sort has one result, and so has the stable sort of each cell: the
+    /// permutation does not depend on the number of chunks.
     pub fn sort(&mut self, x: &[f64], y: &[f64], perm: &mut Vec<u32>) {
         self.sort_chunks(x, y, perm, rayon::current_num_threads());
     }
@@ -218,6 +221,71 @@ impl NeighbourGrid {
                 }
             });
         self.hist = hist;
+        self.sort_cells_by_x(x, perm, nch);
+    }
+
+    /// Orders the particles of each cell by x (ties: in their order before, a stable
+    /// sort), so that every row of the window is sorted by x (its cells partition it in x):
+    /// the SPH pair sum (`pressure/pairs.rs`) trims each row to the candidates within
+    /// `r_k` in x. An insertion sort of each row, which is the sort of each of its cells (two
+    /// particles at the same x share their cell); the particles come in the last step's
+    /// order, almost sorted, and the cells of a row in x order. Over `chunks` groups of whole
+    /// rows in parallel: each row is sorted on its own, so the result does not depend on the
+    /// groups.
+    fn sort_cells_by_x(&self, x: &[f64], perm: &mut [u32], chunks: usize) {
+        let (ni, nj, st) = (self.ni, self.nj, &self.start);
+        let cells = |sl: &mut [u32], base: usize, rows: std::ops::Range<usize>| {
+            for j in rows {
+                let row = &mut sl[st[j * ni] as usize - base..st[(j + 1) * ni] as usize - base];
+                for i in 1..row.len() {
+                    let p = row[i];
+                    let xp = x[p as usize];
+                    let mut q = i;
+                    while q > 0 && x[row[q - 1] as usize] > xp {
+                        row[q] = row[q - 1];
+                        q -= 1;
+                    }
+                    row[q] = p;
+                }
+            }
+        };
+        let n = perm.len();
+        if chunks <= 1 || nj < 2 {
+            cells(perm, 0, 0..nj);
+            return;
+        }
+        // groups of rows of about n / chunks particles: group g starts at the first row
+        // whose first particle is at or after g n / chunks
+        let row_at = |g: usize| {
+            let want = g * n / chunks;
+            let mut lo = 0;
+            let mut hi = nj;
+            while lo < hi {
+                let mid = (lo + hi) / 2;
+                if (st[mid * ni] as usize) < want {
+                    lo = mid + 1;
+                } else {
+                    hi = mid;
+                }
+            }
+            if g == chunks {
+                nj
+            } else {
+                lo
+            }
+        };
+        let sh = SharedSlice::new(perm);
+        (0..chunks).into_par_iter().for_each(|g| {
+            let (ra, rb) = (row_at(g), row_at(g + 1));
+            if ra >= rb {
+                return;
+            }
+            let (a, b) = (st[ra * ni] as usize, st[rb * ni] as usize);
+            // SAFETY: the groups' rows, and so their particles, do not overlap (row_at is
+            // non-decreasing in g)
+            let sl = unsafe { sh.slice(a..b) };
+            cells(sl, a, ra..rb);
+        });
     }
 
     /// [`NeighbourGrid::sort`] with the caller's buffer for the cell keys (the
@@ -279,6 +347,7 @@ impl NeighbourGrid {
             perm[*e as usize] = k as u32;
         }
         self.start[nc] = n as u32;
+        self.sort_cells_by_x(x, perm, 1);
     }
 
     /// Ranges of particle indices (in sorted order) in the `(2 REACH + 1)^2` block of
@@ -324,7 +393,7 @@ mod tests {
     use super::*;
 
     /// The serial sort (small runs) and the chunked one give the same
-    /// permutation and cell starts, a stable order by cell.
+    /// permutation and cell starts: by cell, within a cell by x (ties in the order before).
     #[test]
     fn serial_and_chunked_sorts_agree() {
         let mut s = 3u64;
@@ -334,7 +403,11 @@ mod tests {
         };
         let n = 3 * SORT_MIN_CHUNK;
         // a corner below the origin too (negative cell indices)
-        let (x, y): (Vec<f64>, Vec<f64>) = (0..n).map(|_| (300.0 * r() - 4.0, 120.0 * r() - 3.0)).unzip();
+        let (mut x, y): (Vec<f64>, Vec<f64>) = (0..n).map(|_| (300.0 * r() - 4.0, 120.0 * r() - 3.0)).unzip();
+        // ties in x (the order before decides)
+        for k in (7..n).step_by(7) {
+            x[k] = x[k - 7];
+        }
         let pool = rayon::ThreadPoolBuilder::new().num_threads(3).build().unwrap();
         let (mut a, mut pa) = (NeighbourGrid::new(5.0), vec![]);
         pool.install(|| a.sort(&x, &y, &mut pa));
@@ -344,10 +417,17 @@ mod tests {
         assert_eq!((a.i0, a.j0, a.ni, a.nj), (b.i0, b.j0, b.ni, b.nj));
         assert!(a.i0 < 0 && a.j0 < 0);
         assert!(pa == pb && a.start == b.start);
-        // stable: within a cell the original order
+        for j in 0..b.nj {
+            let r = &pb[b.start[j * b.ni] as usize..b.start[(j + 1) * b.ni] as usize];
+            assert!(r.windows(2).all(|w| x[w[0] as usize] <= x[w[1] as usize]), "row {j}");
+        }
+        // within a cell by x, ties in the original order; so each row sorted by x
         for c in 0..b.ni * b.nj {
             let r = &pb[b.start[c] as usize..b.start[c + 1] as usize];
-            assert!(r.windows(2).all(|w| w[0] < w[1]));
+            assert!(r.windows(2).all(|w| {
+                let (p, q) = (x[w[0] as usize], x[w[1] as usize]);
+                p < q || (p == q && w[0] < w[1])
+            }));
             for &k in r {
                 let (i, j) = (b.cell_index(x[k as usize]) - b.i0, b.cell_index(y[k as usize]) - b.j0);
                 assert_eq!(j as usize * b.ni + i as usize, c);

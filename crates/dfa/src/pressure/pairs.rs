@@ -34,6 +34,10 @@ type Bands = [std::ops::Range<usize>; REACH + 1];
 /// The x, y, z sums of the rows one job writes.
 type Sums<'a> = [&'a mut [f32]; 3];
 
+/// Longest band of candidates taken whole, not trimmed to `r_k` in x (the three ends found
+/// cost about as much as the group of eight or so they save in a band this long).
+const TRIM_MIN: usize = 24;
+
 /// Fewest particles for the parallel rows (fewer: one thread, the same sums).
 const PAR_MIN: usize = 2048;
 
@@ -143,6 +147,18 @@ fn row<const THREE_D: bool, const PORTABLE: bool>(
     // window of a long, narrow flow is mostly empty)
     let cells = &st[r0..=r0 + ni];
     let (mut a, end) = (cells[0] as usize, cells[ni] as usize);
+    // rows j ..= j + REACH sorted by x (the grid's sort orders each cell by x): each band is
+    // trimmed to the candidates within r_k in x; a row out of order (never, by the sort) takes
+    // the whole bands of its cells, as correct and slower
+    let sorted: [bool; REACH + 1] = std::array::from_fn(|d| {
+        j + d >= nj || {
+            let r = st[(j + d) * ni] as usize..st[(j + d + 1) * ni] as usize;
+            p.x[r].windows(2).all(|w| w[0] <= w[1])
+        }
+    });
+    // the trimmed bands' ends in the sorted rows, each non-decreasing along the row: the
+    // own row's end, the starts and ends in the rows above
+    let (mut e, mut lo, mut hi) = (0usize, [0usize; REACH], [0usize; REACH]);
     while a < end {
         // the cell of particle `a`: the last one that starts at or before it
         let i = cells.partition_point(|&c| c as usize <= a) - 1;
@@ -159,9 +175,30 @@ fn row<const THREE_D: bool, const PORTABLE: bool>(
         });
         let own_end = st[r0 + last + 1] as usize;
         for k in a..b {
+            // candidate `l` lies beyond r_k to the left / right of `k`: then its distance, which
+            // the kernel computes from the same `dx` (d2 = dx dx + dy dy + dz dz with fused
+            // multiply-adds, never below the rounded dx dx), is not within r_k either, and the
+            // pair adds exactly zero: trimming it changes no sum
+            let xk = p.x[k];
             let mut bands: Bands = Default::default();
-            bands[0] = k + 1..own_end;
-            bands[1..].clone_from_slice(&above);
+            // a short band is taken whole: trimming it would save less than it costs (the
+            // ends `e`, `lo`, `hi` are left behind, still lower bounds of the next ones)
+            bands[0] = if sorted[0] && own_end - (k + 1) > TRIM_MIN {
+                e = first_of::<true, PORTABLE>(p.x, e.max(k + 1), own_end, xk, kn.rk2);
+                k + 1..e
+            } else {
+                k + 1..own_end
+            };
+            for d in 0..REACH {
+                let r = above[d].clone();
+                bands[d + 1] = if sorted[d + 1] && r.len() > TRIM_MIN {
+                    lo[d] = first_of::<false, PORTABLE>(p.x, lo[d].max(r.start), r.end, xk, kn.rk2);
+                    hi[d] = first_of::<true, PORTABLE>(p.x, hi[d].max(lo[d]), r.end, xk, kn.rk2);
+                    lo[d]..hi[d]
+                } else {
+                    r
+                };
+            }
             let s = pair_sums::<THREE_D, PORTABLE>(p, k, bands, kn, base, acc);
             // the particle's own lanes added to what the pairs before it gave
             for c in 0..comps {
@@ -171,6 +208,34 @@ fn row<const THREE_D: bool, const PORTABLE: bool>(
         }
         a = b;
     }
+}
+
+/// In a row sorted by x, the first candidate `l` of `from..to` (`to` if none) that lies
+/// beyond `r_k` of `xk` to the right (`RIGHT`), or that does not lie beyond it to the left
+/// (`!RIGHT`): `dx = x_l - xk` (f32, as the kernel computes it) with `dx dx >= r_k^2` (f32)
+/// and `dx > 0` (`dx < 0`). Along a sorted row both are monotone, so the candidates from
+/// the first `!RIGHT` one to the first `RIGHT` one are those within `r_k` in x.
+#[inline(always)]
+fn first_of<const RIGHT: bool, const PORTABLE: bool>(x: &[f32], from: usize, to: usize, xk: f32, rk2: f32) -> usize {
+    assert!(to <= x.len());
+    #[cfg(all(target_arch = "x86_64", target_feature = "avx2"))]
+    if !PORTABLE {
+        return avx2::first_of::<RIGHT>(x, from, to, xk, rk2);
+    }
+    let stop = |v: f32| {
+        let dx = v - xk;
+        let far = dx * dx >= rk2;
+        if RIGHT {
+            far && dx > 0.0
+        } else {
+            !(far && dx < 0.0)
+        }
+    };
+    let mut l = from;
+    while l < to && !stop(x[l]) {
+        l += 1;
+    }
+    l
 }
 
 /// The lanes of the partial sums added in f64 in a fixed order.
@@ -260,11 +325,11 @@ mod avx2 {
     use super::{lane_sums, Bands, Kernel32, SphPoints32, Sums, LANES};
     use std::arch::x86_64::*;
 
-    /// Lane masks of a last group of `rem` candidates (lanes `< rem` on).
-    const TAIL: [[i32; LANES]; LANES] = {
-        let mut t = [[0i32; LANES]; LANES];
+    /// Lane masks: row `c` has the lanes `< c` on (`c` = 0 ..= 8).
+    const TAIL: [[i32; LANES]; LANES + 1] = {
+        let mut t = [[0i32; LANES]; LANES + 1];
         let mut r = 0;
-        while r < LANES {
+        while r <= LANES {
             let mut l = 0;
             while l < r {
                 t[r][l] = -1;
@@ -303,6 +368,49 @@ mod avx2 {
                 Some(m) => _mm256_maskstore_ps(ptr, m, v),
             }
         }
+    }
+
+    /// [`super::first_of`], eight candidates at a time (the same comparisons; the caller
+    /// checked `to <= x.len()`).
+    #[inline(always)]
+    pub(super) fn first_of<const RIGHT: bool>(x: &[f32], from: usize, to: usize, xk: f32, rk2: f32) -> usize {
+        let mut l = from;
+        // SAFETY: AVX2 is enabled for this build; full loads read `l..l + 8` inside `..to`,
+        // the last one only the lanes below `to` (mask)
+        unsafe {
+            let (vk, vr, zero) = (_mm256_set1_ps(xk), _mm256_set1_ps(rk2), _mm256_setzero_ps());
+            let stops = |v: __m256| {
+                let dx = _mm256_sub_ps(v, vk);
+                let far = _mm256_cmp_ps::<_CMP_GE_OQ>(_mm256_mul_ps(dx, dx), vr);
+                let m = if RIGHT {
+                    _mm256_and_ps(far, _mm256_cmp_ps::<_CMP_GT_OQ>(dx, zero))
+                } else {
+                    _mm256_and_ps(far, _mm256_cmp_ps::<_CMP_LT_OQ>(dx, zero))
+                };
+                let bits = _mm256_movemask_ps(m) as u32;
+                if RIGHT {
+                    bits
+                } else {
+                    !bits & 0xff
+                }
+            };
+            while l + LANES <= to {
+                let bits = stops(_mm256_loadu_ps(x.as_ptr().add(l)));
+                if bits != 0 {
+                    return l + bits.trailing_zeros() as usize;
+                }
+                l += LANES;
+            }
+            if l < to {
+                let mask = _mm256_loadu_si256(TAIL[to - l].as_ptr() as *const __m256i);
+                let bits = stops(_mm256_maskload_ps(x.as_ptr().add(l), mask)) & ((1u32 << (to - l)) - 1);
+                if bits != 0 {
+                    return l + bits.trailing_zeros() as usize;
+                }
+                return to;
+            }
+        }
+        l
     }
 
     #[inline(always)]
@@ -448,13 +556,30 @@ mod tests {
     /// Every particle's sum equals the definition, the sum over all particles within r_k
     /// (brute force, f64 from the same single-precision copies), to single precision; the
     /// z component is zero for option 1; and the sums are the same bits on 1 and 3 threads
-    /// (the parallel rows) and by the portable path.
+    /// (the parallel rows) and by the portable path; in rows sorted by x (trimmed to r_k
+    /// in x) and out of order.
     #[test]
     fn pair_sums_are_the_sums_over_all_neighbours_on_every_thread_count_and_path() {
         let rk = 5.0;
         let kn = Kernel::new(rk, 0.001);
-        for (n, w, h) in [(3000, 90.0, 60.0), (200, 300.0, 4.0), (1, 1.0, 1.0), (37, 7.0, 9.0)] {
-            let (g, v) = sorted(n, w, h, rk);
+        // `rev`: each cell reversed, so its rows are out of x order: the pair sum takes the
+        // whole bands of those rows (its fallback), with the same sums
+        for (n, w, h, rev) in [
+            (3000, 90.0, 60.0, false),
+            (3000, 90.0, 60.0, true),
+            (200, 300.0, 4.0, false),
+            (1, 1.0, 1.0, false),
+            (37, 7.0, 9.0, false),
+        ] {
+            let (g, mut v) = sorted(n, w, h, rk);
+            if rev {
+                for c in 0..g.ni * g.nj {
+                    for a in v.iter_mut() {
+                        a[g.start[c] as usize..g.start[c + 1] as usize].reverse();
+                    }
+                }
+                assert!(v[0].windows(2).any(|w| w[0] > w[1]));
+            }
             for three_d in [false, true] {
                 let one = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
                 let three = rayon::ThreadPoolBuilder::new().num_threads(3).build().unwrap();
