@@ -15,6 +15,12 @@ use rayon::prelude::*;
 /// sort's window, and shorter bands (more partial groups of candidates).
 pub const REACH: usize = 1;
 
+/// Fewest particles per occupied cell (on average over a row's first to last occupied cell)
+/// for the row to be sorted by x: the SPH pair sum trims only bands longer than
+/// `(2 REACH + 1)` times this (`pressure/pairs.rs`), and the sort by x costs more than it
+/// saves in sparser rows (round 11, docs/performance.md).
+pub(crate) const X_SORT_PER_CELL: usize = 8;
+
 /// Fewest particles per chunk of the parallel sort.
 const SORT_MIN_CHUNK: usize = 8192;
 
@@ -236,10 +242,26 @@ impl NeighbourGrid {
         let (ni, nj, st) = (self.ni, self.nj, &self.start);
         let cells = |sl: &mut [u32], base: usize, rows: std::ops::Range<usize>| {
             for j in rows {
-                let row = &mut sl[st[j * ni] as usize - base..st[(j + 1) * ni] as usize - base];
+                let (a, b) = (st[j * ni] as usize, st[(j + 1) * ni] as usize);
+                if b - a < 2 {
+                    continue;
+                }
+                // the row's occupied cells, first to last: a sparse row stays in cell order
+                let cs = &st[j * ni + 1..=(j + 1) * ni];
+                let (first, last) = (cs.partition_point(|&c| c as usize <= a), cs.partition_point(|&c| (c as usize) < b));
+                if b - a < X_SORT_PER_CELL * (last - first + 1) {
+                    continue;
+                }
+                let row = &mut sl[a - base..b - base];
+                // the largest x so far (the last of the sorted part)
+                let mut top = x[row[0] as usize];
                 for i in 1..row.len() {
                     let p = row[i];
                     let xp = x[p as usize];
+                    if xp >= top {
+                        top = xp;
+                        continue;
+                    }
                     let mut q = i;
                     while q > 0 && x[row[q - 1] as usize] > xp {
                         row[q] = row[q - 1];
@@ -393,7 +415,8 @@ mod tests {
     use super::*;
 
     /// The serial sort (small runs) and the chunked one give the same
-    /// permutation and cell starts: by cell, within a cell by x (ties in the order before).
+    /// permutation and cell starts: by cell, within a cell by x (ties in the order before)
+    /// in the dense rows, in the order before in the sparse ones.
     #[test]
     fn serial_and_chunked_sorts_agree() {
         let mut s = 3u64;
@@ -417,18 +440,35 @@ mod tests {
         assert_eq!((a.i0, a.j0, a.ni, a.nj), (b.i0, b.j0, b.ni, b.nj));
         assert!(a.i0 < 0 && a.j0 < 0);
         assert!(pa == pb && a.start == b.start);
+        // a row with X_SORT_PER_CELL particles per cell from its first to its last occupied one
+        // is sorted by x, ties in the original order; a sparser one stays in the original order
+        // within each cell
+        let (mut dense, mut sparse) = (0, 0);
         for j in 0..b.nj {
-            let r = &pb[b.start[j * b.ni] as usize..b.start[(j + 1) * b.ni] as usize];
-            assert!(r.windows(2).all(|w| x[w[0] as usize] <= x[w[1] as usize]), "row {j}");
+            let cells = j * b.ni..(j + 1) * b.ni;
+            let occupied: Vec<usize> = cells.clone().filter(|&c| b.start[c + 1] > b.start[c]).collect();
+            let r = &pb[b.start[cells.start] as usize..b.start[cells.end] as usize];
+            let span = occupied.last().map_or(0, |l| l - occupied[0] + 1);
+            if r.len() >= 2 && r.len() >= X_SORT_PER_CELL * span {
+                dense += 1;
+                assert!(
+                    r.windows(2).all(|w| {
+                        let (p, q) = (x[w[0] as usize], x[w[1] as usize]);
+                        p < q || (p == q && w[0] < w[1])
+                    }),
+                    "row {j}"
+                );
+            } else {
+                sparse += 1;
+                for c in cells {
+                    let r = &pb[b.start[c] as usize..b.start[c + 1] as usize];
+                    assert!(r.windows(2).all(|w| w[0] < w[1]), "row {j}");
+                }
+            }
         }
-        // within a cell by x, ties in the original order; so each row sorted by x
+        assert!(dense > 10 && sparse >= 1, "{dense} dense rows, {sparse} sparse");
         for c in 0..b.ni * b.nj {
-            let r = &pb[b.start[c] as usize..b.start[c + 1] as usize];
-            assert!(r.windows(2).all(|w| {
-                let (p, q) = (x[w[0] as usize], x[w[1] as usize]);
-                p < q || (p == q && w[0] < w[1])
-            }));
-            for &k in r {
+            for &k in &pb[b.start[c] as usize..b.start[c + 1] as usize] {
                 let (i, j) = (b.cell_index(x[k as usize]) - b.i0, b.cell_index(y[k as usize]) - b.j0);
                 assert_eq!(j as usize * b.ni + i as usize, c);
             }

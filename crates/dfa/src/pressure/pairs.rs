@@ -22,7 +22,7 @@
 //! path does the same operations lane by lane: the same bits.
 
 use super::sph::{Kernel, SphPoints32};
-use crate::neighbours::{NeighbourGrid, SharedSlice, REACH};
+use crate::neighbours::{NeighbourGrid, SharedSlice, REACH, X_SORT_PER_CELL};
 use rayon::prelude::*;
 
 /// Candidates per group: one AVX2 vector of eight f32.
@@ -36,7 +36,7 @@ type Sums<'a> = [&'a mut [f32]; 3];
 
 /// Longest band of candidates taken whole, not trimmed to `r_k` in x (the three ends found
 /// cost about as much as the group of eight or so they save in a band this long).
-const TRIM_MIN: usize = 24;
+const TRIM_MIN: usize = (2 * REACH + 1) * X_SORT_PER_CELL;
 
 /// Fewest particles for the parallel rows (fewer: one thread, the same sums).
 const PAR_MIN: usize = 2048;
