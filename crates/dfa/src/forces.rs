@@ -46,9 +46,11 @@ impl Simulation {
         let n = self.particles.len();
         let exchange = self.ent_mass.is_some() || self.res_cells.is_some();
         crate::grow::resize(&mut self.fout, n, ForceOut::default());
-        self.mout.clear();
+        // every particle's entry is written below (`forces_block`): no clearing pass
         if exchange {
             crate::grow::resize(&mut self.mout, n, MassOut::default());
+        } else {
+            self.mout.clear();
         }
         let ctx = step_ctx!(self, dt);
         let Particles {
