@@ -58,7 +58,7 @@ def test_the_dask_ensemble_equals_the_local_one_bit_for_bit(client, tmp_path):
     shutil.copytree(ava, here)
     pa = probana(tmp_path / "probAna.ini", 6)
     loc = lawine.ensemble(here, pa, t_end=40, jobs=2)
-    dist = lawine.dask.ensemble(client, ava, pa, t_end=40)
+    dist = lawine.dask.ensemble(client, ava, pa, t_end=40, report=False)
     assert [m.name for m in dist.members] == [m.name for m in loc.members] and len(loc.members) == 6
     assert len({m.name for m in dist.members}) == 6
     for a, b in zip(dist.members, loc.members):
@@ -68,12 +68,24 @@ def test_the_dask_ensemble_equals_the_local_one_bit_for_bit(client, tmp_path):
     same_maps(dist.probability, loc.probability)
     # the rasters written by the reduction on a worker are the CLI's files, byte for byte
     assert probability_files(ava) == probability_files(here)
+
     # and the maps are not trivially equal: some cells are certain, some uncertain
     p = dist.probability["relParabola_null"]["prob"].data
     assert (p == 1).any() and ((p > 0) & (p < 1)).any()
-    # a second call finds every member complete and gives the same maps
+    # a second call finds every member complete and gives the same maps; with the report
+    # (the default), written by the driver as the local ensemble writes it, no member runs again
+    report = os.path.join(ava, "Outputs", "lawine", "report.html")
+    assert not os.path.exists(report)
+    stamps = {f: os.stat(f).st_mtime_ns for m in dist.members for f in m.files}
     again = lawine.dask.ensemble(client, ava, pa, t_end=40)
     same_maps(again.probability, loc.probability)
+    assert {f: os.stat(f).st_mtime_ns for f in stamps} == stamps
+    assert probability_files(ava) == probability_files(here)
+    for d in (ava, here):
+        with open(os.path.join(d, "Outputs", "lawine", "report.html"), encoding="utf-8") as f:
+            html = f.read()
+        assert "Ensemble: probability maps" in html
+        assert all(m.name in html for m in loc.members)
 
 
 def test_a_worker_killed_mid_run_loses_no_member(client, tmp_path):

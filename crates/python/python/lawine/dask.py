@@ -18,7 +18,10 @@ How the work is laid out:
 * per release scenario and simulation type, one reduction task on a worker gathers the members'
   peak fields (moved between workers, not through this process), computes the probability and
   statistics with the same code as ``lawine ensemble`` and writes them to
-  ``avadir/Outputs/lawine/probability``; only these maps and the members' summaries come back.
+  ``avadir/Outputs/lawine/probability``; only these maps and the members' summaries come back;
+* then the driver writes ``avadir/Outputs/lawine/report.html`` as ``lawine ensemble`` does (it
+  reads the members' peak files for the maps; every member is complete by then, none runs
+  again; ``report=False`` leaves it out).
 
 The avalanche directory must be at the same path on every worker (a shared file system, as
 on a cluster with a common home or project folder; always the case for a ``LocalCluster``).
@@ -72,10 +75,12 @@ def ensemble(
     force: bool = False,
     threads: Optional[int] = 1,
     overrides: Optional[Dict[str, Any]] = None,
+    report: bool = True,
     **keys: Any,
 ) -> Ensemble:
     """com1DFA's probability analysis of ``avadir`` on the cluster of ``client``: the same
-    members, outputs and maps as :func:`lawine.ensemble` (and ``lawine ensemble``), bit for bit.
+    members, outputs and maps as :func:`lawine.ensemble` (and ``lawine ensemble``), bit for bit,
+    and the same ``report.html`` (``report=False``: none).
 
     ``probana``, ``ini``, ``force``, ``overrides`` and ``keys`` as for :func:`lawine.ensemble`;
     ``threads``: cores per member (default 1; ``None``: all cores of the worker's machine).
@@ -110,6 +115,11 @@ def ensemble(
         maps[f"{rel}_{ty}"] = group_maps
         sims.extend(group_members)
     sims.sort(key=lambda m: m[0])
+    if report:
+        # the local ensemble over the members just written: each is found complete and skipped
+        # (never `force` here), the probability rasters are written again with the same bytes,
+        # and the report is written as `lawine ensemble` writes it
+        _lawine.ensemble(avadir, probana, ini, sets, 1, False, None)
     return Ensemble([Simulation(name, json.loads(summary), files) for _, name, summary, files in sims], maps)
 
 
