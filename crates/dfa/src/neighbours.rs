@@ -15,8 +15,8 @@ use rayon::prelude::*;
 /// sort's window, and shorter bands (more partial groups of candidates).
 pub const REACH: usize = 1;
 
-/// Fewest particles per occupied cell (on average over a row's first to last occupied cell)
-/// for the row to be sorted by x: the SPH pair sum trims only bands longer than
+/// Fewest particles per cell, on average over a row's cells from its first to its last
+/// occupied one, for the row to be sorted by x: the SPH pair sum trims only bands longer than
 /// `(2 REACH + 1)` times this (`pressure/pairs.rs`), and the sort by x costs more than it
 /// saves in sparser rows (round 11, docs/performance.md).
 pub(crate) const X_SORT_PER_CELL: usize = 8;
@@ -276,25 +276,13 @@ impl NeighbourGrid {
             cells(perm, 0, 0..nj);
             return;
         }
-        // groups of rows of about n / chunks particles: group g starts at the first row
-        // whose first particle is at or after g n / chunks
+        // groups of rows of about n / chunks particles: group g starts at the first row whose
+        // first particle is at or after g n / chunks, i.e. at the first row starting at or after
+        // the first cell that does (the cell starts are sorted); the rows after the last
+        // particle are empty
         let row_at = |g: usize| {
             let want = g * n / chunks;
-            let mut lo = 0;
-            let mut hi = nj;
-            while lo < hi {
-                let mid = (lo + hi) / 2;
-                if (st[mid * ni] as usize) < want {
-                    lo = mid + 1;
-                } else {
-                    hi = mid;
-                }
-            }
-            if g == chunks {
-                nj
-            } else {
-                lo
-            }
+            st.partition_point(|&c| (c as usize) < want).div_ceil(ni).min(nj)
         };
         let sh = SharedSlice::new(perm);
         (0..chunks).into_par_iter().for_each(|g| {
