@@ -1,11 +1,14 @@
 //! What the per-particle stages of one time step share: the read-only context of the step
 //! ([`StepCtx`]), the per-particle results that pass from one stage to the next
-//! ([`ForceOut`], [`MassOut`], [`StepSums`]), the sizes of tasks and blocks, and the
+//! ([`ForceOut`], [`MassOut`], [`StepSums`]) and where the two-pass step keeps them between
+//! its passes ([`PassForces`], [`DemandSink`]), the sizes of tasks and blocks, and the
 //! block-wise helpers that more than one stage uses. Depends on the crate's data modules
-//! only (params, fields, friction, terrain); every stage file depends on it.
+//! only (params, fields, friction, terrain, and `neighbours.rs`'s `SharedSlice`); every stage
+//! file depends on it.
 
 use crate::fields::Fields;
 use crate::friction::Friction;
+use crate::neighbours::SharedSlice;
 use crate::params::Params;
 use lawine_terrain::Mesh;
 
@@ -65,6 +68,67 @@ pub(crate) struct MassOut {
     pub(crate) dm_det: f64,
     /// normal acceleration for the SPH pressure (sph_option 2), which runs after the exchange
     pub(crate) g3: f64,
+}
+
+impl MassOut {
+    /// The particle's cell as stored between the passes ([`DemandSink`]).
+    #[inline]
+    pub(crate) fn cell_u32(&self) -> u32 {
+        u32::try_from(self.cell).expect("mesh cell index fits in u32")
+    }
+}
+
+/// What the two-pass step keeps per particle from its forces pass to its position pass, as
+/// arrays ([`crate::forces`] writes them; `entrainment.rs`, `pressure/stage.rs` and
+/// `position.rs` read and change them): the forces `f` and friction factors `ff` of
+/// [`ForceOut`], and with mass exchange the normal accelerations `g3` of [`MassOut`] (the
+/// pressure, which reads them, runs after the exchange). The mass exchange demands wait in
+/// the permutation's free buffers instead ([`DemandSink`]). `f` doubles as the buffer of the
+/// normals' permutation (`field_update.rs`), which runs outside the two passes: it costs no
+/// memory of its own.
+#[derive(Default)]
+pub(crate) struct PassForces {
+    pub(crate) f: Vec<[f64; 3]>,
+    pub(crate) ff: Vec<f64>,
+    pub(crate) g3: Vec<f64>,
+}
+
+impl PassForces {
+    /// The forces of particle `k`.
+    #[inline]
+    pub(crate) fn at(&self, k: usize) -> ForceOut {
+        ForceOut {
+            f: self.f[k],
+            ff: self.ff[k],
+        }
+    }
+}
+
+/// Where the forces pass writes each particle's [`MassOut`], from several threads at distinct
+/// indices: the demands (`ent`, `det`) and the cell in the permutation's free buffers
+/// (`PermuteScratch::free_f64x2_u32`, free from the forces pass to the end of the exchange),
+/// `g3` in [`PassForces::g3`].
+#[derive(Clone, Copy)]
+pub(crate) struct DemandSink {
+    pub(crate) ent: SharedSlice<f64>,
+    pub(crate) det: SharedSlice<f64>,
+    pub(crate) cell: SharedSlice<u32>,
+    pub(crate) g3: SharedSlice<f64>,
+}
+
+impl DemandSink {
+    /// # Safety
+    /// No other thread writes or reads index `k` meanwhile (each task writes its own particles).
+    #[inline]
+    pub(crate) unsafe fn write(&self, k: usize, o: MassOut) {
+        // SAFETY: as the caller guarantees
+        unsafe {
+            self.ent.write(k, o.dm_ent);
+            self.det.write(k, o.dm_det);
+            self.cell.write(k, o.cell_u32());
+            self.g3.write(k, o.g3);
+        }
+    }
 }
 
 /// Sums of the position update over (a chunk of) the particles.

@@ -4,6 +4,7 @@
 //! cells hold, the entrained and detrained mass applied to the particles with their
 //! momentum conserved.
 
+use crate::ctx::PassForces;
 use crate::params::Params;
 use crate::state::Simulation;
 
@@ -21,54 +22,66 @@ pub(crate) fn demand(p: &Params, q: f64, area: f64, tau: f64, um: f64, dt: f64) 
 }
 
 impl Simulation {
-    /// Entrainment and detrainment of this step: scales the entrainment
-    /// demand of all particles in a cell so that together they never take
-    /// more than the cell holds, updates masses and momentum (conserved:
-    /// `u <- u m/(m+dm)`), and returns (entrained, detrained) \[kg\].
+    /// Entrainment and detrainment of this step, from the demands the forces pass left
+    /// ([`crate::ctx::DemandSink`]): scales the entrainment demand of all particles in a cell
+    /// so that together they never take more than the cell holds, updates masses and momentum
+    /// (conserved: `u <- u m/(m+dm)`) and the forces, and returns (entrained, detrained) \[kg\].
     pub(crate) fn apply_mass_exchange(&mut self) -> (f64, f64) {
         let mut ent = 0.0;
         let mut det = 0.0;
         let (ent_shear, ent_def) = (self.params.ent_shear_resistance, self.params.ent_def_resistance);
         let (rho, dep_min, vel_min) = (self.params.rho, self.params.dep_min, self.params.vel_mag_min);
+        let n = self.particles.len();
+        let ([d_ent, d_det], cell) = self.scratch.free_f64x2_u32(n);
+        let PassForces { f, ff, .. } = &mut self.pass;
         if let Some(em) = self.ent_mass.as_mut() {
             let area = &self.mesh.area;
-            // the demanding particles by (cell, particle): each cell's demand summed in particle
-            // order, in a buffer kept between steps (no allocation in the time loop)
-            let by_cell = &mut self.demand_order;
-            by_cell.clear();
-            crate::grow::reserve(by_cell, self.mout.iter().filter(|o| o.dm_ent > 0.0).count());
-            for (k, o) in self.mout.iter().enumerate().filter(|(_, o)| o.dm_ent > 0.0) {
-                let c = u32::try_from(o.cell).expect("mesh cell index fits in u32");
-                by_cell.push((c, k as u32));
+            // each cell's demand summed in particle order, in a raster of zeros kept between steps
+            // (no allocation in the time loop, no sort)
+            let acc = &mut self.ent_demand;
+            if acc.len() != em.len() {
+                acc.clear();
+                acc.resize(em.len(), 0.0);
             }
-            by_cell.sort_unstable();
-            // each cell's demand limited to what it holds: the demands scaled in place
-            for grp in by_cell.chunk_by(|a, b| a.0 == b.0) {
-                let c = grp[0].0 as usize;
-                let d = grp.iter().fold(0.0, |d, &(_, k)| d + self.mout[k as usize].dm_ent);
-                let avail = em[c] * area[c];
-                let scale = if d >= avail {
-                    em[c] = 0.0;
-                    avail / d
-                } else {
-                    em[c] = (avail - d) / area[c];
-                    1.0
-                };
-                for &(_, k) in grp {
-                    self.mout[k as usize].dm_ent *= scale;
+            for k in 0..n {
+                if d_ent[k] > 0.0 {
+                    acc[cell[k] as usize] += d_ent[k];
+                }
+            }
+            // each cell's demand limited to what it holds (at its first demanding particle the
+            // cell's scale replaces its sum, negated: a sum is > 0, a scale's negation <= 0), the
+            // demands scaled in place
+            for k in 0..n {
+                if d_ent[k] > 0.0 {
+                    let c = cell[k] as usize;
+                    if acc[c] > 0.0 {
+                        let d = acc[c];
+                        let avail = em[c] * area[c];
+                        let scale = if d >= avail {
+                            em[c] = 0.0;
+                            avail / d
+                        } else {
+                            em[c] = (avail - d) / area[c];
+                            1.0
+                        };
+                        acc[c] = -scale;
+                    }
+                    d_ent[k] *= -acc[c];
                 }
             }
             let pp = &mut self.particles;
-            for (k, (o, mo)) in self.fout.iter_mut().zip(self.mout.iter_mut()).enumerate() {
+            for k in 0..n {
+                // the raster back to zeros (a -0.0 left adds as 0.0)
+                acc[cell[k] as usize] = 0.0;
                 // (a demand scaled to exactly zero, an underflow, takes nothing)
-                if mo.dm_ent > 0.0 {
-                    let dm = mo.dm_ent;
+                if d_ent[k] > 0.0 {
+                    let dm = d_ent[k];
                     let m = pp.m[k];
                     let mut u = [pp.ux[k], pp.uy[k], pp.uz[k]];
                     for c in 0..3 {
                         u[c] *= m / (m + dm);
                         // gravity acts on the grown mass
-                        o.f[c] *= (m + dm) / m;
+                        f[k][c] *= (m + dm) / m;
                     }
                     // optional energy spent breaking and compacting the entrained snow
                     if ent_shear > 0.0 || ent_def > 0.0 {
@@ -88,22 +101,22 @@ impl Simulation {
         }
         if self.res_cells.is_some() {
             let pp = &mut self.particles;
-            for (k, (o, mo)) in self.fout.iter_mut().zip(&self.mout).enumerate() {
-                if mo.dm_det < 0.0 {
+            for k in 0..n {
+                if d_det[k] < 0.0 {
                     let m = pp.m[k];
-                    let dm = mo.dm_det.max(-m);
+                    let dm = d_det[k].max(-m);
                     let mn = m + dm;
                     // the rest keeps its velocity; forces scale with its mass
                     if mn > 0.0 {
                         for c in 0..3 {
-                            o.f[c] *= mn / m;
+                            f[k][c] *= mn / m;
                         }
-                        o.ff *= mn / m;
+                        ff[k] *= mn / m;
                     }
                     pp.m[k] = mn;
                     det += dm;
                     // detrained mass left in the cell (dmDet field, kg; negative = lost by the flow)
-                    self.fields.dm_det[mo.cell] += dm;
+                    self.fields.dm_det[cell[k] as usize] += dm;
                 }
             }
         }

@@ -43,6 +43,8 @@ impl Simulation {
         let (cols, mut cold) = self.particles.split_for_scatter();
         let keep_nrm = self.nrm_valid && self.nrm.len() == cols.len();
         let nrm = &mut self.nrm;
+        // the normals' buffer: the forces' array, free outside the two-pass step
+        let nbuf = &mut self.pass.f;
         let since = |t: Instant| t.elapsed().as_secs_f64();
         let ((t_sort, t_cold), t_scatter) = rayon::join(
             || {
@@ -51,7 +53,7 @@ impl Simulation {
                 grid.sort_with(cols.x, cols.y, perm, scratch.free_u32(), rayon::current_num_threads() / 2);
                 let t_sort = since(t);
                 let t = Instant::now();
-                cold.permute(perm, scratch, keep_nrm.then_some(nrm));
+                cold.permute(perm, scratch, keep_nrm.then_some((nrm, nbuf)));
                 (t_sort, since(t))
             },
             || {

@@ -5,7 +5,8 @@
 //! per-block kernel [`forces_block`] is shared by the two-pass stage here
 //! ([`Simulation::stage_forces`]) and the one-pass step (`one_pass.rs`).
 
-use crate::ctx::{blocks, normalize_block, ForceOut, MassOut, StepCtx, FORCE_BLOCK, FORCE_CHUNK, MIN_LEN};
+use crate::ctx::{blocks, normalize_block, DemandSink, ForceOut, MassOut, PassForces, StepCtx, FORCE_BLOCK, FORCE_CHUNK, MIN_LEN};
+use crate::neighbours::SharedSlice;
 use crate::particles::Particles;
 use crate::pressure::particle::{pressure_ctx, PressureCtx};
 use crate::state::{step_ctx, Simulation};
@@ -34,23 +35,22 @@ impl Simulation {
         self.nrm_valid = true;
     }
 
-    /// Steps 1-6 per particle (§4.1-4.6) into `fout` (and `mout` with mass
-    /// exchange); the velocity after the artificial viscosity replaces the
-    /// particle's (no other particle reads it before the position update).
-    /// With `with_pressure` also step 7, the lateral pressure force, in the
-    /// same pass: exact only when no mass changes between the two (no
-    /// entrainment, no detrainment), as the pressure force reads the masses
-    /// of the neighbours.
+    /// Steps 1-6 per particle (§4.1-4.6) into [`PassForces`] `f` and `ff` (and, with mass
+    /// exchange, the demands into the permutation's free buffers and `g3`: [`DemandSink`]);
+    /// the velocity after the artificial viscosity replaces the particle's (no other particle
+    /// reads it before the position update). With `with_pressure` also step 7, the lateral
+    /// pressure force, in the same pass: exact only when no mass changes between the two (no
+    /// entrainment, no detrainment), as the pressure force reads the masses of the neighbours.
     pub(crate) fn stage_forces(&mut self, dt: f64, with_pressure: bool) {
         self.ensure_normals();
         let n = self.particles.len();
         let exchange = self.ent_mass.is_some() || self.res_cells.is_some();
-        crate::grow::resize(&mut self.fout, n, ForceOut::default());
-        // every particle's entry is written below (`forces_block`): no clearing pass
+        // every particle's entries are written below (`forces_block`): no clearing pass
+        let PassForces { f, ff, g3 } = &mut self.pass;
+        crate::grow::resize(f, n, [0.0; 3]);
+        crate::grow::resize(ff, n, 0.0);
         if exchange {
-            crate::grow::resize(&mut self.mout, n, MassOut::default());
-        } else {
-            self.mout.clear();
+            crate::grow::resize(g3, n, 0.0);
         }
         let ctx = step_ctx!(self, dt);
         let Particles {
@@ -58,24 +58,39 @@ impl Simulation {
         } = &mut self.particles;
         let (x, y, z, m) = (&x[..], &y[..], &z[..], &m[..]);
         let nrm = &self.nrm[..];
+        // the pressure in this pass only without mass exchange: the SPH copies and the demands
+        // never share the buffers
+        assert!(!(with_pressure && exchange), "the pressure in the forces pass with mass exchange");
+        let sink = exchange.then(|| {
+            let ([ent, det], cell) = self.scratch.free_f64x2_u32(n);
+            DemandSink {
+                ent: SharedSlice::new(ent),
+                det: SharedSlice::new(det),
+                cell: SharedSlice::new(cell),
+                g3: SharedSlice::new(&mut g3[..n]),
+            }
+        });
         let pc = with_pressure.then(|| pressure_ctx!(self, [x, y, z, m], f64));
-        let mout = crate::neighbours::SharedSlice::new(&mut self.mout);
         (
             ux.par_chunks_mut(FORCE_CHUNK),
             uy.par_chunks_mut(FORCE_CHUNK),
             uz.par_chunks_mut(FORCE_CHUNK),
             h.par_chunks_mut(FORCE_CHUNK),
-            self.fout.par_chunks_mut(FORCE_CHUNK),
+            f[..n].par_chunks_mut(FORCE_CHUNK),
+            ff[..n].par_chunks_mut(FORCE_CHUNK),
         )
             .into_par_iter()
             .enumerate()
-            .for_each(|(ci, (ux, uy, uz, h, fo))| {
+            .for_each(|(ci, (ux, uy, uz, h, f, ff))| {
+                let mut fo = [ForceOut::default(); FORCE_BLOCK];
                 for r in blocks(ux.len()) {
-                    let k0 = ci * FORCE_CHUNK + r.start;
-                    let blk = ForceBlock::new(k0, [x, y, z], m, nrm, k0..k0 + r.len());
+                    let (k0, nb) = (ci * FORCE_CHUNK + r.start, r.len());
+                    let blk = ForceBlock::new(k0, [x, y, z], m, nrm, k0..k0 + nb);
                     let mo = |q: usize, o: MassOut| {
-                        // SAFETY: index k0 + q belongs to this chunk only
-                        unsafe { mout.write(k0 + q, o) }
+                        if let Some(s) = &sink {
+                            // SAFETY: index k0 + q belongs to this chunk only
+                            unsafe { s.write(k0 + q, o) }
+                        }
                     };
                     let (ux, uy, uz) = (&mut ux[r.clone()], &mut uy[r.clone()], &mut uz[r.clone()]);
                     forces_block(
@@ -84,9 +99,13 @@ impl Simulation {
                         &blk,
                         [ux, uy, uz],
                         &mut h[r.clone()],
-                        &mut fo[r],
+                        &mut fo[..nb],
                         exchange.then_some(&mo),
                     );
+                    for (q, o) in fo[..nb].iter().enumerate() {
+                        f[r.start + q] = o.f;
+                        ff[r.start + q] = o.ff;
+                    }
                 }
             });
     }

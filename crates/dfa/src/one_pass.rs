@@ -49,8 +49,6 @@ impl Simulation {
         let n = self.particles.len();
         self.keep.clear();
         crate::grow::resize(&mut self.keep, n, true);
-        self.mout.clear();
-        // (`one_pass`: no entrainment, no resistance)
         let ctx = step_ctx!(self, dt);
         let dams = &self.dams;
         let pp = &self.particles;

@@ -76,9 +76,10 @@ pub struct ColdCols<'a> {
 
 impl ColdCols<'_> {
     /// The first part of [`Particles::permute`]: these arrays.
-    /// With `nrm`, the solver's per-particle normal cache too, in the same pass.
-    pub fn permute(&mut self, perm: &[u32], scratch: &mut PermuteScratch, nrm: Option<&mut Vec<[f64; 3]>>) {
-        let PermuteScratch { f, u, n3 } = scratch;
+    /// With `nrm` (the solver's per-particle normal cache and a buffer for it), the normals
+    /// too, in the same pass.
+    pub fn permute(&mut self, perm: &[u32], scratch: &mut PermuteScratch, nrm: Option<Vec3Through>) {
+        let PermuteScratch { f, u } = scratch;
         let [a, b, c] = f;
         let [ua] = u;
         // the release elevation and the parent are kept per id: not moved
@@ -88,7 +89,7 @@ impl ColdCols<'_> {
             [&mut *a, &mut *b, &mut *c],
             [&mut *self.id],
             [ua],
-            nrm.map(|v| (v, n3)),
+            nrm,
             streaming(),
         );
     }
@@ -217,7 +218,7 @@ impl Particles {
     /// store); a plain copy,
     /// so the result does not depend on the thread count. Serial when there
     /// are too few particles to be worth waking another thread.
-    pub fn permute(&mut self, perm: &[u32], scratch: &mut PermuteScratch, nrm: Option<&mut Vec<[f64; 3]>>) {
+    pub fn permute(&mut self, perm: &[u32], scratch: &mut PermuteScratch, nrm: Option<Vec3Through>) {
         debug_assert_eq!(perm.len(), self.len());
         self.split_for_scatter().1.permute(perm, scratch, nrm);
         gather_region(perm, [&mut self.h], [&mut scratch.f[0]], [], [], None, false);
@@ -271,8 +272,8 @@ fn retain_by<T: Copy>(v: &mut Vec<T>, keep: &[bool]) {
 
 /// A per-particle normal cache permuted like the particles (gathered into the scratch's
 /// buffer of normals, swapped).
-pub fn permute_normals(perm: &[u32], scratch: &mut PermuteScratch, nrm: &mut Vec<[f64; 3]>) {
-    gather_region(perm, [], [], [], [], Some((nrm, &mut scratch.n3)), false);
+pub fn permute_normals(perm: &[u32], nrm: &mut Vec<[f64; 3]>, buf: &mut Vec<[f64; 3]>) {
+    gather_region(perm, [], [], [], [], Some((nrm, buf)), false);
 }
 
 /// Fewest particles for the parallel permutation.
@@ -283,8 +284,6 @@ const PERMUTE_PAR_MIN: usize = 8192;
 pub struct PermuteScratch {
     f: [Vec<f64>; 3],
     u: [Vec<u32>; 1],
-    /// for the normal cache
-    n3: Vec<[f64; 3]>,
 }
 
 impl PermuteScratch {
@@ -314,10 +313,29 @@ impl PermuteScratch {
         let u0 = bytemuck::cast_slice_mut::<u32, f32>(&mut u[..n]);
         [a0, a1, b0, b1, c0, c1, u0]
     }
+
+    /// Two `f64` arrays and one `u32` array of `n` elements in the buffers of
+    /// [`PermuteScratch::free_f32x7`], which hold nothing between permutations (the solver
+    /// keeps the mass exchange demands there between its forces pass and the exchange, before
+    /// the SPH copies take the buffers: no memory of their own). What they held is left in
+    /// them (every element is written before it is read).
+    pub fn free_f64x2_u32(&mut self, n: usize) -> ([&mut [f64]; 2], &mut [u32]) {
+        let [a, b, _] = &mut self.f;
+        for v in [&mut *a, &mut *b] {
+            if v.len() < n {
+                crate::grow::resize(v, n, 0.0);
+            }
+        }
+        let u = &mut self.u[0];
+        if u.len() < n {
+            crate::grow::resize(u, n, 0);
+        }
+        ([&mut a[..n], &mut b[..n]], &mut u[..n])
+    }
 }
 
-/// A `[f64; 3]` array and its buffer.
-type Vec3Through<'a> = (&'a mut Vec<[f64; 3]>, &'a mut Vec<[f64; 3]>);
+/// A `[f64; 3]` array and its buffer (the normals and the buffer their permutation writes).
+pub type Vec3Through<'a> = (&'a mut Vec<[f64; 3]>, &'a mut Vec<[f64; 3]>);
 
 /// Whether the permutation writes past the caches ([`gather_region`]): with more than one
 /// thread (a store into a line another core has read waits for that core, a non-temporal
@@ -480,7 +498,7 @@ mod tests {
             {
                 let mut q = p.clone();
                 let mut nrm: Vec<[f64; 3]> = (0..n).map(|k| [k as f64, -(k as f64), 0.5]).collect();
-                q.permute(&perm, &mut PermuteScratch::default(), Some(&mut nrm));
+                q.permute(&perm, &mut PermuteScratch::default(), Some((&mut nrm, &mut Vec::new())));
                 for k in 0..n {
                     let o = perm[k] as usize;
                     let v = o as f64;

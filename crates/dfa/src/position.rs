@@ -28,7 +28,7 @@ impl Simulation {
         let ctx = step_ctx!(self, dt);
         let pp = &self.particles;
         let press = with_pressure.then(|| pressure_ctx!(self, [&pp.x, &pp.y, &pp.z, &pp.m]));
-        let (dams, fo, mout) = (&self.dams, &self.fout, &self.mout);
+        let (dams, pass) = (&self.dams, &self.pass);
         let n = self.particles.len();
         self.keep.clear();
         crate::grow::resize(&mut self.keep, n, true);
@@ -40,25 +40,25 @@ impl Simulation {
             .enumerate()
             .map(|(ci, mut c)| {
                 let mut s = StepSums::default();
+                let mut fb = [ForceOut::default(); FORCE_BLOCK];
                 for r in blocks(c.x.len()) {
                     let g = ci * pc + r.start..ci * pc + r.end;
-                    match &press {
-                        None => position_block(&ctx, dams, &fo[g.clone()], &m[g], c.block(r), &mut s),
-                        Some(press) => {
-                            // the block's forces with the pressure added (`mout` holds g3 with mass exchange)
-                            let mut fb = [ForceOut::default(); FORCE_BLOCK];
-                            for (q, k) in g.clone().enumerate() {
-                                let l = r.start + q;
-                                let u = [c.u[0][l], c.u[1][l], c.u[2][l]];
-                                let fs = press.at(k, [c.x[l], c.y[l], m[k]], c.nrm[l], u, mout[k].g3);
-                                fb[q] = fo[k];
-                                for d in 0..3 {
-                                    fb[q].f[d] += fs[d];
-                                }
+                    for (q, k) in g.clone().enumerate() {
+                        fb[q] = pass.at(k);
+                    }
+                    if let Some(press) = &press {
+                        // the block's forces with the pressure added (`pass.g3` is there: the
+                        // pressure runs here only with mass exchange)
+                        for (q, k) in g.clone().enumerate() {
+                            let l = r.start + q;
+                            let u = [c.u[0][l], c.u[1][l], c.u[2][l]];
+                            let fs = press.at(k, [c.x[l], c.y[l], m[k]], c.nrm[l], u, pass.g3[k]);
+                            for d in 0..3 {
+                                fb[q].f[d] += fs[d];
                             }
-                            position_block(&ctx, dams, &fb[..g.len()], &m[g], c.block(r), &mut s);
                         }
                     }
+                    position_block(&ctx, dams, &fb[..g.len()], &m[g], c.block(r), &mut s);
                 }
                 s
             })

@@ -125,9 +125,8 @@ impl Simulation {
             ke_log: Vec::new(),
             perm: Vec::new(),
             scratch: Default::default(),
-            fout: Vec::new(),
-            mout: Vec::new(),
-            demand_order: Vec::new(),
+            pass: Default::default(),
+            ent_demand: Vec::new(),
             nrm: Vec::new(),
             nrm_valid: false,
             h_fresh: true,
@@ -187,6 +186,7 @@ impl Simulation {
             + self.grid.cell_bytes()
             + self.mu_xi.as_ref().map_or(0, |(a, b)| (a.capacity() + b.capacity()) * f)
             + self.ent_mass.as_ref().map_or(0, |v| v.capacity() * f)
+            + self.ent_demand.capacity() * f
             + self.res_cells.as_ref().map_or(0, |v| v.capacity())
             + self
                 .secondary
@@ -447,7 +447,7 @@ impl Simulation {
             // ones left, still sorted by cell, is kept: the sort is stable)
             let pp = &mut self.particles;
             self.grid.sort(&pp.x, &pp.y, &mut self.perm);
-            pp.permute(&self.perm, &mut self.scratch, nrm);
+            pp.permute(&self.perm, &mut self.scratch, nrm.map(|v| (v, &mut self.pass.f)));
         }
         self.mass_taken += total;
         total

@@ -3,7 +3,7 @@
 //! depends on the data modules and `ctx.rs` (the per-particle buffers it keeps between
 //! steps); the stage files depend on it, never the reverse.
 
-use crate::ctx::{ForceOut, MassOut, StepSums};
+use crate::ctx::{PassForces, StepSums};
 use crate::fields::Fields;
 use crate::friction::Friction;
 use crate::init::Initialised;
@@ -100,12 +100,11 @@ pub struct Simulation {
     pub(crate) perm: Vec<u32>,
     /// scratch particle store for the permutation
     pub(crate) scratch: crate::particles::PermuteScratch,
-    pub(crate) fout: Vec<ForceOut>,
-    /// mass exchange demands (empty without entrainment and resistance)
-    pub(crate) mout: Vec<MassOut>,
-    /// the entraining particles by (cell, particle) of the step (`entrainment.rs`; kept between
-    /// steps)
-    pub(crate) demand_order: Vec<(u32, u32)>,
+    /// the forces of the two-pass step between its passes (and the normals' permutation buffer)
+    pub(crate) pass: PassForces,
+    /// per mesh cell, the entrainment demand of the step (`entrainment.rs`; zeros between
+    /// steps; empty without entrainment)
+    pub(crate) ent_demand: Vec<f64>,
     /// unit surface normal per particle (see `ensure_normals`)
     pub(crate) nrm: Vec<[f64; 3]>,
     pub(crate) nrm_valid: bool,

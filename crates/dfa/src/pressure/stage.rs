@@ -10,18 +10,18 @@ use crate::state::Simulation;
 use rayon::prelude::*;
 
 impl Simulation {
-    /// Step 7: the lateral pressure force per particle, added to `fout.f`.
+    /// Step 7: the lateral pressure force per particle, added to the forces `pass.f`.
     pub(crate) fn stage_pressure(&mut self) {
         let pp = &self.particles;
         let pc = pressure_ctx!(self, [&pp.x, &pp.y, &pp.z, &pp.m], f64);
         let (x, y, m, nrm) = (&pp.x, &pp.y, &pp.m, &self.nrm);
         let (ux, uy, uz) = (&pp.ux, &pp.uy, &pp.uz);
-        // the pressure stage runs on its own only with mass exchange, so `mout` holds g3
-        let mout = &self.mout;
-        self.fout.par_iter_mut().enumerate().with_min_len(MIN_LEN).for_each(|(k, fo)| {
-            let fs = pc.at(k, [x[k], y[k], m[k]], nrm[k], [ux[k], uy[k], uz[k]], mout[k].g3);
+        // the pressure stage runs on its own only with mass exchange, so `g3` is there
+        let (f, g3) = (&mut self.pass.f, &self.pass.g3);
+        f[..pp.len()].par_iter_mut().enumerate().with_min_len(MIN_LEN).for_each(|(k, fo)| {
+            let fs = pc.at(k, [x[k], y[k], m[k]], nrm[k], [ux[k], uy[k], uz[k]], g3[k]);
             for c in 0..3 {
-                fo.f[c] += fs[c];
+                fo[c] += fs[c];
             }
         });
     }
