@@ -83,9 +83,7 @@ impl MassOut {
 /// `position.rs` read and change them): the forces `f` and friction factors `ff` of
 /// [`ForceOut`], and with mass exchange the normal accelerations `g3` of [`MassOut`] (the
 /// pressure, which reads them, runs after the exchange). The mass exchange demands wait in
-/// the permutation's free buffers instead ([`DemandSink`]). `f` doubles as the buffer of the
-/// normals' permutation (`field_update.rs`), which runs outside the two passes: it costs no
-/// memory of its own.
+/// the permutation's free buffers instead ([`DemandSink`]). Empty in the one-pass step.
 #[derive(Default)]
 pub(crate) struct PassForces {
     pub(crate) f: Vec<[f64; 3]>,

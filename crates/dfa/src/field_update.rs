@@ -41,10 +41,6 @@ impl Simulation {
         // the sort, then the arrays the scatter does not read permuted, beside the scatter
         // (`h` is not permuted: it is interpolated again before it is read, `h_fresh`)
         let (cols, mut cold) = self.particles.split_for_scatter();
-        let keep_nrm = self.nrm_valid && self.nrm.len() == cols.len();
-        let nrm = &mut self.nrm;
-        // the normals' buffer: the forces' array, free outside the two-pass step
-        let nbuf = &mut self.pass.f;
         let since = |t: Instant| t.elapsed().as_secs_f64();
         let ((t_sort, t_cold), t_scatter) = rayon::join(
             || {
@@ -53,7 +49,7 @@ impl Simulation {
                 grid.sort_with(cols.x, cols.y, perm, scratch.free_u32(), rayon::current_num_threads() / 2);
                 let t_sort = since(t);
                 let t = Instant::now();
-                cold.permute(perm, scratch, keep_nrm.then_some((nrm, nbuf)));
+                cold.permute(perm, scratch);
                 (t_sort, since(t))
             },
             || {
@@ -76,9 +72,6 @@ impl Simulation {
                 since(t)
             },
         );
-        if !keep_nrm {
-            self.nrm_valid = false;
-        }
         // the thickness at the particles comes with the next forces pass (or `refresh_particle_h`)
         self.h_fresh = false;
         FieldPartTimes {

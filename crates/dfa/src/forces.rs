@@ -5,7 +5,7 @@
 //! per-block kernel [`forces_block`] is shared by the two-pass stage here
 //! ([`Simulation::stage_forces`]) and the one-pass step (`one_pass.rs`).
 
-use crate::ctx::{blocks, normalize_block, DemandSink, ForceOut, MassOut, PassForces, StepCtx, FORCE_BLOCK, FORCE_CHUNK, MIN_LEN};
+use crate::ctx::{blocks, normalize_block, DemandSink, ForceOut, MassOut, PassForces, StepCtx, FORCE_BLOCK, FORCE_CHUNK};
 use crate::neighbours::SharedSlice;
 use crate::particles::Particles;
 use crate::pressure::particle::{pressure_ctx, PressureCtx};
@@ -15,26 +15,6 @@ use lawine_terrain::{norm, normalize, Stencil};
 use rayon::prelude::*;
 
 impl Simulation {
-    /// The unit surface normal of every particle: kept from the last position
-    /// update (it is the normal at the particle's stencil, permuted with the
-    /// particles), recomputed only after particles were added or moved otherwise.
-    pub(crate) fn ensure_normals(&mut self) {
-        let n = self.particles.len();
-        if self.nrm_valid && self.nrm.len() == n {
-            return;
-        }
-        let (mesh, pp) = (&self.mesh, &self.particles);
-        // room for n (and a sixteenth more) before `collect_into_vec`, which would double it
-        let extra = n.saturating_sub(self.nrm.len());
-        crate::grow::reserve(&mut self.nrm, extra);
-        (0..n)
-            .into_par_iter()
-            .with_min_len(MIN_LEN)
-            .map(|k| mesh.stencil(pp.x[k], pp.y[k]).map(|s| mesh.normal(&s)).unwrap_or([0.0; 3]))
-            .collect_into_vec(&mut self.nrm);
-        self.nrm_valid = true;
-    }
-
     /// Steps 1-6 per particle (§4.1-4.6) into [`PassForces`] `f` and `ff` (and, with mass
     /// exchange, the demands into the permutation's free buffers and `g3`: [`DemandSink`]);
     /// the velocity after the artificial viscosity replaces the particle's (no other particle
@@ -42,7 +22,6 @@ impl Simulation {
     /// pressure force, in the same pass: exact only when no mass changes between the two (no
     /// entrainment, no detrainment), as the pressure force reads the masses of the neighbours.
     pub(crate) fn stage_forces(&mut self, dt: f64, with_pressure: bool) {
-        self.ensure_normals();
         let n = self.particles.len();
         let exchange = self.ent_mass.is_some() || self.res_cells.is_some();
         // every particle's entries are written below (`forces_block`): no clearing pass
@@ -57,7 +36,6 @@ impl Simulation {
             x, y, z, ux, uy, uz, m, h, ..
         } = &mut self.particles;
         let (x, y, z, m) = (&x[..], &y[..], &z[..], &m[..]);
-        let nrm = &self.nrm[..];
         // the pressure in this pass only without mass exchange: the SPH copies and the demands
         // never share the buffers
         assert!(!(with_pressure && exchange), "the pressure in the forces pass with mass exchange");
@@ -85,7 +63,7 @@ impl Simulation {
                 let mut fo = [ForceOut::default(); FORCE_BLOCK];
                 for r in blocks(ux.len()) {
                     let (k0, nb) = (ci * FORCE_CHUNK + r.start, r.len());
-                    let blk = ForceBlock::new(k0, [x, y, z], m, nrm, k0..k0 + nb);
+                    let blk = ForceBlock::new(k0, [x, y, z], m, k0..k0 + nb);
                     let mo = |q: usize, o: MassOut| {
                         if let Some(s) = &sink {
                             // SAFETY: index k0 + q belongs to this chunk only
@@ -112,28 +90,26 @@ impl Simulation {
 }
 
 /// One block (at most [`FORCE_BLOCK`]) of particles as the forces read them; `k0`: the index
-/// of its first particle (in the SPH copies and `mout`).
+/// of its first particle (in the SPH copies and the demands).
 pub(crate) struct ForceBlock<'a> {
     pub(crate) k0: usize,
     pub(crate) x: &'a [f64],
     pub(crate) y: &'a [f64],
     pub(crate) z: &'a [f64],
     pub(crate) m: &'a [f64],
-    pub(crate) nrm: &'a [[f64; 3]],
 }
 
 impl<'a> ForceBlock<'a> {
-    /// The block `r` of the arrays `[x, y, z]`, `m` and `nrm` (whose index `r.start` is the
+    /// The block `r` of the arrays `[x, y, z]` and `m` (whose index `r.start` is the
     /// particle `k0`).
     #[inline]
-    pub(crate) fn new(k0: usize, [x, y, z]: [&'a [f64]; 3], m: &'a [f64], nrm: &'a [[f64; 3]], r: std::ops::Range<usize>) -> Self {
+    pub(crate) fn new(k0: usize, [x, y, z]: [&'a [f64]; 3], m: &'a [f64], r: std::ops::Range<usize>) -> Self {
         ForceBlock {
             k0,
             x: &x[r.clone()],
             y: &y[r.clone()],
             z: &z[r.clone()],
-            m: &m[r.clone()],
-            nrm: &nrm[r],
+            m: &m[r],
         }
     }
 }
@@ -156,12 +132,15 @@ pub(crate) fn forces_block<F: Fn(usize, MassOut)>(
     let nb = b.x.len();
     debug_assert!(nb <= FORCE_BLOCK && h.len() == nb && fo.len() == nb && u.iter().all(|c| c.len() == nb));
     let [ux, uy, uz] = u;
-    let (x, y, z, m, nrm) = (b.x, b.y, b.z, b.m, b.nrm);
+    let (x, y, z, m) = (b.x, b.y, b.z, b.m);
     let mut on = [false; FORCE_BLOCK];
     let mut vb = [[0.0; FORCE_BLOCK]; 4];
+    // the unit normals at the particles: interpolated one by one, normalised all at once (the
+    // same bits as `Mesh::normal`, and as the position update's normals at the same stencil)
+    let (mut nx, mut ny, mut nz) = ([0.0; FORCE_BLOCK], [0.0; FORCE_BLOCK], [0.0; FORCE_BLOCK]);
     for q in 0..nb {
         let v = ctx.mesh.stencil(x[q], y[q]).map(|s| {
-            debug_assert!(nrm[q] == ctx.mesh.normal(&s), "stale normal cache");
+            [nx[q], ny[q], nz[q]] = ctx.mesh.normal_raw(&s);
             ctx.fields.velocity_thickness(&s)
         });
         on[q] = v.is_some();
@@ -171,6 +150,13 @@ pub(crate) fn forces_block<F: Fn(usize, MassOut)>(
         }
         h[q] = v[3];
     }
+    normalize_block(&mut nx, &mut ny, &mut nz);
+    let mut nrm = [[0.0; 3]; FORCE_BLOCK];
+    for q in 0..nb {
+        nrm[q] = [nx[q], ny[q], nz[q]];
+        debug_assert!(!on[q] || nrm[q] == ctx.mesh.normal(&ctx.mesh.stencil(x[q], y[q]).unwrap()));
+    }
+    let nrm = &nrm[..nb];
     let (mut uv, hu) = force_pre_block(ctx, &vb, [&*ux, &*uy, &*uz], m, nrm);
     let mut end = [(0.0, 0.0, 0.0, 0.0); FORCE_BLOCK];
     for q in 0..nb {

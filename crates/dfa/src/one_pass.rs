@@ -45,7 +45,6 @@ impl Simulation {
     /// [`Simulation::stage_forces`] and [`Simulation::stage_position`] one after the other;
     /// the sums per chunk of [`FORCE_CHUNK`] particles, added in chunk order.
     pub(crate) fn stage_move(&mut self, dt: f64) -> StepSums {
-        self.ensure_normals();
         let n = self.particles.len();
         self.keep.clear();
         crate::grow::resize(&mut self.keep, n, true);
@@ -55,7 +54,7 @@ impl Simulation {
         let pc = pressure_ctx!(self, [&pp.x, &pp.y, &pp.z, &pp.m]);
         let mut chunks = std::mem::take(&mut self.chunk_sums);
         let ch = FORCE_CHUNK;
-        let (m, parts) = move_chunks(&mut self.particles, &mut self.nrm, &mut self.keep, ch);
+        let (m, parts) = move_chunks(&mut self.particles, &mut self.keep, ch);
         parts
             .enumerate()
             .map(|(ci, mut c)| {
@@ -65,7 +64,7 @@ impl Simulation {
                 for r in blocks(c.x.len()) {
                     let nb = r.len();
                     {
-                        let blk = ForceBlock::new(ci * ch + r.start, [&*c.x, &*c.y, &*c.z], mc, &*c.nrm, r.clone());
+                        let blk = ForceBlock::new(ci * ch + r.start, [&*c.x, &*c.y, &*c.z], mc, r.clone());
                         let [ux, uy, uz] = &mut c.u;
                         let u = [&mut ux[r.clone()], &mut uy[r.clone()], &mut uz[r.clone()]];
                         forces_block::<fn(usize, MassOut)>(&ctx, Some(&pc), &blk, u, &mut c.h[r.clone()], &mut fo[..nb], None);

@@ -76,9 +76,7 @@ pub struct ColdCols<'a> {
 
 impl ColdCols<'_> {
     /// The first part of [`Particles::permute`]: these arrays.
-    /// With `nrm` (the solver's per-particle normal cache and a buffer for it), the normals
-    /// too, in the same pass.
-    pub fn permute(&mut self, perm: &[u32], scratch: &mut PermuteScratch, nrm: Option<Vec3Through>) {
+    pub fn permute(&mut self, perm: &[u32], scratch: &mut PermuteScratch) {
         let PermuteScratch { f, u } = scratch;
         let [a, b, c] = f;
         let [ua] = u;
@@ -89,7 +87,6 @@ impl ColdCols<'_> {
             [&mut *a, &mut *b, &mut *c],
             [&mut *self.id],
             [ua],
-            nrm,
             streaming(),
         );
     }
@@ -218,16 +215,16 @@ impl Particles {
     /// store); a plain copy,
     /// so the result does not depend on the thread count. Serial when there
     /// are too few particles to be worth waking another thread.
-    pub fn permute(&mut self, perm: &[u32], scratch: &mut PermuteScratch, nrm: Option<Vec3Through>) {
+    pub fn permute(&mut self, perm: &[u32], scratch: &mut PermuteScratch) {
         debug_assert_eq!(perm.len(), self.len());
-        self.split_for_scatter().1.permute(perm, scratch, nrm);
-        gather_region(perm, [&mut self.h], [&mut scratch.f[0]], [], [], None, false);
+        self.split_for_scatter().1.permute(perm, scratch);
+        gather_region(perm, [&mut self.h], [&mut scratch.f[0]], [], [], false);
         self.permute_scatter_cols(perm, scratch);
     }
 
     /// The second part of [`Particles::permute`]: the arrays the field scatter
     /// reads (with [`ColdCols::permute`], in either order, this is `permute`
-    /// without `h` and the normals: [`permute_normals`]).
+    /// without `h`).
     pub fn permute_scatter_cols(&mut self, perm: &[u32], scratch: &mut PermuteScratch) {
         let [a, b, c] = &mut scratch.f;
         gather_region(
@@ -236,18 +233,9 @@ impl Particles {
             [&mut *a, &mut *b, &mut *c],
             [],
             [],
-            None,
             streaming(),
         );
-        gather_region(
-            perm,
-            [&mut self.ux, &mut self.uy, &mut self.uz],
-            [a, b, c],
-            [],
-            [],
-            None,
-            streaming(),
-        );
+        gather_region(perm, [&mut self.ux, &mut self.uy, &mut self.uz], [a, b, c], [], [], streaming());
     }
 
     /// Keep only the particles with `keep[k]`, preserving order.
@@ -268,12 +256,6 @@ fn retain_by<T: Copy>(v: &mut Vec<T>, keep: &[bool]) {
         }
     }
     v.truncate(j);
-}
-
-/// A per-particle normal cache permuted like the particles (gathered into the scratch's
-/// buffer of normals, swapped).
-pub fn permute_normals(perm: &[u32], nrm: &mut Vec<[f64; 3]>, buf: &mut Vec<[f64; 3]>) {
-    gather_region(perm, [], [], [], [], Some((nrm, buf)), false);
 }
 
 /// Fewest particles for the parallel permutation.
@@ -334,9 +316,6 @@ impl PermuteScratch {
     }
 }
 
-/// A `[f64; 3]` array and its buffer (the normals and the buffer their permutation writes).
-pub type Vec3Through<'a> = (&'a mut Vec<[f64; 3]>, &'a mut Vec<[f64; 3]>);
-
 /// Whether the permutation writes past the caches ([`gather_region`]): with more than one
 /// thread (a store into a line another core has read waits for that core, a non-temporal
 /// store does not: avaAlr's permutation on two threads 0.35 -> 0.17 s, the simulation -3.6 %;
@@ -346,18 +325,15 @@ fn streaming() -> bool {
 }
 
 /// Gather `cols` and `ucols` through `perm` into their buffers in one
-/// parallel pass and swap each array with its buffer; `v3` (an array of
-/// `[f64; 3]` and its buffer) likewise, in the same pass. With `nt` the f64 and
-/// `[f64; 3]` gathers write by non-temporal stores (x86-64; the same values, then a
+/// parallel pass and swap each array with its buffer. With `nt` the f64
+/// gathers write by non-temporal stores (x86-64; the same values, then a
 /// store fence; see [`streaming`]).
-#[allow(clippy::too_many_arguments)]
 fn gather_region<const F: usize, const U: usize>(
     perm: &[u32],
     cols: [&mut Vec<f64>; F],
     bufs: [&mut Vec<f64>; F],
     ucols: [&mut Vec<u32>; U],
     ubufs: [&mut Vec<u32>; U],
-    v3: Option<Vec3Through>,
     nt: bool,
 ) {
     let n = perm.len();
@@ -379,11 +355,9 @@ fn gather_region<const F: usize, const U: usize>(
         cols.iter().all(|c| c.len() == n) && ucols.iter().all(|c| c.len() == n),
         "arrays of unequal length"
     );
-    assert!(v3.as_ref().is_none_or(|(src, _)| src.len() == n), "normal cache of another length");
     let nch = n.div_ceil(ch);
     let mut bufs = bufs;
     let mut ubufs = ubufs;
-    let mut v3 = v3;
     {
         for v in bufs.iter_mut() {
             crate::grow::resize(v, n, 0.0);
@@ -395,13 +369,6 @@ fn gather_region<const F: usize, const U: usize>(
         let du: [SharedSlice<u32>; U] = std::array::from_fn(|i| SharedSlice::new(&mut ubufs[i][..]));
         let srcs: [&[f64]; F] = std::array::from_fn(|i| &cols[i][..]);
         let usrcs: [&[u32]; U] = std::array::from_fn(|i| &ucols[i][..]);
-        let (esrc, de) = match v3.as_mut() {
-            Some((src, b)) => {
-                crate::grow::resize(b, n, [0.0; 3]);
-                (Some(&src[..]), Some(SharedSlice::new(&mut b[..])))
-            }
-            None => (None, None),
-        };
         let gather = |c: usize| {
             let r = c * ch..((c + 1) * ch).min(n);
             let idx = &perm[r.clone()];
@@ -424,22 +391,6 @@ fn gather_region<const F: usize, const U: usize>(
                 for (s, o) in usrcs.iter().zip(&du) {
                     for (v, &q) in o.slice(r.clone()).iter_mut().zip(idx) {
                         *v = *s.get_unchecked(q as usize);
-                    }
-                }
-                if let (Some(s), Some(o)) = (esrc, &de) {
-                    if nt {
-                        #[cfg(target_arch = "x86_64")]
-                        for (v, &q) in o.slice(r.clone()).iter_mut().zip(idx) {
-                            let a = s.get_unchecked(q as usize);
-                            let p = v as *mut [f64; 3] as *mut i64;
-                            for c in 0..3 {
-                                std::arch::x86_64::_mm_stream_si64(p.add(c), a[c].to_bits() as i64);
-                            }
-                        }
-                    } else {
-                        for (v, &q) in o.slice(r.clone()).iter_mut().zip(idx) {
-                            *v = *s.get_unchecked(q as usize);
-                        }
                     }
                 }
             }
@@ -465,17 +416,13 @@ fn gather_region<const F: usize, const U: usize>(
     for (c, b) in ucols.into_iter().zip(ubufs) {
         std::mem::swap(c, b);
     }
-    if let Some((dst, b)) = v3 {
-        std::mem::swap(dst, b);
-    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
 
-    /// Every array (and the normals) follows the permutation, serial and
-    /// parallel sizes alike.
+    /// Every array follows the permutation, serial and parallel sizes alike.
     #[test]
     fn permute_moves_every_array() {
         for n in [5usize, 9000, 20000] {
@@ -497,8 +444,7 @@ mod tests {
             assert!(n % 7 != 0);
             {
                 let mut q = p.clone();
-                let mut nrm: Vec<[f64; 3]> = (0..n).map(|k| [k as f64, -(k as f64), 0.5]).collect();
-                q.permute(&perm, &mut PermuteScratch::default(), Some((&mut nrm, &mut Vec::new())));
+                q.permute(&perm, &mut PermuteScratch::default());
                 for k in 0..n {
                     let o = perm[k] as usize;
                     let v = o as f64;
@@ -530,7 +476,6 @@ mod tests {
                     );
                     // an odd particle o split from o - 1: its parent and release elevation
                     assert_eq!((q.id[k], q.parent(k)), (o as u32, (o - o % 2) as u32));
-                    assert_eq!(nrm[k], [v, -v, 0.5]);
                     assert_eq!(q.h[k], 5.0 * v);
                 }
             }

@@ -14,8 +14,7 @@ use std::ops::Range;
 
 impl Simulation {
     /// Step 8 (§4.8) in place, in fixed chunks of particles: new velocity and
-    /// position, reprojection, dams; the particle's new normal goes to the
-    /// cache and `keep` marks the particles still on the DEM. The chunk sums
+    /// position, reprojection, dams; `keep` marks the particles still on the DEM. The chunk sums
     /// are added in chunk order (independent of the thread count).
     ///
     /// With `with_pressure`, step 7 too, block by block before the block moves: the lateral
@@ -35,7 +34,7 @@ impl Simulation {
         let mut chunks = std::mem::take(&mut self.chunk_sums);
         // chunks of a size set by the particle count alone (the sums are per chunk)
         let pc = pos_chunk(n);
-        let (m, parts) = move_chunks(&mut self.particles, &mut self.nrm, &mut self.keep, pc);
+        let (m, parts) = move_chunks(&mut self.particles, &mut self.keep, pc);
         parts
             .enumerate()
             .map(|(ci, mut c)| {
@@ -48,11 +47,12 @@ impl Simulation {
                     }
                     if let Some(press) = &press {
                         // the block's forces with the pressure added (`pass.g3` is there: the
-                        // pressure runs here only with mass exchange)
+                        // pressure runs here only with mass exchange; it is not sphOption 3, the
+                        // only one that reads the normal)
                         for (q, k) in g.clone().enumerate() {
                             let l = r.start + q;
                             let u = [c.u[0][l], c.u[1][l], c.u[2][l]];
-                            let fs = press.at(k, [c.x[l], c.y[l], m[k]], c.nrm[l], u, pass.g3[k]);
+                            let fs = press.at(k, [c.x[l], c.y[l], m[k]], [0.0; 3], u, pass.g3[k]);
                             for d in 0..3 {
                                 fb[q].f[d] += fs[d];
                             }
@@ -68,17 +68,11 @@ impl Simulation {
         tot
     }
 
-    /// After the position update: the particles that left the DEM removed (with their
-    /// normals), their mass added to the mass lost.
+    /// After the position update: the particles that left the DEM removed, their mass added
+    /// to the mass lost.
     pub(crate) fn remove_left(&mut self, sums: &StepSums) {
         if sums.removed {
             self.particles.retain(&self.keep);
-            let keep = &self.keep;
-            let mut k = 0;
-            self.nrm.retain(|_| {
-                k += 1;
-                keep[k - 1]
-            });
         }
         self.mass_lost += sums.lost;
     }
@@ -94,7 +88,6 @@ pub(crate) struct MoveChunk<'a> {
     pub(crate) h: &'a mut [f64],
     pub(crate) sxy: &'a mut [f64],
     pub(crate) lxyz: &'a mut [f64],
-    pub(crate) nrm: &'a mut [[f64; 3]],
     pub(crate) keep: &'a mut [bool],
 }
 
@@ -110,17 +103,15 @@ impl MoveChunk<'_> {
             u: [&mut ux[r.clone()], &mut uy[r.clone()], &mut uz[r.clone()]],
             sxy: &mut self.sxy[r.clone()],
             lxyz: &mut self.lxyz[r.clone()],
-            nrm: &mut self.nrm[r.clone()],
             keep: &mut self.keep[r],
         }
     }
 }
 
-/// The particles' masses, and their other arrays with the normals `nrm` and the flags
-/// `keep` cut into chunks of `size` particles, in order, for the tasks of the position update.
+/// The particles' masses, and their other arrays with the flags `keep` cut into chunks of
+/// `size` particles, in order, for the tasks of the position update.
 pub(crate) fn move_chunks<'a>(
     pp: &'a mut Particles,
-    nrm: &'a mut [[f64; 3]],
     keep: &'a mut [bool],
     size: usize,
 ) -> (&'a [f64], impl IndexedParallelIterator<Item = MoveChunk<'a>>) {
@@ -143,11 +134,10 @@ pub(crate) fn move_chunks<'a>(
         h.par_chunks_mut(size),
         s_xy.par_chunks_mut(size),
         l_xyz.par_chunks_mut(size),
-        nrm.par_chunks_mut(size),
         keep.par_chunks_mut(size),
     )
         .into_par_iter()
-        .map(|((x, y, z), (ux, uy, uz), h, sxy, lxyz, nrm, keep)| MoveChunk {
+        .map(|((x, y, z), (ux, uy, uz), h, sxy, lxyz, keep)| MoveChunk {
             x,
             y,
             z,
@@ -155,7 +145,6 @@ pub(crate) fn move_chunks<'a>(
             h,
             sxy,
             lxyz,
-            nrm,
             keep,
         });
     (&m[..], chunks)
@@ -169,7 +158,6 @@ pub(crate) struct MoveBlock<'a> {
     pub(crate) u: [&'a mut [f64]; 3],
     pub(crate) sxy: &'a mut [f64],
     pub(crate) lxyz: &'a mut [f64],
-    pub(crate) nrm: &'a mut [[f64; 3]],
     pub(crate) keep: &'a mut [bool],
 }
 
@@ -185,7 +173,6 @@ pub(crate) fn position_block(ctx: &StepCtx, dams: &[crate::dam::Dam], fo: &[Forc
         u: [ux, uy, uz],
         sxy,
         lxyz,
-        nrm,
         keep,
     } = b;
     let nb = x.len();
@@ -235,7 +222,6 @@ pub(crate) fn position_block(ctx: &StepCtx, dams: &[crate::dam::Dam], fo: &[Forc
         (ux[q], uy[q], uz[q]) = (mv.u[0], mv.u[1], mv.u[2]);
         sxy[q] += mv.ds;
         lxyz[q] += mv.dl;
-        nrm[q] = mv.n;
         s.ke += 0.5 * m[q] * mv.umag * mv.umag;
         if mv.umag > ctx.p.u_flowing_threshold {
             s.flowing += m[q];
@@ -250,8 +236,6 @@ pub(crate) struct Moved {
     pub(crate) y: f64,
     pub(crate) z: f64,
     pub(crate) u: [f64; 3],
-    /// unit normal at the new position
-    pub(crate) n: [f64; 3],
     pub(crate) ds: f64,
     pub(crate) dl: f64,
     /// speed before the reprojection [m/s]
@@ -376,7 +360,6 @@ pub(crate) fn move_post(
         y: yn,
         z: zp,
         u: ut,
-        n: nn,
         ds,
         dl,
         umag,

@@ -9,8 +9,8 @@ impl Simulation {
     /// The secondary release stage: releases the areas the flow reached
     /// ([`Simulation::release_secondary`]).
     pub(crate) fn stage_secondary(&mut self) {
-        if !self.secondary.is_empty() && self.release_secondary() {
-            self.nrm_valid = false;
+        if !self.secondary.is_empty() {
+            self.release_secondary();
         }
     }
 

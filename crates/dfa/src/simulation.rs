@@ -127,8 +127,6 @@ impl Simulation {
             scratch: Default::default(),
             pass: Default::default(),
             ent_demand: Vec::new(),
-            nrm: Vec::new(),
-            nrm_valid: false,
             h_fresh: true,
             keep: Vec::new(),
             ta: Vec::new(),
@@ -432,22 +430,11 @@ impl Simulation {
         let keep = &self.keep;
         if keep.iter().any(|&k| !k) {
             self.particles.retain(keep);
-            let nrm = if self.nrm.len() == n {
-                let mut k = 0;
-                self.nrm.retain(|_| {
-                    k += 1;
-                    keep[k - 1]
-                });
-                Some(&mut self.nrm)
-            } else {
-                self.nrm_valid = false;
-                None
-            };
             // the neighbour grid's cells index the particles: sorted again (the order of the
             // ones left, still sorted by cell, is kept: the sort is stable)
             let pp = &mut self.particles;
             self.grid.sort(&pp.x, &pp.y, &mut self.perm);
-            pp.permute(&self.perm, &mut self.scratch, nrm.map(|v| (v, &mut self.pass.f)));
+            pp.permute(&self.perm, &mut self.scratch);
         }
         self.mass_taken += total;
         total
@@ -592,7 +579,6 @@ mod tests {
         // the survivors, in order, with their exact decrease
         let kept: Vec<usize> = (0..n).filter(|&k| fr[k] < 1.0).collect();
         assert_eq!(sim.particles.len(), kept.len());
-        assert_eq!(sim.nrm.len(), kept.len());
         let dec: Vec<f64> = (0..n)
             .map(|k| match kept.iter().position(|&j| j == k) {
                 Some(q) => {

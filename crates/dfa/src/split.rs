@@ -11,8 +11,8 @@ impl Simulation {
     /// Step 9 before the field update (splitOption 0, with entrainment only): splits the
     /// particles that grew too heavy ([`Simulation::split_particles`]).
     pub(crate) fn stage_split(&mut self) {
-        if self.params.split_option == 0 && self.ent_mass.is_some() && self.split_particles() {
-            self.nrm_valid = false;
+        if self.params.split_option == 0 && self.ent_mass.is_some() {
+            self.split_particles();
         }
     }
 
@@ -20,11 +20,7 @@ impl Simulation {
     /// ([`Simulation::split_merge`]); returns whether anything changed (the fields must then
     /// be updated again).
     pub(crate) fn stage_split_merge(&mut self) -> bool {
-        if self.params.split_option == 1 && self.split_merge() {
-            self.nrm_valid = false;
-            return true;
-        }
-        false
+        self.params.split_option == 1 && self.split_merge()
     }
 
     /// Particles per kernel disc the run aims at (nPPK): MPPKR's target, else

@@ -100,14 +100,11 @@ pub struct Simulation {
     pub(crate) perm: Vec<u32>,
     /// scratch particle store for the permutation
     pub(crate) scratch: crate::particles::PermuteScratch,
-    /// the forces of the two-pass step between its passes (and the normals' permutation buffer)
+    /// the forces of the two-pass step between its passes
     pub(crate) pass: PassForces,
     /// per mesh cell, the entrainment demand of the step (`entrainment.rs`; zeros between
     /// steps; empty without entrainment)
     pub(crate) ent_demand: Vec<f64>,
-    /// unit surface normal per particle (see `ensure_normals`)
-    pub(crate) nrm: Vec<[f64; 3]>,
-    pub(crate) nrm_valid: bool,
     /// `particles.h` was interpolated from the current fields at the current
     /// positions (by `refresh_particle_h`); the field update clears it. The
     /// forces pass interpolates `h` for its own step, and the stages after

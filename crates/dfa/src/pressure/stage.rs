@@ -14,12 +14,14 @@ impl Simulation {
     pub(crate) fn stage_pressure(&mut self) {
         let pp = &self.particles;
         let pc = pressure_ctx!(self, [&pp.x, &pp.y, &pp.z, &pp.m], f64);
-        let (x, y, m, nrm) = (&pp.x, &pp.y, &pp.m, &self.nrm);
+        let (x, y, m, mesh) = (&pp.x, &pp.y, &pp.m, &self.mesh);
         let (ux, uy, uz) = (&pp.ux, &pp.uy, &pp.uz);
         // the pressure stage runs on its own only with mass exchange, so `g3` is there
         let (f, g3) = (&mut self.pass.f, &self.pass.g3);
         f[..pp.len()].par_iter_mut().enumerate().with_min_len(MIN_LEN).for_each(|(k, fo)| {
-            let fs = pc.at(k, [x[k], y[k], m[k]], nrm[k], [ux[k], uy[k], uz[k]], g3[k]);
+            // the unit normal at the particle (sphOption 3 reads it; as the forces pass has it)
+            let nrm = mesh.stencil(x[k], y[k]).map(|s| mesh.normal(&s)).unwrap_or([0.0; 3]);
+            let fs = pc.at(k, [x[k], y[k], m[k]], nrm, [ux[k], uy[k], uz[k]], g3[k]);
             for c in 0..3 {
                 fo[c] += fs[c];
             }
