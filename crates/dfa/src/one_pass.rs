@@ -2,7 +2,7 @@
 //!
 //! Why a second path exists: the forces (steps 1-7) and the position update (step 8) of a
 //! block of particles read and write the same arrays, so running both while the block is
-//! in the cache saves a whole pass over memory per step (the forces never go to `fout`):
+//! in the cache saves a whole pass over memory per step (the forces never go to `PassForces`):
 //! it is the step of the runs without mass exchange. It is exact only when no mass
 //! changes between the forces and the pressure (no entrainment, no resistance) and the
 //! pressure reads no neighbour that moves meanwhile (sphOption 3 reads the f64 positions;
@@ -41,7 +41,7 @@ impl Simulation {
     /// particles gets its forces, the lateral pressure (from the single-precision copies of
     /// the positions and masses made before the pass, so a neighbour that already moved is
     /// seen where it was) and its new velocity and position, while its arrays are in the
-    /// cache; the forces never leave the block (no `fout`). The same arithmetic as
+    /// cache; the forces never leave the block (no `PassForces`). The same arithmetic as
     /// [`Simulation::stage_forces`] and [`Simulation::stage_position`] one after the other;
     /// the sums per chunk of [`FORCE_CHUNK`] particles, added in chunk order.
     pub(crate) fn stage_move(&mut self, dt: f64) -> StepSums {

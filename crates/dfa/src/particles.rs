@@ -206,13 +206,11 @@ impl Particles {
         self.z0_of[i] = self.z0_of[f];
     }
 
-    /// Reorder: `new[k] = old[perm[k]]`, for every array and, when given, the
-    /// per-particle array `nrm` (the solver's normal cache; the solver runs
-    /// the parts itself, without `h`: [`Particles::split_for_scatter`]). The arrays are
+    /// Reorder: `new[k] = old[perm[k]]`, for every array (the solver runs the parts
+    /// itself, without `h`: [`Particles::split_for_scatter`]). The arrays are
     /// gathered in parallel passes over chunks of `perm`, three arrays
     /// per pass into the three buffers of `scratch` (28 bytes per particle
-    /// with the id buffer, 24 more for the normals; not a second copy of the
-    /// store); a plain copy,
+    /// with the id buffer; not a second copy of the store); a plain copy,
     /// so the result does not depend on the thread count. Serial when there
     /// are too few particles to be worth waking another thread.
     pub fn permute(&mut self, perm: &[u32], scratch: &mut PermuteScratch) {
