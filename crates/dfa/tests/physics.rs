@@ -512,10 +512,9 @@ fn secondary_release_triggers_only_when_the_flow_arrives() {
     assert!(bal.abs() <= 1e-9 * m, "balance {bal}");
 }
 
-#[test]
-fn mass_budget_closes_at_every_step_with_all_processes_active() {
-    // steep plane that ends: flow leaves at the border; entrainment everywhere,
-    // a forest strip, a secondary release on the path
+/// A steep plane that ends (the flow leaves at the border), entrainment everywhere, a forest
+/// strip with detrainment and a secondary release on the path: every mass process at once.
+fn all_processes_scenario() -> Scenario {
     let dem = topo::inclined(400.0, 150.0, 5.0, 35.0);
     let g = dem.geom.clone();
     let rel = topo::disc_release(&dem, 60.0, 75.0, 20.0, 1.0);
@@ -545,6 +544,32 @@ fn mass_budget_closes_at_every_step_with_all_processes_active() {
         cells,
         polygon: None,
     }];
+    sc
+}
+
+/// With every mass process at once (entrainment and detrainment share the two-pass step's
+/// buffers between its passes) the results do not depend on the threads.
+#[test]
+fn identical_results_for_one_and_three_threads_with_every_mass_process() {
+    let go = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        pool.install(|| Simulation::new(all_processes_scenario()).expect("valid scenario").run(|_| {}))
+    };
+    let (one, three) = (go(1), go(3));
+    assert!(
+        one.mass_entrained > 0.0 && one.mass_detrained < 0.0,
+        "entrainment and detrainment must both act"
+    );
+    assert_eq!(one.steps, three.steps);
+    assert_eq!(one.mass_entrained.to_bits(), three.mass_entrained.to_bits());
+    assert_eq!(one.mass_detrained.to_bits(), three.mass_detrained.to_bits());
+    assert!(one.fields.pft == three.fields.pft && one.fields.pfv == three.fields.pfv && one.fields.ppr == three.fields.ppr);
+    assert!(one.particles.x == three.particles.x && one.particles.m == three.particles.m);
+}
+
+#[test]
+fn mass_budget_closes_at_every_step_with_all_processes_active() {
+    let sc = all_processes_scenario();
     let mut sim = Simulation::new(sc).unwrap();
     let m0 = sim.mass_initial();
     let mut worst: f64 = 0.0;
