@@ -26,6 +26,8 @@ impl Simulation {
     pub(crate) fn stage_position(&mut self, dt: f64, with_pressure: bool) -> StepSums {
         let ctx = step_ctx!(self, dt);
         let pp = &self.particles;
+        // the pressure here passes no normal (below): never sphOption 3, the one that reads it
+        assert!(!(with_pressure && self.pressure_reads_moving()), "sphOption 3 in the position pass");
         let press = with_pressure.then(|| pressure_ctx!(self, [&pp.x, &pp.y, &pp.z, &pp.m]));
         let (dams, pass) = (&self.dams, &self.pass);
         let n = self.particles.len();

@@ -14,10 +14,8 @@ impl Simulation {
         }
     }
 
-    /// Release every secondary area that has flow (FT > 0) in one of its cells;
-    /// returns whether one was released.
-    pub(crate) fn release_secondary(&mut self) -> bool {
-        let mut released = false;
+    /// Release every secondary area that has flow (FT > 0) in one of its cells.
+    pub(crate) fn release_secondary(&mut self) {
         let mut k = 0;
         while k < self.secondary.len() {
             let hit = self.secondary_trigger[k].iter().any(|&c| self.fields.ft_at(c) > 0.0);
@@ -27,7 +25,6 @@ impl Simulation {
             }
             let s = self.secondary.remove(k);
             self.secondary_trigger.remove(k);
-            released = true;
             let mut th = vec![0.0; self.mesh.ncols * self.mesh.nrows];
             for &c in &s.cells {
                 th[c] = s.thickness;
@@ -51,6 +48,5 @@ impl Simulation {
                 particles: np,
             });
         }
-        released
     }
 }

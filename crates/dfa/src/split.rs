@@ -138,8 +138,7 @@ impl Simulation {
     /// Split particles heavier than `threshold_mass_split x massPerPart`
     /// into two halves placed `dist_split_part x r_part` ahead and behind
     /// along the velocity (model.md §4.9, `splitOption 0`).
-    pub(crate) fn split_particles(&mut self) -> bool {
-        let mut changed = false;
+    pub(crate) fn split_particles(&mut self) {
         let thr = self.params.threshold_mass_split * self.init.mass_per_part;
         let n = self.particles.len();
         for k in 0..n {
@@ -163,7 +162,6 @@ impl Simulation {
                 continue;
             };
             pp.m[k] = m2;
-            changed = true;
             pp.x[k] = xb;
             pp.y[k] = yb;
             pp.z[k] = self.mesh.elevation(&sb);
@@ -179,6 +177,5 @@ impl Simulation {
             pp.s_xy[j] = pp.s_xy[k];
             pp.l_xyz[j] = pp.l_xyz[k];
         }
-        changed
     }
 }
