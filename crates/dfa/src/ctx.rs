@@ -49,8 +49,10 @@ pub(crate) struct StepCtx<'a> {
 }
 
 /// Forces on one particle (steps 1-7); its velocity after the artificial
-/// viscosity goes back into the particle store.
+/// viscosity goes back into the particle store. `repr(C)`: four f64 in this order, which the
+/// vector path of the position update loads whole (`move_pre.rs`).
 #[derive(Clone, Copy, Default)]
+#[repr(C)]
 pub(crate) struct ForceOut {
     /// gravity, tangential part, plus the lateral pressure force once step 7 ran \[N\]
     pub(crate) f: [f64; 3],

@@ -6,12 +6,13 @@
 //! ([`Simulation::stage_forces`]) and the one-pass step (`one_pass.rs`).
 
 use crate::ctx::{blocks, normalize_block, DemandSink, ForceOut, MassOut, PassForces, StepCtx, FORCE_BLOCK, FORCE_CHUNK};
+use crate::force_post::{force_post_block, PostIn};
 use crate::neighbours::SharedSlice;
 use crate::particles::Particles;
 use crate::pressure::particle::{pressure_ctx, PressureCtx};
 use crate::state::{step_ctx, Simulation};
 use crate::{entrainment, resistance};
-use lawine_terrain::{norm, normalize, Stencil};
+use lawine_terrain::{norm, normalize, ProjectedBlock, Stencil};
 use rayon::prelude::*;
 
 impl Simulation {
@@ -180,42 +181,45 @@ pub(crate) fn forces_block<F: Fn(usize, MassOut)>(
     for q in 0..nb {
         (_, xe[q], ye[q], ze[q]) = end[q];
     }
-    let mut pe = [None; FORCE_BLOCK];
+    let mut pe = ProjectedBlock::<FORCE_BLOCK>::default();
     ctx.mesh
         .project_samos_block(&xe, &ye, &ze, nb, ctx.p.reprojection_iterations, &mut pe);
     for q in 0..nb {
-        if let Some(r) = on[q].then(|| end_normal_raw(ctx, pe[q])).flatten() {
+        if let Some(r) = on[q].then(|| end_normal_raw(ctx, pe.stencil(q))).flatten() {
             (rx[q], ry[q], rz[q]) = (r[0], r[1], r[2]);
             raw[q] = true;
         }
     }
     normalize_block(&mut rx, &mut ry, &mut rz);
-    let mut ne = [[0.0; 3]; FORCE_BLOCK];
+    // the end-point normal where found, else the one at the particle (in place of `r*`)
     for q in 0..nb {
-        ne[q] = if raw[q] {
-            [rx[q], ry[q], rz[q]]
-        } else if on[q] {
-            nrm[q]
-        } else {
-            [0.0; 3]
-        };
+        if !raw[q] {
+            (rx[q], ry[q], rz[q]) = if on[q] { (nx[q], ny[q], nz[q]) } else { (0.0, 0.0, 0.0) };
+        }
     }
     // the friction's thickness term (a logarithm for SamosAT), all at once
-    let mut th = [0.0; FORCE_BLOCK];
+    let (mut th, mut hu) = ([0.0; FORCE_BLOCK], [0.0; FORCE_BLOCK]);
     for q in 0..nb {
-        th[q] = ctx.friction.thickness_term(end[q].0);
+        hu[q] = end[q].0;
+        th[q] = ctx.friction.thickness_term(hu[q]);
     }
     let mut g3 = [0.0; FORCE_BLOCK];
-    for q in 0..nb {
-        let (o, mo, g) = if on[q] {
-            force_post(ctx, x[q], y[q], m[q], end[q].0, th[q], [ux[q], uy[q], uz[q]], nrm[q], ne[q])
-        } else {
-            (ForceOut::default(), MassOut::default(), 0.0)
-        };
-        fo[q] = o;
-        g3[q] = g;
-        if let Some(w) = mout {
-            w(q, mo);
+    let mut mo = [MassOut::default(); FORCE_BLOCK];
+    let post = PostIn {
+        x,
+        y,
+        m,
+        h: &hu,
+        th: &th,
+        u: [&*ux, &*uy, &*uz],
+        nv: [&nx, &ny, &nz],
+        ne: [&rx, &ry, &rz],
+        on: &on,
+    };
+    force_post_block(ctx, &post, fo, &mut g3, &mut mo);
+    if let Some(w) = mout {
+        for q in 0..nb {
+            w(q, mo[q]);
         }
     }
     if let Some(pc) = pc {
@@ -291,13 +295,13 @@ pub(crate) fn force_pre_block(
 /// Phase 2 of the forces (see [`force_pre_block`]): the normal at the estimated
 /// end point before normalisation (`Mesh::normal_raw`), or `None` where the
 /// point leaves the grid or the DEM (the normal at the position is used then).
-/// `proj`: the end point projected onto the terrain (`Mesh::project_samos_block`
-/// of the block's end points).
+/// `proj`: the stencil of the end point projected onto the terrain
+/// (`Mesh::project_samos_block` of the block's end points).
 #[inline(always)]
-pub(crate) fn end_normal_raw(ctx: &StepCtx, proj: Option<(f64, f64, Stencil)>) -> Option<[f64; 3]> {
+pub(crate) fn end_normal_raw(ctx: &StepCtx, proj: Option<Stencil>) -> Option<[f64; 3]> {
     let mesh = ctx.mesh;
     match proj {
-        Some((_, _, se)) if mesh.valid_stencil_at(&se) => Some(mesh.normal_raw(&se)),
+        Some(se) if mesh.valid_stencil_at(&se) => Some(mesh.normal_raw(&se)),
         _ => None,
     }
 }
@@ -352,21 +356,28 @@ pub(crate) fn force_post(
     } else {
         area * tau / um.max(p.vel_mag_min)
     };
-    // entrainment demand (§4.5), limited later by what the cell holds
+    let (dm_ent, dm_det) = mass_demands(ctx, cell, m, area, tau, um, &mut ff);
+    (ForceOut { f, ff }, MassOut { dm_ent, cell, dm_det, g3 }, g3)
+}
+
+/// The end of [`force_post`]: the entrainment demand (§4.5, limited later by what the cell
+/// holds) and the resistance and detrainment (§4.6, default model with thresholds; without
+/// detrainment the resistance acts at every speed and thickness, as in com1DFA, and adds to
+/// the friction factor `ff`) of a particle of mass `m` and basal area `area` in `cell`.
+#[inline(always)]
+pub(crate) fn mass_demands(ctx: &StepCtx, cell: usize, m: f64, area: f64, tau: f64, um: f64, ff: &mut f64) -> (f64, f64) {
     let mut dm_ent = 0.0;
     if let Some(em) = ctx.ent_mass {
         let q = em[cell];
         if q > 0.0 {
-            dm_ent = entrainment::demand(p, q, area, tau, um, dt);
+            dm_ent = entrainment::demand(ctx.p, q, area, tau, um, ctx.dt);
         }
     }
-    // resistance and detrainment (§4.6, default model with thresholds); without
-    // detrainment the resistance acts at every speed and thickness, as in com1DFA
     let mut dm_det = 0.0;
     if let Some(rc) = ctx.res_cells {
-        dm_det = resistance::drag_and_detrainment(ctx, rc, cell, m, area, um, &mut ff);
+        dm_det = resistance::drag_and_detrainment(ctx, rc, cell, m, area, um, ff);
     }
-    (ForceOut { f, ff }, MassOut { dm_ent, cell, dm_det, g3 }, g3)
+    (dm_ent, dm_det)
 }
 
 /// `v as usize` for a `v` that the caller's stencil bounds to `[0, ncols)`:
@@ -374,7 +385,7 @@ pub(crate) fn force_post(
 /// `f64 -> usize` cast, and gives the same value there (negative or NaN
 /// `v` give 0, as the `as usize` cast does; larger ones are clamped by the caller).
 #[inline]
-fn nearest_index(v: f64) -> usize {
+pub(crate) fn nearest_index(v: f64) -> usize {
     if v >= 0.0 {
         (v as i64) as usize
     } else {

@@ -5,10 +5,11 @@
 //! ([`Simulation::stage_position`]) and the one-pass step (`one_pass.rs`).
 
 use crate::ctx::{blocks, normalize_block, pos_chunk, ForceOut, StepCtx, StepSums, FORCE_BLOCK};
+use crate::move_pre::{move_pre_block, PreBlock};
 use crate::particles::Particles;
 use crate::pressure::particle::pressure_ctx;
 use crate::state::{step_ctx, Simulation};
-use lawine_terrain::{cross, dot, norm, normalize, Stencil};
+use lawine_terrain::{cross, dot, norm, normalize, ProjectedBlock, Stencil};
 use rayon::prelude::*;
 use std::ops::Range;
 
@@ -179,21 +180,20 @@ pub(crate) fn position_block(ctx: &StepCtx, dams: &[crate::dam::Dam], fo: &[Forc
     } = b;
     let nb = x.len();
     debug_assert!(nb <= FORCE_BLOCK && fo.len() == nb && m.len() == nb);
-    let mut pre = [None; FORCE_BLOCK];
-    let (mut xt, mut yt, mut zt) = ([0.0; FORCE_BLOCK], [0.0; FORCE_BLOCK], [0.0; FORCE_BLOCK]);
-    for q in 0..nb {
-        pre[q] = move_pre(ctx, &fo[q], [ux[q], uy[q], uz[q]], m[q], x[q], y[q], z[q]);
-        (xt[q], yt[q], zt[q]) = pre[q].map_or((0.0, 0.0, 0.0), |p| (p.1, p.2, p.3));
-    }
-    let mut pr = [None; FORCE_BLOCK];
+    let mut pre = PreBlock::default();
+    move_pre_block(ctx, fo, [&*ux, &*uy, &*uz], m, [&*x, &*y, &*z], &mut pre);
+    let mut pr = ProjectedBlock::<FORCE_BLOCK>::default();
     ctx.mesh
-        .project_samos_block(&xt, &yt, &zt, nb, ctx.p.reprojection_iterations, &mut pr);
+        .project_samos_block(&pre.x, &pre.y, &pre.z, nb, ctx.p.reprojection_iterations, &mut pr);
     let mut mv: [Option<Moving>; FORCE_BLOCK] = [None; FORCE_BLOCK];
     let mut zp = [0.0; FORCE_BLOCK];
     let (mut nx, mut ny, mut nz) = ([0.0; FORCE_BLOCK], [0.0; FORCE_BLOCK], [1.0; FORCE_BLOCK]);
     for q in 0..nb {
-        mv[q] = pre[q]
-            .and_then(|(un, ..)| pr[q].map(|(xn, yn, sn)| Moving { xn, yn, sn, un }))
+        let un = [pre.un[0][q], pre.un[1][q], pre.un[2][q]];
+        mv[q] = pre.live[q]
+            .then(|| pr.get(q))
+            .flatten()
+            .map(|(xn, yn, sn)| Moving { xn, yn, sn, un })
             .filter(|mv| ctx.mesh.valid_stencil_at(&mv.sn));
         if let Some(mv) = &mv[q] {
             zp[q] = ctx.mesh.elevation(&mv.sn);
@@ -201,14 +201,9 @@ pub(crate) fn position_block(ctx: &StepCtx, dams: &[crate::dam::Dam], fo: &[Forc
         }
     }
     normalize_block(&mut nx, &mut ny, &mut nz);
-    // the velocities in the tangent planes, also at once
-    let mut un = [[0.0; FORCE_BLOCK]; 3];
-    for (q, mv) in mv[..nb].iter().enumerate() {
-        if let Some(mv) = mv {
-            (un[0][q], un[1][q], un[2][q]) = (mv.un[0], mv.un[1], mv.un[2]);
-        }
-    }
-    let (ut, umag) = tangential_block(&un, [&nx, &ny, &nz], ctx.p.vel_mag_min);
+    // the velocities in the tangent planes, also at once (the lanes without a `Moving` are
+    // computed too and not used)
+    let (ut, umag) = tangential_block(&pre.un, [&nx, &ny, &nz], ctx.p.vel_mag_min);
     for q in 0..nb {
         let (nn, utq) = ([nx[q], ny[q], nz[q]], [ut[0][q], ut[1][q], ut[2][q]]);
         let moved = mv[q]

@@ -14,5 +14,7 @@ pub use raster::{Crs, GeoKeys, GridGeom, Raster};
 pub mod mesh;
 pub use mesh::{cross, dot, norm, normalize, Mesh, Stencil};
 pub mod polygon;
+pub mod projection;
+pub use projection::ProjectedBlock;
 pub mod resample;
 pub mod topo;

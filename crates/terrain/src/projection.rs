@@ -1,0 +1,422 @@
+//! The projection of points onto the terrain surface, SamosAT style (com1DFA
+//! `reprojMethod = 2`, model.md §4.2 and §4.8): one point at a time
+//! ([`Mesh::project_samos`]) and a block of points at once
+//! ([`Mesh::project_samos_block`], into a [`ProjectedBlock`]), whose first iteration runs
+//! four points per AVX2 vector where the build has AVX2 (the same operations lane by lane,
+//! so the same bits as the portable path and as the point-by-point projection).
+
+use crate::mesh::{Mesh, Stencil};
+
+/// Points of a block projected onto the surface ([`Mesh::project_samos_block`]), lane by
+/// lane (structure of arrays, so that the vector path stores whole vectors): lane `l` is
+/// the projected `(x[l], y[l])` and its stencil when `inside[l]`, `None` where the point
+/// left the grid ([`ProjectedBlock::get`]).
+#[derive(Clone, Debug)]
+pub struct ProjectedBlock<const B: usize> {
+    /// projected x \[m\], local
+    pub x: [f64; B],
+    /// projected y \[m\], local
+    pub y: [f64; B],
+    /// stencil column (`Stencil::i0`)
+    pub i0: [u32; B],
+    /// stencil row (`Stencil::j0`)
+    pub j0: [u32; B],
+    /// stencil weights (`Stencil::w`), weight first
+    pub w: [[f64; B]; 4],
+    /// the point stayed on the grid
+    pub inside: [bool; B],
+}
+
+impl<const B: usize> Default for ProjectedBlock<B> {
+    fn default() -> Self {
+        ProjectedBlock {
+            x: [0.0; B],
+            y: [0.0; B],
+            i0: [0; B],
+            j0: [0; B],
+            w: [[0.0; B]; 4],
+            inside: [false; B],
+        }
+    }
+}
+
+impl<const B: usize> ProjectedBlock<B> {
+    /// The stencil of lane `l`, `None` where the point left the grid.
+    #[inline(always)]
+    pub fn stencil(&self, l: usize) -> Option<Stencil> {
+        self.inside[l].then(|| Stencil {
+            i0: self.i0[l] as usize,
+            j0: self.j0[l] as usize,
+            w: [self.w[0][l], self.w[1][l], self.w[2][l], self.w[3][l]],
+        })
+    }
+
+    /// Lane `l` as [`Mesh::project_samos`] returns it.
+    #[inline(always)]
+    pub fn get(&self, l: usize) -> Option<(f64, f64, Stencil)> {
+        self.stencil(l).map(|s| (self.x[l], self.y[l], s))
+    }
+
+    /// Lane `l` from a [`Mesh::project_samos`] result (the caller checked that the
+    /// mesh's indices fit in `u32`).
+    #[inline(always)]
+    fn set(&mut self, l: usize, p: Option<(f64, f64, Stencil)>) {
+        self.inside[l] = p.is_some();
+        if let Some((x, y, s)) = p {
+            self.x[l] = x;
+            self.y[l] = y;
+            self.i0[l] = s.i0 as u32;
+            self.j0[l] = s.j0 as u32;
+            for c in 0..4 {
+                self.w[c][l] = s.w[c];
+            }
+        }
+    }
+}
+
+impl Mesh {
+    /// Project a 3-D point onto the surface, SamosAT style (com1DFA
+    /// `reprojMethod = 2`): move along the normal of the square by the
+    /// elevation misfit, at most `iterations` times, stopping as soon as the
+    /// point is back in the square it started in. Returns the new (x, y) and
+    /// its stencil, or `None` if it left the grid.
+    pub fn project_samos(&self, x: f64, y: f64, z: f64, iterations: usize) -> Option<(f64, f64, Stencil)> {
+        let (mut xn, mut yn, mut zn) = (x, y, z);
+        let mut s = self.stencil(xn, yn)?;
+        let (i_start, j_start) = (s.i0, s.j0);
+        for _ in 0..iterations {
+            let zt = self.elevation(&s);
+            let n = self.square_normal(&s);
+            let d = (zt - zn) * n[2];
+            xn += d * n[0];
+            yn += d * n[1];
+            zn += d * n[2];
+            s = self.stencil(xn, yn)?;
+            if s.i0 == i_start && s.j0 == j_start {
+                break;
+            }
+        }
+        Some((xn, yn, s))
+    }
+
+    /// The stencil of `stencil(x, y)` without a branch: `(inside, s)`, where `s` is that
+    /// stencil when `inside` and the stencil of (0, 0) otherwise (the same arithmetic,
+    /// so the same bits). Needs a grid of at least 2 x 2 cells.
+    #[inline(always)]
+    fn stencil_or_origin(&self, x: f64, y: f64) -> (bool, Stencil) {
+        let lx = x * self.inv_csz;
+        let ly = y * self.inv_csz;
+        let (lxm, lym) = ((self.ncols as i64 as f64) - 1.0, (self.nrows as i64 as f64) - 1.0);
+        // `&` not `&&`: no branch (NaN compares false)
+        let inside = (lx >= 0.0) & (ly >= 0.0) & (lx < lxm) & (ly < lym);
+        // (lx, ly) or (0, 0) by a bit mask (a `select` here compiles to a branch)
+        let keep = (inside as u64).wrapping_neg();
+        let (lx, ly) = (f64::from_bits(lx.to_bits() & keep), f64::from_bits(ly.to_bits() & keep));
+        // SAFETY: 0 <= lx, ly < n - 1 < 2^53 (or 0), as in `stencil`
+        let (ti, tj): (i64, i64) = unsafe { (lx.to_int_unchecked(), ly.to_int_unchecked()) };
+        let dx = lx - ti as f64;
+        let dy = ly - tj as f64;
+        (
+            inside,
+            Stencil {
+                i0: ti as usize,
+                j0: tj as usize,
+                w: [(1.0 - dx) * (1.0 - dy), dx * (1.0 - dy), (1.0 - dx) * dy, dx * dy],
+            },
+        )
+    }
+
+    /// [`Mesh::project_samos`] of the points `(x, y, z)[..n]` at once into `out` (lanes
+    /// `..n`; the others are left undefined), the same results bit for bit: the first
+    /// iteration of every point runs without a branch (four points per vector with AVX2),
+    /// so the dependent chains (stencil, elevation, move, stencil) of consecutive points
+    /// overlap; a point that does not end in its starting square (or leaves the grid) is
+    /// redone by `project_samos` (a few percent of the points).
+    pub fn project_samos_block<const B: usize>(
+        &self,
+        x: &[f64; B],
+        y: &[f64; B],
+        z: &[f64; B],
+        n: usize,
+        iterations: usize,
+        out: &mut ProjectedBlock<B>,
+    ) {
+        let n = n.min(B);
+        let nc = self.ncols;
+        assert!(
+            u32::try_from(nc).is_ok() && u32::try_from(self.nrows).is_ok(),
+            "the grid's indices fit in u32"
+        );
+        if iterations == 0 || nc < 2 || self.nrows < 2 {
+            for l in 0..n {
+                out.set(l, self.project_samos(x[l], y[l], z[l], iterations));
+            }
+            return;
+        }
+        // the stencils below lie inside the grid: the loads need no bounds checks
+        assert!(self.zn.len() == nc * self.nrows && self.sq_n.len() == nc * self.nrows);
+        let mut ok = [false; B];
+        #[cfg(all(target_arch = "x86_64", target_feature = "avx2"))]
+        if B.is_multiple_of(avx2::LANES) && avx2::fits(self) {
+            let mut l0 = 0;
+            while l0 < n {
+                // SAFETY: AVX2 is enabled for this build; `l0 + 4 <= B`; the mesh's arrays
+                // were checked above and by `fits`
+                unsafe { avx2::first_iteration(self, [x, y, z], l0, out, &mut ok) };
+                l0 += avx2::LANES;
+            }
+            self.redo(x, y, z, n, iterations, out, &ok);
+            return;
+        }
+        for l in 0..n {
+            let (in0, s) = self.stencil_or_origin(x[l], y[l]);
+            let k = s.j0 * nc + s.i0;
+            // SAFETY: i0 <= ncols - 2 and j0 <= nrows - 2 (`stencil_or_origin`), so
+            // k + ncols + 1 < ncols * nrows, the length of both arrays (asserted above)
+            let (zc, nv) = unsafe {
+                let z = |q: usize| self.zn.get_unchecked(q)[0];
+                ([z(k), z(k + 1), z(k + nc), z(k + nc + 1)], *self.sq_n.get_unchecked(k))
+            };
+            // `elevation` (the same expression)
+            let zt = zc[0] * s.w[0] + zc[1] * s.w[1] + zc[2] * s.w[2] + zc[3] * s.w[3];
+            debug_assert!(zt.to_bits() == self.elevation(&s).to_bits() && nv == self.square_normal(&s));
+            let d = (zt - z[l]) * nv[2];
+            let (xn, yn) = (x[l] + d * nv[0], y[l] + d * nv[1]);
+            let (in1, t) = self.stencil_or_origin(xn, yn);
+            ok[l] = in0 & in1 & (t.i0 == s.i0) & (t.j0 == s.j0);
+            out.set(l, Some((xn, yn, t)));
+        }
+        self.redo(x, y, z, n, iterations, out, &ok);
+    }
+
+    /// The points of the block not `ok` after the first iteration, by `project_samos`.
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn redo<const B: usize>(
+        &self,
+        x: &[f64; B],
+        y: &[f64; B],
+        z: &[f64; B],
+        n: usize,
+        iterations: usize,
+        out: &mut ProjectedBlock<B>,
+        ok: &[bool; B],
+    ) {
+        for l in 0..n {
+            if !ok[l] {
+                out.set(l, self.project_samos(x[l], y[l], z[l], iterations));
+            }
+        }
+    }
+}
+
+/// The first iteration of [`Mesh::project_samos_block`], four points per vector: the same
+/// operations as `stencil_or_origin`, the elevation and the move, lane by lane (products and
+/// sums in the same order, no fused multiply-add; the cell indices by truncation to `i32`
+/// and back, as the scalar path's `i64`), so the same bits.
+#[cfg(all(target_arch = "x86_64", target_feature = "avx2"))]
+mod avx2 {
+    use super::{Mesh, ProjectedBlock};
+    use std::arch::x86_64::*;
+
+    /// Points per vector.
+    pub(super) const LANES: usize = 4;
+
+    /// The gathers index `zn` (4 f64 per cell) and `sq_n` (3 per cell) with `i32` offsets.
+    pub(super) fn fits(m: &Mesh) -> bool {
+        (m.ncols * m.nrows).checked_mul(4).is_some_and(|v| v <= i32::MAX as usize)
+    }
+
+    /// The stencil of four points, or of the origin where a point lies off the grid (see
+    /// `Mesh::stencil_or_origin`): the inside mask, the cell column and row, the weights.
+    #[inline(always)]
+    unsafe fn stencil(m: &Mesh, x: __m256d, y: __m256d) -> (__m256d, __m128i, __m128i, [__m256d; 4]) {
+        // SAFETY: AVX2 is enabled for this build (the caller's contract)
+        unsafe {
+            let inv = _mm256_set1_pd(m.inv_csz);
+            let (lx, ly) = (_mm256_mul_pd(x, inv), _mm256_mul_pd(y, inv));
+            let lxm = _mm256_set1_pd((m.ncols as i64 as f64) - 1.0);
+            let lym = _mm256_set1_pd((m.nrows as i64 as f64) - 1.0);
+            let zero = _mm256_setzero_pd();
+            let inside = _mm256_and_pd(
+                _mm256_and_pd(_mm256_cmp_pd::<_CMP_GE_OQ>(lx, zero), _mm256_cmp_pd::<_CMP_GE_OQ>(ly, zero)),
+                _mm256_and_pd(_mm256_cmp_pd::<_CMP_LT_OQ>(lx, lxm), _mm256_cmp_pd::<_CMP_LT_OQ>(ly, lym)),
+            );
+            let (lx, ly) = (_mm256_and_pd(lx, inside), _mm256_and_pd(ly, inside));
+            // 0 <= l < n - 1 < 2^31: truncation is floor, and back to f64 exact (-0 -> +0,
+            // as the scalar path's integer round trip)
+            let (ti, tj) = (_mm256_cvttpd_epi32(lx), _mm256_cvttpd_epi32(ly));
+            let dx = _mm256_sub_pd(lx, _mm256_cvtepi32_pd(ti));
+            let dy = _mm256_sub_pd(ly, _mm256_cvtepi32_pd(tj));
+            let one = _mm256_set1_pd(1.0);
+            let (ux, uy) = (_mm256_sub_pd(one, dx), _mm256_sub_pd(one, dy));
+            let w = [
+                _mm256_mul_pd(ux, uy),
+                _mm256_mul_pd(dx, uy),
+                _mm256_mul_pd(ux, dy),
+                _mm256_mul_pd(dx, dy),
+            ];
+            (inside, ti, tj, w)
+        }
+    }
+
+    /// The first iteration for the points `l0..l0 + 4` of the block: the projected point and
+    /// its stencil into `out`, `ok` where the point stayed in its square on the grid.
+    ///
+    /// # Safety
+    /// AVX2 is enabled; `l0 + 4 <= B`; `m.zn` and `m.sq_n` hold `ncols * nrows` cells,
+    /// `ncols, nrows >= 2` and [`fits`]`(m)`.
+    #[inline(always)]
+    pub(super) unsafe fn first_iteration<const B: usize>(
+        m: &Mesh,
+        [x, y, z]: [&[f64; B]; 3],
+        l0: usize,
+        out: &mut ProjectedBlock<B>,
+        ok: &mut [bool; B],
+    ) {
+        debug_assert!(l0 + LANES <= B);
+        // SAFETY: the loads and stores read and write lanes `l0..l0 + 4 <= B`; every gathered
+        // cell lies in the grid: the stencil's cell is (0, 0) off the grid and has
+        // i0 <= ncols - 2, j0 <= nrows - 2 on it, so `k + ncols + 1 < ncols * nrows`, and the
+        // offsets `4 (k + ncols + 1)` and `3 k + 2` fit in i32 ([`fits`])
+        unsafe {
+            let (xv, yv, zv) = (
+                _mm256_loadu_pd(x.as_ptr().add(l0)),
+                _mm256_loadu_pd(y.as_ptr().add(l0)),
+                _mm256_loadu_pd(z.as_ptr().add(l0)),
+            );
+            let (in0, ti, tj, w) = stencil(m, xv, yv);
+            let nc = _mm_set1_epi32(m.ncols as i32);
+            let k = _mm_add_epi32(_mm_mullo_epi32(tj, nc), ti);
+            // `elevation`: z of the four cells (`zn[k][0]`, 4 f64 per cell), summed in order
+            let zp = m.zn.as_ptr() as *const f64;
+            let k4 = _mm_slli_epi32::<2>(k);
+            let nc4 = _mm_slli_epi32::<2>(nc);
+            let four = _mm_set1_epi32(4);
+            let zc = [
+                _mm256_i32gather_pd::<8>(zp, k4),
+                _mm256_i32gather_pd::<8>(zp, _mm_add_epi32(k4, four)),
+                _mm256_i32gather_pd::<8>(zp, _mm_add_epi32(k4, nc4)),
+                _mm256_i32gather_pd::<8>(zp, _mm_add_epi32(_mm_add_epi32(k4, nc4), four)),
+            ];
+            let zt = _mm256_add_pd(
+                _mm256_add_pd(
+                    _mm256_add_pd(_mm256_mul_pd(zc[0], w[0]), _mm256_mul_pd(zc[1], w[1])),
+                    _mm256_mul_pd(zc[2], w[2]),
+                ),
+                _mm256_mul_pd(zc[3], w[3]),
+            );
+            // the square's unit normal (`sq_n[k]`, 3 f64 per cell)
+            let np = m.sq_n.as_ptr() as *const f64;
+            let k3 = _mm_add_epi32(_mm_slli_epi32::<1>(k), k);
+            let one = _mm_set1_epi32(1);
+            let n0 = _mm256_i32gather_pd::<8>(np, k3);
+            let n1 = _mm256_i32gather_pd::<8>(np, _mm_add_epi32(k3, one));
+            let n2 = _mm256_i32gather_pd::<8>(np, _mm_add_epi32(k3, _mm_add_epi32(one, one)));
+            let d = _mm256_mul_pd(_mm256_sub_pd(zt, zv), n2);
+            let xn = _mm256_add_pd(xv, _mm256_mul_pd(d, n0));
+            let yn = _mm256_add_pd(yv, _mm256_mul_pd(d, n1));
+            let (in1, si, sj, sw) = stencil(m, xn, yn);
+            let same = _mm_and_si128(_mm_cmpeq_epi32(si, ti), _mm_cmpeq_epi32(sj, tj));
+            let bits = _mm256_movemask_pd(_mm256_and_pd(in0, in1)) & _mm_movemask_ps(_mm_castsi128_ps(same));
+            _mm256_storeu_pd(out.x.as_mut_ptr().add(l0), xn);
+            _mm256_storeu_pd(out.y.as_mut_ptr().add(l0), yn);
+            _mm_storeu_si128(out.i0.as_mut_ptr().add(l0) as *mut __m128i, si);
+            _mm_storeu_si128(out.j0.as_mut_ptr().add(l0) as *mut __m128i, sj);
+            for c in 0..4 {
+                _mm256_storeu_pd(out.w[c].as_mut_ptr().add(l0), sw[c]);
+            }
+            for q in 0..LANES {
+                ok[l0 + q] = bits & (1 << q) != 0;
+                out.inside[l0 + q] = true;
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::raster::{GridGeom, Raster};
+
+    /// A rough inclined surface (points leave their square and iterate).
+    fn rough(nc: usize, nr: usize) -> Mesh {
+        let g = GridGeom::new(nc, nr, 1000.0, 2000.0, 5.0);
+        let mut dem = Raster::filled(g, 0.0);
+        for j in 0..nr {
+            for i in 0..nc {
+                let k = j * nc + i;
+                dem.set(i, j, 100.0 - 3.0 * i as f64 + 1.5 * j as f64 + 4.0 * (k as f64 * 0.61).sin());
+            }
+        }
+        Mesh::new(&dem)
+    }
+
+    /// The block projection gives the bits of `project_samos` point by point: on a rough
+    /// surface (points that leave their square and iterate), off the grid, at NaN and at
+    /// -0, with 0, 1 and 5 iterations, and for partial blocks.
+    #[test]
+    fn block_projection_matches_the_scalar_one() {
+        let m = rough(23, 17);
+        let mut st = 11u64;
+        let mut r = || {
+            st = st.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (st >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let (mut moved, mut off) = (0, 0);
+        for round in 0..200 {
+            let (mut x, mut y, mut z) = ([0.0; 32], [0.0; 32], [0.0; 32]);
+            for l in 0..32 {
+                x[l] = -10.0 + 130.0 * r();
+                y[l] = -10.0 + 100.0 * r();
+                z[l] = 60.0 + 40.0 * r();
+            }
+            x[round % 32] = f64::NAN;
+            (x[(round + 5) % 32], y[(round + 9) % 32]) = (-0.0, -0.0);
+            // on the surface at y = -0: the move is -0 too (the normal leans to -y here),
+            // so the projected y stays -0 (the weights' signed zeros are compared)
+            let l = (round + 9) % 32;
+            if let Some(s) = m.stencil(x[l], y[l]) {
+                z[l] = m.elevation(&s);
+            }
+            z[(round + 3) % 32] = f64::NAN;
+            let n = [32, 13, 1, 30][round % 4];
+            for its in [0, 1, 5] {
+                let mut out = ProjectedBlock::<32>::default();
+                m.project_samos_block(&x, &y, &z, n, its, &mut out);
+                for l in 0..n {
+                    let want = m.project_samos(x[l], y[l], z[l], its);
+                    let bits =
+                        |o: Option<(f64, f64, Stencil)>| o.map(|(a, b, s)| (a.to_bits(), b.to_bits(), s.i0, s.j0, s.w.map(f64::to_bits)));
+                    assert_eq!(bits(out.get(l)), bits(want), "point {l} of round {round}, {its} iterations");
+                    if its == 5 {
+                        match (want, m.stencil(x[l], y[l])) {
+                            (Some((_, _, s)), Some(s0)) if (s.i0, s.j0) != (s0.i0, s0.j0) => moved += 1,
+                            (None, _) => off += 1,
+                            _ => {}
+                        }
+                    }
+                }
+            }
+        }
+        assert!(
+            moved > 50 && off > 200,
+            "both fallbacks are exercised: {moved} moved, {off} off the grid"
+        );
+    }
+
+    /// A block size that is not a multiple of the vector (the portable path) gives the same.
+    #[test]
+    fn odd_blocks_take_the_portable_path_with_the_same_bits() {
+        let m = rough(11, 9);
+        let (mut x, mut y, mut z) = ([0.0; 7], [0.0; 7], [0.0; 7]);
+        for l in 0..7 {
+            (x[l], y[l], z[l]) = (3.0 + 6.5 * l as f64, 40.0 - 4.0 * l as f64, 70.0 + l as f64);
+        }
+        let mut out = ProjectedBlock::<7>::default();
+        m.project_samos_block(&x, &y, &z, 7, 5, &mut out);
+        for l in 0..7 {
+            assert_eq!(out.get(l), m.project_samos(x[l], y[l], z[l], 5), "point {l}");
+        }
+    }
+}
