@@ -152,35 +152,23 @@ pub(crate) fn forces_block<F: Fn(usize, MassOut)>(
         h[q] = v[3];
     }
     normalize_block(&mut nx, &mut ny, &mut nz);
-    let mut nrm = [[0.0; 3]; FORCE_BLOCK];
+    debug_assert!((0..nb).all(|q| !on[q] || [nx[q], ny[q], nz[q]] == ctx.mesh.normal(&ctx.mesh.stencil(x[q], y[q]).unwrap())));
+    let (mut uv, mut hu) = ([[0.0; FORCE_BLOCK]; 3], [0.0; FORCE_BLOCK]);
+    force_pre_block(ctx, &vb, [&*ux, &*uy, &*uz], m, [&nx, &ny, &nz], &mut uv, &mut hu);
+    // the velocities after the viscosity (0 off the grid) and the estimated end points
+    let (mut xe, mut ye, mut ze) = ([0.0; FORCE_BLOCK], [0.0; FORCE_BLOCK], [0.0; FORCE_BLOCK]);
+    let dt = ctx.dt;
     for q in 0..nb {
-        nrm[q] = [nx[q], ny[q], nz[q]];
-        debug_assert!(!on[q] || nrm[q] == ctx.mesh.normal(&ctx.mesh.stencil(x[q], y[q]).unwrap()));
-    }
-    let nrm = &nrm[..nb];
-    let (mut uv, hu) = force_pre_block(ctx, &vb, [&*ux, &*uy, &*uz], m, nrm);
-    let mut end = [(0.0, 0.0, 0.0, 0.0); FORCE_BLOCK];
-    for q in 0..nb {
-        if !on[q] {
-            uv[0][q] = 0.0;
-            uv[1][q] = 0.0;
-            uv[2][q] = 0.0;
-        }
-        (ux[q], uy[q], uz[q]) = (uv[0][q], uv[1][q], uv[2][q]);
-        end[q] = if on[q] {
-            let dt = ctx.dt;
-            (hu[q], x[q] + dt * uv[0][q], y[q] + dt * uv[1][q], z[q] + dt * uv[2][q])
+        if on[q] {
+            (ux[q], uy[q], uz[q]) = (uv[0][q], uv[1][q], uv[2][q]);
+            (xe[q], ye[q], ze[q]) = (x[q] + dt * uv[0][q], y[q] + dt * uv[1][q], z[q] + dt * uv[2][q]);
         } else {
-            Default::default()
-        };
+            (ux[q], uy[q], uz[q]) = (0.0, 0.0, 0.0);
+        }
     }
     // the end-point normals: interpolated one by one, normalised all at once
     let (mut rx, mut ry, mut rz) = ([0.0; FORCE_BLOCK], [0.0; FORCE_BLOCK], [1.0; FORCE_BLOCK]);
     let mut raw = [false; FORCE_BLOCK];
-    let (mut xe, mut ye, mut ze) = ([0.0; FORCE_BLOCK], [0.0; FORCE_BLOCK], [0.0; FORCE_BLOCK]);
-    for q in 0..nb {
-        (_, xe[q], ye[q], ze[q]) = end[q];
-    }
     let mut pe = ProjectedBlock::<FORCE_BLOCK>::default();
     ctx.mesh
         .project_samos_block(&xe, &ye, &ze, nb, ctx.p.reprojection_iterations, &mut pe);
@@ -198,9 +186,8 @@ pub(crate) fn forces_block<F: Fn(usize, MassOut)>(
         }
     }
     // the friction's thickness term (a logarithm for SamosAT), all at once
-    let (mut th, mut hu) = ([0.0; FORCE_BLOCK], [0.0; FORCE_BLOCK]);
+    let mut th = [0.0; FORCE_BLOCK];
     for q in 0..nb {
-        hu[q] = end[q].0;
         th[q] = ctx.friction.thickness_term(hu[q]);
     }
     let mut g3 = [0.0; FORCE_BLOCK];
@@ -224,7 +211,7 @@ pub(crate) fn forces_block<F: Fn(usize, MassOut)>(
     }
     if let Some(pc) = pc {
         for q in 0..nb {
-            let fs = pc.at(b.k0 + q, [x[q], y[q], m[q]], nrm[q], [ux[q], uy[q], uz[q]], g3[q]);
+            let fs = pc.at(b.k0 + q, [x[q], y[q], m[q]], [nx[q], ny[q], nz[q]], [ux[q], uy[q], uz[q]], g3[q]);
             for c in 0..3 {
                 fo[q].f[c] += fs[c];
             }
@@ -241,31 +228,30 @@ pub(crate) fn forces_block<F: Fn(usize, MassOut)>(
 /// as in one pass.
 ///
 /// Phase 1 (after the fields `vb = [vx, vy, vz, h]` were interpolated at the
-/// block's particles, `on` where the particle is on the grid): the thickness used
-/// (at least `dep_min`) and the velocity `u` after the artificial viscosity (§4.1),
-/// lane by lane without a branch (the lanes off the grid are computed too and left
-/// to the caller, which sets their velocity to 0). The caller then takes the estimated
-/// end point of the step `x + dt u`.
+/// block's particles, `on` where the particle is on the grid, and the unit normals `n`
+/// there): the thickness used (at least `dep_min`) into `hu` and the velocity `u` after the
+/// artificial viscosity (§4.1) into `uo` (lanes past the block's length: whatever `uo` held,
+/// computed on and not used), lane by lane without a branch (the lanes off the grid are
+/// computed too and left to the caller, which sets their velocity to 0). The caller then
+/// takes the estimated end point of the step `x + dt u`.
 #[inline(always)]
 pub(crate) fn force_pre_block(
     ctx: &StepCtx,
     vb: &[[f64; FORCE_BLOCK]; 4],
     u: [&[f64]; 3],
     m: &[f64],
-    nv: &[[f64; 3]],
-) -> ([[f64; FORCE_BLOCK]; 3], [f64; FORCE_BLOCK]) {
+    n: [&[f64; FORCE_BLOCK]; 3],
+    uo: &mut [[f64; FORCE_BLOCK]; 3],
+    hu: &mut [f64; FORCE_BLOCK],
+) {
     let (p, dt) = (ctx.p, ctx.dt);
     let rho = p.rho;
     let nb = m.len();
-    debug_assert!(nb <= FORCE_BLOCK && u.iter().all(|c| c.len() == nb) && nv.len() == nb);
-    let mut uo = [[0.0; FORCE_BLOCK]; 3];
-    let mut hu = [0.0; FORCE_BLOCK];
+    debug_assert!(nb <= FORCE_BLOCK && u.iter().all(|c| c.len() == nb));
     let mut mm = [1.0; FORCE_BLOCK];
-    let mut n = [[0.0; FORCE_BLOCK]; 3];
     for q in 0..nb {
         for c in 0..3 {
             uo[c][q] = u[c][q];
-            n[c][q] = nv[q][c];
         }
         mm[q] = m[q];
         hu[q] = vb[3][q].max(p.dep_min);
@@ -289,7 +275,6 @@ pub(crate) fn force_pre_block(
             }
         }
     }
-    (uo, hu)
 }
 
 /// Phase 2 of the forces (see [`force_pre_block`]): the normal at the estimated

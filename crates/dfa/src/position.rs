@@ -196,8 +196,7 @@ pub(crate) fn position_block(ctx: &StepCtx, dams: &[crate::dam::Dam], fo: &[Forc
             .map(|(xn, yn, sn)| Moving { xn, yn, sn, un })
             .filter(|mv| ctx.mesh.valid_stencil_at(&mv.sn));
         if let Some(mv) = &mv[q] {
-            zp[q] = ctx.mesh.elevation(&mv.sn);
-            [nx[q], ny[q], nz[q]] = ctx.mesh.normal_raw(&mv.sn);
+            (zp[q], [nx[q], ny[q], nz[q]]) = ctx.mesh.elevation_normal_raw(&mv.sn);
         }
     }
     normalize_block(&mut nx, &mut ny, &mut nz);

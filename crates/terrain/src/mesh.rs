@@ -22,11 +22,14 @@ pub struct Stencil {
 
 impl Stencil {
     /// The stencil's two cells of each row of the per-cell array `v`
-    /// (two bounds checks instead of four).
+    /// (one bounds check for the four).
     #[inline]
     pub fn rows<'a, T>(&self, ncols: usize, v: &'a [T]) -> (&'a [T], &'a [T]) {
         let k = self.j0 * ncols + self.i0;
-        (&v[k..k + 2], &v[k + ncols..k + ncols + 2])
+        // one bounds check for both rows: the span from the first cell to the last
+        let s = &v[k..k + ncols + 2];
+        let (lo, hi) = s.split_at(ncols);
+        (&lo[..2], &hi[..2])
     }
     /// The bilinear interpolation of the per-cell field `v` (`ncols` columns) at the point.
     #[inline]
@@ -279,6 +282,14 @@ impl Mesh {
     pub fn normal_raw(&self, s: &Stencil) -> [f64; 3] {
         let [_, nx, ny, _] = s.interp4(self.ncols, &self.zn);
         [nx, ny, s.weight_sum()]
+    }
+
+    /// [`Mesh::elevation`] and [`Mesh::normal_raw`] at a stencil from one interpolation of
+    /// the interleaved `zn` (its first component is `elevation`'s expression: the same bits).
+    #[inline]
+    pub fn elevation_normal_raw(&self, s: &Stencil) -> (f64, [f64; 3]) {
+        let [z, nx, ny, _] = s.interp4(self.ncols, &self.zn);
+        (z, [nx, ny, s.weight_sum()])
     }
 
     /// Unit normal of the square (mean of its four corner normals).
