@@ -51,3 +51,34 @@ fn project_samos(bencher: divan::Bencher) {
         divan::black_box(acc)
     });
 }
+
+/// The block projection (`Mesh::project_samos_block`, the first iteration four points per
+/// vector with AVX2): 32 blocks of 32 points near the surface of a rough slope, as the
+/// position update's new positions.
+#[divan::bench]
+fn project_samos_block(bencher: divan::Bencher) {
+    let mut dem = topo::inclined(1000.0, 300.0, 5.0, 30.0);
+    for (k, v) in dem.data.iter_mut().enumerate() {
+        *v += 0.3 * (k as f64 * 0.61).sin();
+    }
+    let mesh = Mesh::new(&dem);
+    let mut pts = Vec::new();
+    for b in 0..32 {
+        let (mut x, mut y, mut z) = ([0.0; 32], [0.0; 32], [0.0; 32]);
+        for l in 0..32 {
+            let k = (b * 32 + l) as f64;
+            (x[l], y[l]) = (20.0 + (k * 0.917) % 900.0, 20.0 + (k * 0.377) % 250.0);
+            z[l] = mesh.stencil(x[l], y[l]).map_or(0.0, |s| mesh.elevation(&s)) + 0.05 * ((k * 0.3).sin());
+        }
+        pts.push((x, y, z));
+    }
+    let mut out = lawine_terrain::ProjectedBlock::<32>::default();
+    bencher.bench_local(|| {
+        let mut acc = 0.0;
+        for (x, y, z) in &pts {
+            mesh.project_samos_block(x, y, z, 32, 5, &mut out);
+            acc += out.x[7];
+        }
+        divan::black_box(acc)
+    });
+}

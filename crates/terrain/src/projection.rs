@@ -222,9 +222,9 @@ mod avx2 {
     /// Points per vector.
     pub(super) const LANES: usize = 4;
 
-    /// The gathers index `zn` (4 f64 per cell) and `sq_n` (3 per cell) with `i32` offsets.
+    /// The cell indices `j0 * ncols + i0` are computed in `i32`.
     pub(super) fn fits(m: &Mesh) -> bool {
-        (m.ncols * m.nrows).checked_mul(4).is_some_and(|v| v <= i32::MAX as usize)
+        m.ncols.checked_mul(m.nrows).is_some_and(|v| v <= i32::MAX as usize)
     }
 
     /// The stencil of four points, or of the origin where a point lies off the grid (see
@@ -275,10 +275,10 @@ mod avx2 {
         ok: &mut [bool; B],
     ) {
         debug_assert!(l0 + LANES <= B);
-        // SAFETY: the loads and stores read and write lanes `l0..l0 + 4 <= B`; every gathered
-        // cell lies in the grid: the stencil's cell is (0, 0) off the grid and has
-        // i0 <= ncols - 2, j0 <= nrows - 2 on it, so `k + ncols + 1 < ncols * nrows`, and the
-        // offsets `4 (k + ncols + 1)` and `3 k + 2` fit in i32 ([`fits`])
+        // SAFETY: the loads and stores read and write lanes `l0..l0 + 4 <= B`; every cell read
+        // lies in the grid: the stencil's cell is (0, 0) off the grid and has
+        // i0 <= ncols - 2, j0 <= nrows - 2 on it, so `k + ncols + 1 < ncols * nrows` (the
+        // length of `zn` and `sq_n`), and `k` fits in i32 ([`fits`])
         unsafe {
             let (xv, yv, zv) = (
                 _mm256_loadu_pd(x.as_ptr().add(l0)),
@@ -286,19 +286,24 @@ mod avx2 {
                 _mm256_loadu_pd(z.as_ptr().add(l0)),
             );
             let (in0, ti, tj, w) = stencil(m, xv, yv);
-            let nc = _mm_set1_epi32(m.ncols as i32);
-            let k = _mm_add_epi32(_mm_mullo_epi32(tj, nc), ti);
-            // `elevation`: z of the four cells (`zn[k][0]`, 4 f64 per cell), summed in order
-            let zp = m.zn.as_ptr() as *const f64;
-            let k4 = _mm_slli_epi32::<2>(k);
-            let nc4 = _mm_slli_epi32::<2>(nc);
-            let four = _mm_set1_epi32(4);
-            let zc = [
-                _mm256_i32gather_pd::<8>(zp, k4),
-                _mm256_i32gather_pd::<8>(zp, _mm_add_epi32(k4, four)),
-                _mm256_i32gather_pd::<8>(zp, _mm_add_epi32(k4, nc4)),
-                _mm256_i32gather_pd::<8>(zp, _mm_add_epi32(_mm_add_epi32(k4, nc4), four)),
-            ];
+            let k = _mm_add_epi32(_mm_mullo_epi32(tj, _mm_set1_epi32(m.ncols as i32)), ti);
+            // `elevation`: z of the four cells (`zn[k][0]`), summed in order; and the square's
+            // unit normal (`sq_n[k]`). Scalar loads put together, not gathers: gathers are slow
+            // on some CPUs (Zen 1-2; Intel with the gather data sampling mitigation)
+            let mut ks = [0i32; LANES];
+            _mm_storeu_si128(ks.as_mut_ptr() as *mut __m128i, k);
+            let ku = ks.map(|v| v as usize);
+            let nc = m.ncols;
+            let (zn, sq) = (m.zn.as_ptr(), m.sq_n.as_ptr());
+            let z4 = |o: usize| {
+                _mm256_set_pd(
+                    (*zn.add(ku[3] + o))[0],
+                    (*zn.add(ku[2] + o))[0],
+                    (*zn.add(ku[1] + o))[0],
+                    (*zn.add(ku[0] + o))[0],
+                )
+            };
+            let zc = [z4(0), z4(1), z4(nc), z4(nc + 1)];
             let zt = _mm256_add_pd(
                 _mm256_add_pd(
                     _mm256_add_pd(_mm256_mul_pd(zc[0], w[0]), _mm256_mul_pd(zc[1], w[1])),
@@ -306,13 +311,8 @@ mod avx2 {
                 ),
                 _mm256_mul_pd(zc[3], w[3]),
             );
-            // the square's unit normal (`sq_n[k]`, 3 f64 per cell)
-            let np = m.sq_n.as_ptr() as *const f64;
-            let k3 = _mm_add_epi32(_mm_slli_epi32::<1>(k), k);
-            let one = _mm_set1_epi32(1);
-            let n0 = _mm256_i32gather_pd::<8>(np, k3);
-            let n1 = _mm256_i32gather_pd::<8>(np, _mm_add_epi32(k3, one));
-            let n2 = _mm256_i32gather_pd::<8>(np, _mm_add_epi32(k3, _mm_add_epi32(one, one)));
+            let n4 = |c: usize| _mm256_set_pd((*sq.add(ku[3]))[c], (*sq.add(ku[2]))[c], (*sq.add(ku[1]))[c], (*sq.add(ku[0]))[c]);
+            let (n0, n1, n2) = (n4(0), n4(1), n4(2));
             let d = _mm256_mul_pd(_mm256_sub_pd(zt, zv), n2);
             let xn = _mm256_add_pd(xv, _mm256_mul_pd(d, n0));
             let yn = _mm256_add_pd(yv, _mm256_mul_pd(d, n1));
