@@ -17,4 +17,6 @@ pub mod polygon;
 pub mod projection;
 pub use projection::ProjectedBlock;
 pub mod resample;
+pub mod stencil_block;
+pub use stencil_block::StencilBlock;
 pub mod topo;

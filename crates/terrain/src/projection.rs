@@ -6,25 +6,20 @@
 //! so the same bits as the portable path and as the point-by-point projection).
 
 use crate::mesh::{Mesh, Stencil};
+use crate::stencil_block::StencilBlock;
 
 /// Points of a block projected onto the surface ([`Mesh::project_samos_block`]), lane by
 /// lane (structure of arrays, so that the vector path stores whole vectors): lane `l` is
-/// the projected `(x[l], y[l])` and its stencil when `inside[l]`, `None` where the point
-/// left the grid ([`ProjectedBlock::get`]).
+/// the projected `(x[l], y[l])` and its stencil `s.get(l)`, `None` where the point left the
+/// grid ([`ProjectedBlock::get`]).
 #[derive(Clone, Debug)]
 pub struct ProjectedBlock<const B: usize> {
     /// projected x \[m\], local
     pub x: [f64; B],
     /// projected y \[m\], local
     pub y: [f64; B],
-    /// stencil column (`Stencil::i0`)
-    pub i0: [u32; B],
-    /// stencil row (`Stencil::j0`)
-    pub j0: [u32; B],
-    /// stencil weights (`Stencil::w`), weight first
-    pub w: [[f64; B]; 4],
-    /// the point stayed on the grid
-    pub inside: [bool; B],
+    /// the stencils of the projected points
+    pub s: StencilBlock<B>,
 }
 
 impl<const B: usize> Default for ProjectedBlock<B> {
@@ -32,10 +27,7 @@ impl<const B: usize> Default for ProjectedBlock<B> {
         ProjectedBlock {
             x: [0.0; B],
             y: [0.0; B],
-            i0: [0; B],
-            j0: [0; B],
-            w: [[0.0; B]; 4],
-            inside: [false; B],
+            s: StencilBlock::default(),
         }
     }
 }
@@ -44,11 +36,7 @@ impl<const B: usize> ProjectedBlock<B> {
     /// The stencil of lane `l`, `None` where the point left the grid.
     #[inline(always)]
     pub fn stencil(&self, l: usize) -> Option<Stencil> {
-        self.inside[l].then(|| Stencil {
-            i0: self.i0[l] as usize,
-            j0: self.j0[l] as usize,
-            w: [self.w[0][l], self.w[1][l], self.w[2][l], self.w[3][l]],
-        })
+        self.s.get(l)
     }
 
     /// Lane `l` as [`Mesh::project_samos`] returns it.
@@ -61,16 +49,11 @@ impl<const B: usize> ProjectedBlock<B> {
     /// mesh's indices fit in `u32`).
     #[inline(always)]
     fn set(&mut self, l: usize, p: Option<(f64, f64, Stencil)>) {
-        self.inside[l] = p.is_some();
-        if let Some((x, y, s)) = p {
+        if let Some((x, y, _)) = p {
             self.x[l] = x;
             self.y[l] = y;
-            self.i0[l] = s.i0 as u32;
-            self.j0[l] = s.j0 as u32;
-            for c in 0..4 {
-                self.w[c][l] = s.w[c];
-            }
         }
+        self.s.set(l, p.map(|p| p.2));
     }
 }
 
@@ -217,48 +200,9 @@ impl Mesh {
 #[cfg(all(target_arch = "x86_64", target_feature = "avx2"))]
 mod avx2 {
     use super::{Mesh, ProjectedBlock};
+    pub(super) use crate::stencil_block::avx2::{fits, LANES};
+    use crate::stencil_block::avx2::{stencil4, store4};
     use std::arch::x86_64::*;
-
-    /// Points per vector.
-    pub(super) const LANES: usize = 4;
-
-    /// The cell indices `j0 * ncols + i0` are computed in `i32`.
-    pub(super) fn fits(m: &Mesh) -> bool {
-        m.ncols.checked_mul(m.nrows).is_some_and(|v| v <= i32::MAX as usize)
-    }
-
-    /// The stencil of four points, or of the origin where a point lies off the grid (see
-    /// `Mesh::stencil_or_origin`): the inside mask, the cell column and row, the weights.
-    #[inline(always)]
-    unsafe fn stencil(m: &Mesh, x: __m256d, y: __m256d) -> (__m256d, __m128i, __m128i, [__m256d; 4]) {
-        // SAFETY: AVX2 is enabled for this build (the caller's contract)
-        unsafe {
-            let inv = _mm256_set1_pd(m.inv_csz);
-            let (lx, ly) = (_mm256_mul_pd(x, inv), _mm256_mul_pd(y, inv));
-            let lxm = _mm256_set1_pd((m.ncols as i64 as f64) - 1.0);
-            let lym = _mm256_set1_pd((m.nrows as i64 as f64) - 1.0);
-            let zero = _mm256_setzero_pd();
-            let inside = _mm256_and_pd(
-                _mm256_and_pd(_mm256_cmp_pd::<_CMP_GE_OQ>(lx, zero), _mm256_cmp_pd::<_CMP_GE_OQ>(ly, zero)),
-                _mm256_and_pd(_mm256_cmp_pd::<_CMP_LT_OQ>(lx, lxm), _mm256_cmp_pd::<_CMP_LT_OQ>(ly, lym)),
-            );
-            let (lx, ly) = (_mm256_and_pd(lx, inside), _mm256_and_pd(ly, inside));
-            // 0 <= l < n - 1 < 2^31: truncation is floor, and back to f64 exact (-0 -> +0,
-            // as the scalar path's integer round trip)
-            let (ti, tj) = (_mm256_cvttpd_epi32(lx), _mm256_cvttpd_epi32(ly));
-            let dx = _mm256_sub_pd(lx, _mm256_cvtepi32_pd(ti));
-            let dy = _mm256_sub_pd(ly, _mm256_cvtepi32_pd(tj));
-            let one = _mm256_set1_pd(1.0);
-            let (ux, uy) = (_mm256_sub_pd(one, dx), _mm256_sub_pd(one, dy));
-            let w = [
-                _mm256_mul_pd(ux, uy),
-                _mm256_mul_pd(dx, uy),
-                _mm256_mul_pd(ux, dy),
-                _mm256_mul_pd(dx, dy),
-            ];
-            (inside, ti, tj, w)
-        }
-    }
 
     /// The first iteration for the points `l0..l0 + 4` of the block: the projected point and
     /// its stencil into `out`, `ok` where the point stayed in its square on the grid.
@@ -285,7 +229,7 @@ mod avx2 {
                 _mm256_loadu_pd(y.as_ptr().add(l0)),
                 _mm256_loadu_pd(z.as_ptr().add(l0)),
             );
-            let (in0, ti, tj, w) = stencil(m, xv, yv);
+            let (in0, ti, tj, w) = stencil4(m, xv, yv);
             let k = _mm_add_epi32(_mm_mullo_epi32(tj, _mm_set1_epi32(m.ncols as i32)), ti);
             // `elevation`: z of the four cells (`zn[k][0]`), summed in order; and the square's
             // unit normal (`sq_n[k]`). Scalar loads put together, not gathers: gathers are slow
@@ -316,19 +260,14 @@ mod avx2 {
             let d = _mm256_mul_pd(_mm256_sub_pd(zt, zv), n2);
             let xn = _mm256_add_pd(xv, _mm256_mul_pd(d, n0));
             let yn = _mm256_add_pd(yv, _mm256_mul_pd(d, n1));
-            let (in1, si, sj, sw) = stencil(m, xn, yn);
+            let (in1, si, sj, sw) = stencil4(m, xn, yn);
             let same = _mm_and_si128(_mm_cmpeq_epi32(si, ti), _mm_cmpeq_epi32(sj, tj));
             let bits = _mm256_movemask_pd(_mm256_and_pd(in0, in1)) & _mm_movemask_ps(_mm_castsi128_ps(same));
             _mm256_storeu_pd(out.x.as_mut_ptr().add(l0), xn);
             _mm256_storeu_pd(out.y.as_mut_ptr().add(l0), yn);
-            _mm_storeu_si128(out.i0.as_mut_ptr().add(l0) as *mut __m128i, si);
-            _mm_storeu_si128(out.j0.as_mut_ptr().add(l0) as *mut __m128i, sj);
-            for c in 0..4 {
-                _mm256_storeu_pd(out.w[c].as_mut_ptr().add(l0), sw[c]);
-            }
+            store4(&mut out.s, l0, _mm256_castsi256_pd(_mm256_set1_epi64x(-1)), si, sj, sw);
             for q in 0..LANES {
                 ok[l0 + q] = bits & (1 << q) != 0;
-                out.inside[l0 + q] = true;
             }
         }
     }
