@@ -11,8 +11,7 @@ use crate::neighbours::SharedSlice;
 use crate::particles::Particles;
 use crate::pressure::particle::{pressure_ctx, PressureCtx};
 use crate::state::{step_ctx, Simulation};
-use crate::{entrainment, resistance};
-use lawine_terrain::{norm, normalize, ProjectedBlock, Stencil};
+use lawine_terrain::{ProjectedBlock, Stencil};
 use rayon::prelude::*;
 
 impl Simulation {
@@ -210,17 +209,12 @@ pub(crate) fn forces_block<F: Fn(usize, MassOut)>(
         }
     }
     if let Some(pc) = pc {
-        for q in 0..nb {
-            let fs = pc.at(b.k0 + q, [x[q], y[q], m[q]], [nx[q], ny[q], nz[q]], [ux[q], uy[q], uz[q]], g3[q]);
-            for c in 0..3 {
-                fo[q].f[c] += fs[c];
-            }
-        }
+        pc.add_block(b.k0, [x, y, m], [&nx, &ny, &nz], [&*ux, &*uy, &*uz], &g3, fo);
     }
 }
 
 /// Steps 1-6 (§4.1-4.6) for a particle run in phases, [`force_pre_block`],
-/// [`end_normal_raw`] and [`force_post`], which the forces stage runs over blocks
+/// [`end_normal_raw`] and [`crate::force_post::force_post`], which the forces stage runs over blocks
 /// of particles one phase at a time: each phase is one long chain of
 /// dependent divisions, square roots and loads, and shorter loop bodies let
 /// the processor overlap the chains of consecutive particles (or, without
@@ -288,92 +282,5 @@ pub(crate) fn end_normal_raw(ctx: &StepCtx, proj: Option<Stencil>) -> Option<[f6
     match proj {
         Some(se) if mesh.valid_stencil_at(&se) => Some(mesh.normal_raw(&se)),
         _ => None,
-    }
-}
-
-/// Phase 3 of the forces (see [`force_pre_block`]): curvature, gravity, friction, entrainment and
-/// resistance from the velocity `u` after the viscosity and the normals at
-/// the position (`nv`) and at the end point (`ne`).
-#[allow(clippy::too_many_arguments)]
-#[inline(always)]
-pub(crate) fn force_post(
-    ctx: &StepCtx,
-    x: f64,
-    y: f64,
-    m: f64,
-    h: f64,
-    th: f64,
-    u: [f64; 3],
-    nv: [f64; 3],
-    ne: [f64; 3],
-) -> (ForceOut, MassOut, f64) {
-    let (p, mesh, dt) = (ctx.p, ctx.mesh, ctx.dt);
-    let (g, rho) = (p.grav_acc, p.rho);
-    let na = normalize([nv[0] + ne[0], nv[1] + ne[1], nv[2] + ne[2]]);
-    let acc_curv = (u[0] * (ne[0] - nv[0]) + u[1] * (ne[1] - nv[1]) + u[2] * (ne[2] - nv[2])) / dt;
-    let g_norm = -g * na[2];
-    let a_eff = g_norm + p.curv_acc_in_friction as f64 * acc_curv;
-    let g3 = if p.curv_acc_in_gradient == 1 { (-a_eff).max(0.0) } else { -g_norm };
-    // gravity, tangential part (§4.3)
-    let gt = g_norm + p.curv_acc_in_tangent as f64 * acc_curv;
-    let f = [-gt * na[0] * m, -gt * na[1] * m, (-g - gt * na[2]) * m];
-    // the particle's cell (nearest centre, as com1DFA's round(x / csz), here x * (1 / csz)) for the friction
-    // rasters, entrainment and resistance
-    let ci = nearest_index(x * mesh.inv_csz + 0.5).min(mesh.ncols - 1);
-    let cj = nearest_index(y * mesh.inv_csz + 0.5).min(mesh.nrows - 1);
-    let cell = cj * mesh.ncols + ci;
-    // friction (§4.4)
-    let um = norm(u);
-    let tau = if -a_eff < 0.0 {
-        0.0
-    } else {
-        let sigma = -a_eff * rho * h;
-        let mx = match ctx.mu_xi {
-            Some((mu, xi)) => (mu[cell], xi[cell]),
-            None => (0.0, 1.0),
-        };
-        debug_assert!(th.to_bits() == ctx.friction.thickness_term(h).to_bits());
-        ctx.friction.tau_with(rho, g, sigma, um, th, mx)
-    };
-    let area = m / (h * rho);
-    let mut ff = if p.explicit_friction == 1 {
-        area * tau
-    } else {
-        area * tau / um.max(p.vel_mag_min)
-    };
-    let (dm_ent, dm_det) = mass_demands(ctx, cell, m, area, tau, um, &mut ff);
-    (ForceOut { f, ff }, MassOut { dm_ent, cell, dm_det, g3 }, g3)
-}
-
-/// The end of [`force_post`]: the entrainment demand (§4.5, limited later by what the cell
-/// holds) and the resistance and detrainment (§4.6, default model with thresholds; without
-/// detrainment the resistance acts at every speed and thickness, as in com1DFA, and adds to
-/// the friction factor `ff`) of a particle of mass `m` and basal area `area` in `cell`.
-#[inline(always)]
-pub(crate) fn mass_demands(ctx: &StepCtx, cell: usize, m: f64, area: f64, tau: f64, um: f64, ff: &mut f64) -> (f64, f64) {
-    let mut dm_ent = 0.0;
-    if let Some(em) = ctx.ent_mass {
-        let q = em[cell];
-        if q > 0.0 {
-            dm_ent = entrainment::demand(ctx.p, q, area, tau, um, ctx.dt);
-        }
-    }
-    let mut dm_det = 0.0;
-    if let Some(rc) = ctx.res_cells {
-        dm_det = resistance::drag_and_detrainment(ctx, rc, cell, m, area, um, ff);
-    }
-    (dm_ent, dm_det)
-}
-
-/// `v as usize` for a `v` that the caller's stencil bounds to `[0, ncols)`:
-/// the truncation through `i64` is a shorter sequence than the saturating
-/// `f64 -> usize` cast, and gives the same value there (negative or NaN
-/// `v` give 0, as the `as usize` cast does; larger ones are clamped by the caller).
-#[inline]
-pub(crate) fn nearest_index(v: f64) -> usize {
-    if v >= 0.0 {
-        (v as i64) as usize
-    } else {
-        0
     }
 }

@@ -5,7 +5,7 @@
 //! [`move_pre`] (the same bits; a test compares them), else particle by particle.
 
 use crate::ctx::{ForceOut, StepCtx, FORCE_BLOCK};
-use crate::position::move_pre;
+use lawine_terrain::{norm, normalize};
 
 /// The block's particles after [`move_pre`], lane by lane: the new velocity `un` and the
 /// position `(x, y, z)` to project, where `live` (a particle with mass); `(0, 0, 0)` and an
@@ -63,6 +63,54 @@ pub(crate) fn move_pre_block(ctx: &StepCtx, fo: &[ForceOut], u: [&[f64]; 3], m: 
     for q in q0..nb {
         out.set(q, move_pre(ctx, &fo[q], [u[0][q], u[1][q], u[2][q]], m[q], x[q], y[q], z[q]));
     }
+}
+
+/// Step 8 (§4.8) for one particle of mass `m` at (x, y, z) with forces `o`
+/// (the lateral pressure force included), in phases over blocks of particles
+/// like the forces (see [`force_pre_block`]): [`move_pre`], the new velocity and
+/// the new position before the projection (`None` for a massless particle);
+/// the positions projected onto the terrain (`Mesh::project_samos_block`);
+/// the normals there and the velocities in the tangent planes
+/// ([`normalize_block`], [`tangential_block`]); [`move_post`].
+#[inline(always)]
+pub(crate) fn move_pre(ctx: &StepCtx, o: &ForceOut, u: [f64; 3], m: f64, x: f64, y: f64, z: f64) -> Option<([f64; 3], f64, f64, f64)> {
+    let (p, dt) = (ctx.p, ctx.dt);
+    if m <= 0.0 {
+        return None;
+    }
+    let umag0 = norm(u);
+    let mut un = [0.0; 3];
+    for c in 0..3 {
+        un[c] = u[c] + o.f[c] * dt / m;
+    }
+    let mut dt_stop = dt;
+    if p.explicit_friction == 1 {
+        let unm = norm(un);
+        if unm < dt * o.ff / m {
+            dt_stop = if umag0 <= 0.0 || o.ff <= 0.0 { 0.0 } else { m * unm / o.ff };
+            un = [0.0; 3];
+        } else {
+            let d = normalize(un);
+            for c in 0..3 {
+                un[c] -= d[c] * o.ff * dt / m;
+            }
+        }
+    } else {
+        let f = 1.0 / (1.0 + dt * o.ff / m);
+        for c in 0..3 {
+            un[c] *= f;
+        }
+    }
+    let (xn, yn, zn) = if p.centered_position == 1 {
+        (
+            x + dt_stop * 0.5 * (u[0] + un[0]),
+            y + dt_stop * 0.5 * (u[1] + un[1]),
+            z + dt_stop * 0.5 * (u[2] + un[2]),
+        )
+    } else {
+        (x + dt_stop * un[0], y + dt_stop * un[1], z + dt_stop * un[2])
+    };
+    Some((un, xn, yn, zn))
 }
 
 /// [`move_pre`] with implicit friction, four particles per vector: the same operations in the

@@ -1,6 +1,6 @@
 //! Bilinear stencils of a block of points, lane by lane ([`StencilBlock`], which the block
 //! projection fills: `projection.rs`), and the AVX2 helpers that compute and store four of
-//! them at once with the same operations lane by lane as [`Mesh::stencil`] (the same bits;
+//! them at once with the same operations lane by lane as [`crate::Mesh::stencil`] (the same bits;
 //! the projection's tests compare them).
 
 #[cfg(all(target_arch = "x86_64", target_feature = "avx2"))]
@@ -99,7 +99,12 @@ pub(crate) mod avx2 {
             let dy = _mm256_sub_pd(ly, _mm256_cvtepi32_pd(tj));
             let one = _mm256_set1_pd(1.0);
             let (ux, uy) = (_mm256_sub_pd(one, dx), _mm256_sub_pd(one, dy));
-            let w = [_mm256_mul_pd(ux, uy), _mm256_mul_pd(dx, uy), _mm256_mul_pd(ux, dy), _mm256_mul_pd(dx, dy)];
+            let w = [
+                _mm256_mul_pd(ux, uy),
+                _mm256_mul_pd(dx, uy),
+                _mm256_mul_pd(ux, dy),
+                _mm256_mul_pd(dx, dy),
+            ];
             (inside, ti, tj, w)
         }
     }
@@ -109,7 +114,14 @@ pub(crate) mod avx2 {
     /// # Safety
     /// AVX2 is enabled; `l0 + 4 <= B`.
     #[inline(always)]
-    pub(crate) unsafe fn store4<const B: usize>(out: &mut StencilBlock<B>, l0: usize, inside: __m256d, i0: __m128i, j0: __m128i, w: [__m256d; 4]) {
+    pub(crate) unsafe fn store4<const B: usize>(
+        out: &mut StencilBlock<B>,
+        l0: usize,
+        inside: __m256d,
+        i0: __m128i,
+        j0: __m128i,
+        w: [__m256d; 4],
+    ) {
         debug_assert!(l0 + LANES <= B);
         // SAFETY: the stores write lanes `l0..l0 + 4 <= B` of `out`'s arrays
         unsafe {

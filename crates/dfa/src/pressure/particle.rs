@@ -5,6 +5,7 @@
 //! `sph.rs`, `pairs.rs`, `grid.rs` and the data modules; `forces.rs`, `position.rs`,
 //! `one_pass.rs` and `stage.rs` depend on it.
 
+use crate::ctx::{ForceOut, FORCE_BLOCK};
 use crate::fields::Fields;
 use crate::neighbours::NeighbourGrid;
 use crate::params::{Params, PressureMethod};
@@ -106,6 +107,50 @@ impl<'a> PressureCtx<'a> {
             rho: p.rho,
             vmm: p.vel_mag_min,
             opt: p.sph_option,
+        }
+    }
+
+    /// [`PressureCtx::at`] of a block of particles `k0..k0 + m.len()` (positions `x`, `y`,
+    /// masses `m`, unit normals `n`, velocities `u`, normal accelerations `g3`), added to
+    /// their forces `fo`: for sphOption 1 and 2 without a branch per particle (the same
+    /// products, so the same bits), else particle by particle.
+    #[allow(clippy::too_many_arguments)]
+    #[inline]
+    pub(crate) fn add_block(
+        &self,
+        k0: usize,
+        [x, y, m]: [&[f64]; 3],
+        n: [&[f64; FORCE_BLOCK]; 3],
+        u: [&[f64]; 3],
+        g3: &[f64; FORCE_BLOCK],
+        fo: &mut [ForceOut],
+    ) {
+        let nb = m.len();
+        assert!(nb <= FORCE_BLOCK && fo.len() == nb && x.len() == nb && y.len() == nb && u.iter().all(|c| c.len() == nb));
+        if matches!(self.method, PressureMethod::Sph) && matches!(self.opt, 1 | 2) {
+            // `force_at` of options 1 and 2: the sum times m g3 / rho
+            let (gx, gy, gz) = (&self.grad.x[k0..k0 + nb], &self.grad.y[k0..k0 + nb], &self.grad.z[k0..k0 + nb]);
+            for q in 0..nb {
+                let g = if self.opt == 1 { self.g } else { g3[q] };
+                let f = m[q] * g / self.rho;
+                let o = &mut fo[q].f;
+                o[0] += gx[q] as f64 * f;
+                o[1] += gy[q] as f64 * f;
+                o[2] += gz[q] as f64 * f;
+            }
+        } else {
+            for q in 0..nb {
+                let fs = self.at(
+                    k0 + q,
+                    [x[q], y[q], m[q]],
+                    [n[0][q], n[1][q], n[2][q]],
+                    [u[0][q], u[1][q], u[2][q]],
+                    g3[q],
+                );
+                for c in 0..3 {
+                    fo[q].f[c] += fs[c];
+                }
+            }
         }
     }
 
