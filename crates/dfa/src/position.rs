@@ -203,6 +203,39 @@ pub(crate) fn position_block(ctx: &StepCtx, dams: &[crate::dam::Dam], fo: &[Forc
     // the velocities in the tangent planes, also at once (the lanes without a `Moving` are
     // computed too and not used)
     let (ut, umag) = tangential_block(&pre.un, [&nx, &ny, &nz], ctx.p.vel_mag_min);
+    if dams.is_empty() {
+        // `move_post` without dams: the travelled distances and the speeds of the block at
+        // once, without branches (vector square roots; the same expressions, so the same bits)
+        let (mut xo, mut yo, mut zo) = ([0.0; FORCE_BLOCK], [0.0; FORCE_BLOCK], [0.0; FORCE_BLOCK]);
+        xo[..nb].copy_from_slice(x);
+        yo[..nb].copy_from_slice(y);
+        zo[..nb].copy_from_slice(z);
+        let (mut dl, mut ds, mut us) = ([0.0; FORCE_BLOCK], [0.0; FORCE_BLOCK], [0.0; FORCE_BLOCK]);
+        for l in 0..FORCE_BLOCK {
+            let (dx, dy, dz) = (pr.x[l] - xo[l], pr.y[l] - yo[l], zp[l] - zo[l]);
+            dl[l] = (dx * dx + dy * dy + dz * dz).sqrt();
+            ds[l] = (dx * dx + dy * dy).sqrt();
+            us[l] = (ut[0][l] * ut[0][l] + ut[1][l] * ut[1][l] + ut[2][l] * ut[2][l]).sqrt();
+        }
+        for q in 0..nb {
+            if mv[q].is_none() {
+                keep[q] = false;
+                s.removed = true;
+                s.lost += m[q];
+                continue;
+            }
+            (x[q], y[q], z[q]) = (pr.x[q], pr.y[q], zp[q]);
+            (ux[q], uy[q], uz[q]) = (ut[0][q], ut[1][q], ut[2][q]);
+            sxy[q] += ds[q];
+            lxyz[q] += dl[q];
+            s.ke += 0.5 * m[q] * umag[q] * umag[q];
+            if umag[q] > ctx.p.u_flowing_threshold {
+                s.flowing += m[q];
+            }
+            s.umax = s.umax.max(us[q]);
+        }
+        return;
+    }
     for q in 0..nb {
         let (nn, utq) = ([nx[q], ny[q], nz[q]], [ut[0][q], ut[1][q], ut[2][q]]);
         let moved = mv[q]
