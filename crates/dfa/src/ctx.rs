@@ -10,7 +10,7 @@ use crate::fields::Fields;
 use crate::friction::Friction;
 use crate::neighbours::SharedSlice;
 use crate::params::Params;
-use lawine_terrain::Mesh;
+use lawine_terrain::{Mesh, ProjectedBlock};
 
 /// Fewest particles per rayon task in the per-particle stages.
 pub(crate) const MIN_LEN: usize = 256;
@@ -35,6 +35,41 @@ pub(crate) const FORCE_CHUNK: usize = 256;
 
 /// Particles per block of the phased per-particle stages (see [`crate::forces::force_pre_block`]).
 pub(crate) const FORCE_BLOCK: usize = 32;
+
+/// The block's particles after `move_pre` (`move_pre.rs`), lane by lane: the new velocity `un` and the
+/// position `(x, y, z)` to project, where `live` (a particle with mass); `(0, 0, 0)` and an
+/// undefined `un` where not.
+pub(crate) struct PreBlock {
+    pub(crate) un: [[f64; FORCE_BLOCK]; 3],
+    pub(crate) x: [f64; FORCE_BLOCK],
+    pub(crate) y: [f64; FORCE_BLOCK],
+    pub(crate) z: [f64; FORCE_BLOCK],
+    pub(crate) live: [bool; FORCE_BLOCK],
+}
+
+impl Default for PreBlock {
+    fn default() -> Self {
+        PreBlock {
+            un: [[0.0; FORCE_BLOCK]; 3],
+            x: [0.0; FORCE_BLOCK],
+            y: [0.0; FORCE_BLOCK],
+            z: [0.0; FORCE_BLOCK],
+            live: [false; FORCE_BLOCK],
+        }
+    }
+}
+
+/// The per-block arrays of the phased kernels (`forces_block`, `position_block`) that are
+/// too large to zero for every block of 32 particles: made once per task and written before
+/// they are read, block after block (the lanes past a block's length hold what an earlier
+/// block left and are computed on, never used).
+#[derive(Default)]
+pub(crate) struct BlockScratch {
+    /// the projected end points (forces) or new positions (position update)
+    pub(crate) proj: ProjectedBlock<FORCE_BLOCK>,
+    /// the position update's first phase
+    pub(crate) pre: PreBlock,
+}
 
 /// What the per-particle stages of one step read.
 pub(crate) struct StepCtx<'a> {

@@ -5,7 +5,7 @@
 //! per-block kernel [`forces_block`] is shared by the two-pass stage here
 //! ([`Simulation::stage_forces`]) and the one-pass step (`one_pass.rs`).
 
-use crate::ctx::{blocks, normalize_block, DemandSink, ForceOut, MassOut, PassForces, StepCtx, FORCE_BLOCK, FORCE_CHUNK};
+use crate::ctx::{blocks, normalize_block, BlockScratch, DemandSink, ForceOut, MassOut, PassForces, StepCtx, FORCE_BLOCK, FORCE_CHUNK};
 use crate::force_post::{force_post_block, PostIn};
 use crate::neighbours::SharedSlice;
 use crate::particles::Particles;
@@ -61,6 +61,7 @@ impl Simulation {
             .enumerate()
             .for_each(|(ci, (ux, uy, uz, h, f, ff))| {
                 let mut fo = [ForceOut::default(); FORCE_BLOCK];
+                let mut sc = BlockScratch::default();
                 for r in blocks(ux.len()) {
                     let (k0, nb) = (ci * FORCE_CHUNK + r.start, r.len());
                     let blk = ForceBlock::new(k0, [x, y, z], m, k0..k0 + nb);
@@ -79,6 +80,7 @@ impl Simulation {
                         &mut h[r.clone()],
                         &mut fo[..nb],
                         exchange.then_some(&mo),
+                        &mut sc.proj,
                     );
                     for (q, o) in fo[..nb].iter().enumerate() {
                         f[r.start + q] = o.f;
@@ -118,7 +120,7 @@ impl<'a> ForceBlock<'a> {
 /// [`force_pre_block`]): the thickness at each particle into `h`, the velocity after the
 /// viscosity into `u`, the forces into `fo`; with mass exchange `mout(q, ..)` takes the
 /// demand of the block's particle `q` (a generic, not `&dyn Fn`: with the trait object the
-/// one-pass step ran 2.5 % slower).
+/// one-pass step ran 2.5 % slower). `pe`: the task's scratch for the projected end points.
 #[inline]
 pub(crate) fn forces_block<F: Fn(usize, MassOut)>(
     ctx: &StepCtx,
@@ -128,6 +130,7 @@ pub(crate) fn forces_block<F: Fn(usize, MassOut)>(
     h: &mut [f64],
     fo: &mut [ForceOut],
     mout: Option<&F>,
+    pe: &mut ProjectedBlock<FORCE_BLOCK>,
 ) {
     let nb = b.x.len();
     debug_assert!(nb <= FORCE_BLOCK && h.len() == nb && fo.len() == nb && u.iter().all(|c| c.len() == nb));
@@ -168,9 +171,7 @@ pub(crate) fn forces_block<F: Fn(usize, MassOut)>(
     // the end-point normals: interpolated one by one, normalised all at once
     let (mut rx, mut ry, mut rz) = ([0.0; FORCE_BLOCK], [0.0; FORCE_BLOCK], [1.0; FORCE_BLOCK]);
     let mut raw = [false; FORCE_BLOCK];
-    let mut pe = ProjectedBlock::<FORCE_BLOCK>::default();
-    ctx.mesh
-        .project_samos_block(&xe, &ye, &ze, nb, ctx.p.reprojection_iterations, &mut pe);
+    ctx.mesh.project_samos_block(&xe, &ye, &ze, nb, ctx.p.reprojection_iterations, pe);
     for q in 0..nb {
         if let Some(r) = on[q].then(|| end_normal_raw(ctx, pe.stencil(q))).flatten() {
             (rx[q], ry[q], rz[q]) = (r[0], r[1], r[2]);

@@ -4,31 +4,8 @@
 //! and the friction is implicit (the default), the same operations lane by lane as
 //! [`move_pre`] (the same bits; a test compares them), else particle by particle.
 
-use crate::ctx::{ForceOut, StepCtx, FORCE_BLOCK};
+use crate::ctx::{ForceOut, PreBlock, StepCtx, FORCE_BLOCK};
 use lawine_terrain::{norm, normalize};
-
-/// The block's particles after [`move_pre`], lane by lane: the new velocity `un` and the
-/// position `(x, y, z)` to project, where `live` (a particle with mass); `(0, 0, 0)` and an
-/// undefined `un` where not.
-pub(crate) struct PreBlock {
-    pub(crate) un: [[f64; FORCE_BLOCK]; 3],
-    pub(crate) x: [f64; FORCE_BLOCK],
-    pub(crate) y: [f64; FORCE_BLOCK],
-    pub(crate) z: [f64; FORCE_BLOCK],
-    pub(crate) live: [bool; FORCE_BLOCK],
-}
-
-impl Default for PreBlock {
-    fn default() -> Self {
-        PreBlock {
-            un: [[0.0; FORCE_BLOCK]; 3],
-            x: [0.0; FORCE_BLOCK],
-            y: [0.0; FORCE_BLOCK],
-            z: [0.0; FORCE_BLOCK],
-            live: [false; FORCE_BLOCK],
-        }
-    }
-}
 
 impl PreBlock {
     /// Lane `q` from a [`move_pre`] result.

@@ -14,7 +14,7 @@
 //! ([`move_chunks`], [`ForceBlock::new`]); only the order of the passes and the chunk sizes
 //! differ.
 
-use crate::ctx::{blocks, ForceOut, MassOut, StepSums, FORCE_BLOCK, FORCE_CHUNK};
+use crate::ctx::{blocks, BlockScratch, ForceOut, MassOut, StepSums, FORCE_BLOCK, FORCE_CHUNK};
 use crate::forces::{forces_block, ForceBlock};
 use crate::params::PressureMethod;
 use crate::position::{move_chunks, position_block};
@@ -60,6 +60,7 @@ impl Simulation {
             .map(|(ci, mut c)| {
                 let mut s = StepSums::default();
                 let mut fo = [ForceOut::default(); FORCE_BLOCK];
+                let mut sc = BlockScratch::default();
                 let mc = &m[ci * ch..ci * ch + c.x.len()];
                 for r in blocks(c.x.len()) {
                     let nb = r.len();
@@ -67,9 +68,18 @@ impl Simulation {
                         let blk = ForceBlock::new(ci * ch + r.start, [&*c.x, &*c.y, &*c.z], mc, r.clone());
                         let [ux, uy, uz] = &mut c.u;
                         let u = [&mut ux[r.clone()], &mut uy[r.clone()], &mut uz[r.clone()]];
-                        forces_block::<fn(usize, MassOut)>(&ctx, Some(&pc), &blk, u, &mut c.h[r.clone()], &mut fo[..nb], None);
+                        forces_block::<fn(usize, MassOut)>(
+                            &ctx,
+                            Some(&pc),
+                            &blk,
+                            u,
+                            &mut c.h[r.clone()],
+                            &mut fo[..nb],
+                            None,
+                            &mut sc.proj,
+                        );
                     }
-                    position_block(&ctx, dams, &fo[..nb], &mc[r.clone()], c.block(r), &mut s);
+                    position_block(&ctx, dams, &fo[..nb], &mc[r.clone()], c.block(r), &mut s, &mut sc);
                 }
                 s
             })

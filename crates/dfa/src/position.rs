@@ -4,12 +4,12 @@
 //! the DEM. The per-block kernel [`position_block`] is shared by the two-pass stage here
 //! ([`Simulation::stage_position`]) and the one-pass step (`one_pass.rs`).
 
-use crate::ctx::{blocks, normalize_block, pos_chunk, ForceOut, StepCtx, StepSums, FORCE_BLOCK};
-use crate::move_pre::{move_pre_block, PreBlock};
+use crate::ctx::{blocks, normalize_block, pos_chunk, BlockScratch, ForceOut, StepCtx, StepSums, FORCE_BLOCK};
+use crate::move_pre::move_pre_block;
 use crate::particles::Particles;
 use crate::pressure::particle::pressure_ctx;
 use crate::state::{step_ctx, Simulation};
-use lawine_terrain::{cross, dot, norm, normalize, ProjectedBlock, Stencil};
+use lawine_terrain::{cross, dot, norm, normalize, Stencil};
 use rayon::prelude::*;
 use std::ops::Range;
 
@@ -43,6 +43,7 @@ impl Simulation {
             .map(|(ci, mut c)| {
                 let mut s = StepSums::default();
                 let mut fb = [ForceOut::default(); FORCE_BLOCK];
+                let mut sc = BlockScratch::default();
                 for r in blocks(c.x.len()) {
                     let g = ci * pc + r.start..ci * pc + r.end;
                     for (q, k) in g.clone().enumerate() {
@@ -61,7 +62,7 @@ impl Simulation {
                             }
                         }
                     }
-                    position_block(&ctx, dams, &fb[..g.len()], &m[g], c.block(r), &mut s);
+                    position_block(&ctx, dams, &fb[..g.len()], &m[g], c.block(r), &mut s, &mut sc);
                 }
                 s
             })
@@ -166,9 +167,18 @@ pub(crate) struct MoveBlock<'a> {
 
 /// Step 8 for one block of particles of masses `m` with forces `fo`, in three phases (see
 /// [`force_pre_block`]): the new velocity, position on the terrain and normal before
-/// normalisation; the normals normalised at once; the rest. Adds to the sums `s`.
+/// normalisation; the normals normalised at once; the rest. Adds to the sums `s`; `sc`: the
+/// task's scratch ([`BlockScratch`]).
 #[inline]
-pub(crate) fn position_block(ctx: &StepCtx, dams: &[crate::dam::Dam], fo: &[ForceOut], m: &[f64], b: MoveBlock, s: &mut StepSums) {
+pub(crate) fn position_block(
+    ctx: &StepCtx,
+    dams: &[crate::dam::Dam],
+    fo: &[ForceOut],
+    m: &[f64],
+    b: MoveBlock,
+    s: &mut StepSums,
+    sc: &mut BlockScratch,
+) {
     let MoveBlock {
         x,
         y,
@@ -180,11 +190,10 @@ pub(crate) fn position_block(ctx: &StepCtx, dams: &[crate::dam::Dam], fo: &[Forc
     } = b;
     let nb = x.len();
     debug_assert!(nb <= FORCE_BLOCK && fo.len() == nb && m.len() == nb);
-    let mut pre = PreBlock::default();
-    move_pre_block(ctx, fo, [&*ux, &*uy, &*uz], m, [&*x, &*y, &*z], &mut pre);
-    let mut pr = ProjectedBlock::<FORCE_BLOCK>::default();
+    let BlockScratch { pre, proj: pr } = sc;
+    move_pre_block(ctx, fo, [&*ux, &*uy, &*uz], m, [&*x, &*y, &*z], pre);
     ctx.mesh
-        .project_samos_block(&pre.x, &pre.y, &pre.z, nb, ctx.p.reprojection_iterations, &mut pr);
+        .project_samos_block(&pre.x, &pre.y, &pre.z, nb, ctx.p.reprojection_iterations, pr);
     let mut mv: [Option<Moving>; FORCE_BLOCK] = [None; FORCE_BLOCK];
     let mut zp = [0.0; FORCE_BLOCK];
     let (mut nx, mut ny, mut nz) = ([0.0; FORCE_BLOCK], [0.0; FORCE_BLOCK], [1.0; FORCE_BLOCK]);
