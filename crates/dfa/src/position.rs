@@ -53,14 +53,12 @@ impl Simulation {
                         // the block's forces with the pressure added (`pass.g3` is there: the
                         // pressure runs here only with mass exchange; it is not sphOption 3, the
                         // only one that reads the normal)
-                        for (q, k) in g.clone().enumerate() {
-                            let l = r.start + q;
-                            let u = [c.u[0][l], c.u[1][l], c.u[2][l]];
-                            let fs = press.at(k, [c.x[l], c.y[l], m[k]], [0.0; 3], u, pass.g3[k]);
-                            for d in 0..3 {
-                                fb[q].f[d] += fs[d];
-                            }
-                        }
+                        let mut g3 = [0.0; FORCE_BLOCK];
+                        g3[..g.len()].copy_from_slice(&pass.g3[g.clone()]);
+                        let zero = [0.0; FORCE_BLOCK];
+                        let u = [&c.u[0][r.clone()], &c.u[1][r.clone()], &c.u[2][r.clone()]];
+                        let pos = [&c.x[r.clone()], &c.y[r.clone()], &m[g.clone()]];
+                        press.add_block(g.start, pos, [&zero; 3], u, &g3, &mut fb[..g.len()]);
                     }
                     position_block(&ctx, dams, &fb[..g.len()], &m[g], c.block(r), &mut s, &mut sc);
                 }
