@@ -187,9 +187,7 @@ pub(crate) fn forces_block<F: Fn(usize, MassOut)>(
     }
     // the friction's thickness term (a logarithm for SamosAT), all at once
     let mut th = [0.0; FORCE_BLOCK];
-    for q in 0..nb {
-        th[q] = ctx.friction.thickness_term(hu[q]);
-    }
+    ctx.friction.thickness_terms(&hu, nb, &mut th);
     let mut g3 = [0.0; FORCE_BLOCK];
     let mut mo = [MassOut::default(); FORCE_BLOCK];
     let post = PostIn {

@@ -100,6 +100,30 @@ impl Friction {
         }
     }
 
+    /// [`Friction::thickness_term`] of `h[..n]` into `out[..n]`, in three loops over the
+    /// lanes (SamosAT: the divisions by `R` and `kappa` in vector form, the logarithm a call
+    /// per lane): the same operations, so the same bits.
+    #[inline]
+    pub fn thickness_terms<const B: usize>(&self, h: &[f64; B], n: usize, out: &mut [f64; B]) {
+        let n = n.min(B);
+        match *self {
+            Friction::SamosAT(c) => {
+                let mut t = [1.0; B];
+                for l in 0..B {
+                    t[l] = (h[l] / c.r).max(1.0);
+                }
+                for l in 0..n {
+                    t[l] = t[l].ln();
+                }
+                for l in 0..B {
+                    let div = t[l] / c.kappa + c.b;
+                    out[l] = div * div;
+                }
+            }
+            _ => out[..n].fill(0.0),
+        }
+    }
+
     /// [`Friction::tau`] with its thickness term `th = thickness_term(h)` given (the same bits).
     #[inline]
     pub fn tau_with(&self, rho: f64, g: f64, sigma_b: f64, u: f64, th: f64, mu_xi: (f64, f64)) -> f64 {
@@ -145,6 +169,23 @@ mod tests {
         let exp = sigma * c.mu * (1.0 + 0.222 / (0.222 + rs)) + 200.0 * u * u / (div * div);
         assert!((t - exp).abs() < 1e-9);
     }
+    /// The block's thickness terms are `thickness_term`'s bit for bit (thicknesses below and
+    /// above `R`, blocks of every length up to 32).
+    #[test]
+    fn block_thickness_terms_match_one_by_one() {
+        let p = Params::default();
+        for f in [Friction::SamosAT(p.samosat), Friction::Voellmy { mu: 0.2, xi: 1000.0 }] {
+            for n in 0..=32 {
+                let h: [f64; 32] = std::array::from_fn(|l| 0.001 + 0.37 * l as f64 * (l % 5) as f64);
+                let mut out = [f64::NAN; 32];
+                f.thickness_terms(&h, n, &mut out);
+                for l in 0..n {
+                    assert_eq!(out[l].to_bits(), f.thickness_term(h[l]).to_bits(), "{f:?} lane {l} of {n}");
+                }
+            }
+        }
+    }
+
     #[test]
     fn auto_classification_by_volume() {
         let p = Params::default();
