@@ -38,11 +38,11 @@ pub(crate) fn force_post_block(
 ) {
     let nb = b.x.len();
     assert!(nb <= FORCE_BLOCK && fo.len() == nb && b.y.len() == nb && b.m.len() == nb && b.u.iter().all(|c| c.len() == nb));
-    let exchange = ctx.ent_mass.is_some() || ctx.res_cells.is_some();
     #[allow(unused_mut)]
     let mut q0 = 0;
     #[cfg(all(target_arch = "x86_64", target_feature = "avx2"))]
     if let crate::friction::Friction::SamosAT(c) = ctx.friction {
+        let exchange = ctx.ent_mass.is_some() || ctx.res_cells.is_some();
         if avx2::fits(ctx) {
             while q0 + avx2::LANES <= nb {
                 // SAFETY: AVX2 is enabled for this build; lanes `q0..q0 + 4` lie in every

@@ -18,12 +18,15 @@
 //!    the pairs of neighbours; uses `pressure/sph.rs` and `neighbours.rs`).
 //! 2. `scenario.rs` (what goes in), `results.rs` (what comes out), `ctx.rs` (what the
 //!    per-particle stages of a step share), `pressure/particle.rs` (the pressure force of
-//!    one particle).
+//!    one particle and of a block).
 //! 3. `state.rs`: the [`Simulation`] struct alone.
 //! 4. The stages of the step, each an `impl Simulation` block named after its physics:
 //!    `entrainment.rs` and `resistance.rs` (their per-particle formulas are used by
-//!    `forces.rs`), `forces.rs`, `pressure/stage.rs`, `position.rs`, `one_pass.rs` (uses
-//!    `forces.rs` and `position.rs`), `split.rs`, `secondary.rs`, `field_update.rs`.
+//!    `force_post.rs`), `force_post.rs` (phase 3 of the forces: a particle, and a block four
+//!    per AVX2 vector) and `move_pre.rs` (the first phase of step 8, likewise), `forces.rs`
+//!    (uses `force_post.rs`), `pressure/stage.rs`, `position.rs` (uses `move_pre.rs`),
+//!    `one_pass.rs` (uses `forces.rs` and `position.rs`), `split.rs`, `secondary.rs`,
+//!    `field_update.rs`.
 //! 5. `simulation.rs`: construction, the time loop over the stages, the public methods.
 //!
 //! The step's stages in order, with their files, are listed in docs/design.md ("The dense
