@@ -16,10 +16,12 @@
 //! particle order), never by the thread count.
 //!
 //! Per particle the pairs run over contiguous slices of the single-precision copies
-//! ([`SphPoints32`]) in groups of `LANES` (8) candidates: one AVX2 vector per group with
-//! the particle's own partial sums per lane (added in f64 in a fixed order at the end) and
-//! the candidates' sums updated in place (load, fused multiply-add, store). The portable
-//! path does the same operations lane by lane: the same bits.
+//! ([`SphPoints32`]) in groups of `LANES` (8) candidates: one AVX2 vector per group, or two
+//! groups per AVX-512 vector where the CPU has AVX-512F (detected at run time), with the
+//! particle's own partial sums in eight lanes (candidate `q` of a band into lane `q mod 8`,
+//! added in f64 in a fixed order at the end) and the candidates' sums updated in place (load,
+//! fused multiply-add, store). The portable path does the same operations lane by lane: the
+//! same bits on every path.
 
 use super::sph::{Kernel, SphPoints32};
 use crate::neighbours::{NeighbourGrid, SharedSlice, REACH, X_SORT_PER_CELL};
@@ -82,11 +84,12 @@ impl Kernel32 {
 /// component stays zero for option 1), from the single-precision copies `p` of the
 /// particles sorted by `grid`.
 pub(crate) fn gradient_sums(p: &SphPoints32, grid: &NeighbourGrid, kn: &Kernel, three_d: bool, out: [&mut [f32]; 3]) {
-    sums_by::<false>(p, grid, kn, three_d, out)
+    sums_by::<false>(p, grid, kn, three_d, true, out)
 }
 
 /// [`gradient_sums`], with `PORTABLE` by the portable pairs on every build (tests).
-fn sums_by<const PORTABLE: bool>(p: &SphPoints32, grid: &NeighbourGrid, kn: &Kernel, three_d: bool, out: [&mut [f32]; 3]) {
+/// `wide`: by the AVX-512 pairs where the CPU has them (false: the AVX2 pairs, tests).
+fn sums_by<const PORTABLE: bool>(p: &SphPoints32, grid: &NeighbourGrid, kn: &Kernel, three_d: bool, wide: bool, out: [&mut [f32]; 3]) {
     let n = p.x.len();
     assert!(p.y.len() == n && p.z.len() == n && p.md.len() == n && out.iter().all(|o| o.len() == n));
     let (ni, nj) = (grid.ni, grid.nj);
@@ -98,6 +101,10 @@ fn sums_by<const PORTABLE: bool>(p: &SphPoints32, grid: &NeighbourGrid, kn: &Ker
         "the grid sorted these particles"
     );
     let k32 = Kernel32::of(kn);
+    #[cfg(target_arch = "x86_64")]
+    let wide = wide && !PORTABLE && avx512::available();
+    #[cfg(not(target_arch = "x86_64"))]
+    let wide = wide && false;
     let sh = out.map(SharedSlice::new);
     let job = |j: usize, phase: usize| {
         let lo = grid.start[j * ni] as usize;
@@ -113,10 +120,16 @@ fn sums_by<const PORTABLE: bool>(p: &SphPoints32, grid: &NeighbourGrid, kn: &Ker
                 a.fill(0.0);
             }
         }
-        if three_d {
-            row::<true, PORTABLE>(j, p, grid, &k32, lo, &mut acc);
-        } else {
-            row::<false, PORTABLE>(j, p, grid, &k32, lo, &mut acc);
+        match (three_d, wide) {
+            // SAFETY: `wide` only where the CPU has AVX-512F (`avx512::available`)
+            #[cfg(target_arch = "x86_64")]
+            (true, true) => unsafe { avx512::row::<true>(j, p, grid, &k32, lo, &mut acc) },
+            #[cfg(target_arch = "x86_64")]
+            (false, true) => unsafe { avx512::row::<false>(j, p, grid, &k32, lo, &mut acc) },
+            #[cfg(not(target_arch = "x86_64"))]
+            (_, true) => unreachable!("AVX-512 on x86-64 only"),
+            (true, false) => row::<true, PORTABLE, false>(j, p, grid, &k32, lo, &mut acc),
+            (false, false) => row::<false, PORTABLE, false>(j, p, grid, &k32, lo, &mut acc),
         }
     };
     const PHASES: usize = REACH + 1;
@@ -131,8 +144,9 @@ fn sums_by<const PORTABLE: bool>(p: &SphPoints32, grid: &NeighbourGrid, kn: &Ker
 }
 
 /// The pairs of the particles of row `j`; `acc` holds the sums of rows `j ..= j + REACH`
-/// (particles `base..`).
-fn row<const THREE_D: bool, const PORTABLE: bool>(
+/// (particles `base..`). `WIDE`: by the AVX-512 pairs (only inside [`avx512::row`]).
+#[inline(always)]
+fn row<const THREE_D: bool, const PORTABLE: bool, const WIDE: bool>(
     j: usize,
     p: &SphPoints32,
     grid: &NeighbourGrid,
@@ -199,7 +213,7 @@ fn row<const THREE_D: bool, const PORTABLE: bool>(
                     r
                 };
             }
-            let s = pair_sums::<THREE_D, PORTABLE>(p, k, bands, kn, base, acc);
+            let s = pair_sums::<THREE_D, PORTABLE, WIDE>(p, k, bands, kn, base, acc);
             // the particle's own lanes added to what the pairs before it gave
             for c in 0..comps {
                 let v = &mut acc[c][k - base];
@@ -252,7 +266,7 @@ fn lane_sums(acc: &[[f32; LANES]; 3]) -> [f64; 3] {
 /// order, inside `base..base + acc[0].len()`): returns `k`'s own part of its sum and
 /// subtracts the candidates' parts from their sums in `acc`.
 #[inline(always)]
-fn pair_sums<const THREE_D: bool, const PORTABLE: bool>(
+fn pair_sums<const THREE_D: bool, const PORTABLE: bool, const WIDE: bool>(
     p: &SphPoints32,
     k: usize,
     bands: Bands,
@@ -264,6 +278,11 @@ fn pair_sums<const THREE_D: bool, const PORTABLE: bool>(
     assert!(acc[1].len() == len && acc[2].len() == len && base + len <= p.x.len());
     for r in &bands {
         assert!(r.is_empty() || (r.start >= base && r.end <= base + len));
+    }
+    #[cfg(target_arch = "x86_64")]
+    if WIDE {
+        // SAFETY: `WIDE` only inside `avx512::row`, which runs where the CPU has AVX-512F
+        return unsafe { avx512::pair_sums::<THREE_D>(p, k, bands, kn, base, acc) };
     }
     #[cfg(all(target_arch = "x86_64", target_feature = "avx2"))]
     if !PORTABLE {
@@ -497,137 +516,129 @@ mod avx2 {
     }
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
+/// The pairs with AVX-512F vectors of sixteen f32 (two groups of eight at once), selected
+/// at run time: the same operations as [`portable`] lane by lane (the lanes outside a band
+/// masked off: they neither read nor write), so the same bits.
+#[cfg(target_arch = "x86_64")]
+mod avx512 {
+    use super::{lane_sums, Bands, Kernel32, NeighbourGrid, SphPoints32, Sums, LANES};
+    use std::arch::x86_64::*;
 
-    /// Pseudo-random points on a `w` x `h` m patch with clusters (several per cell),
-    /// elevations 0-3 m, masses 50-150 kg.
-    fn points(n: usize, w: f64, h: f64) -> (Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>) {
-        let mut s = 11u64;
-        let mut r = || {
-            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            (s >> 11) as f64 / (1u64 << 53) as f64
-        };
-        let mut v = (vec![], vec![], vec![], vec![]);
-        for q in 0..n {
-            let (x, y) = if q % 5 == 4 && q > 0 {
-                // a coincident or nearly coincident particle
-                (v.0[q - 1] + 1e-3 * r(), v.1[q - 1])
-            } else {
-                (w * r() + 2503.0, h * r() - 1201.0)
+    /// Whether this CPU runs AVX-512F (cached by the standard library).
+    pub(super) fn available() -> bool {
+        std::arch::is_x86_feature_detected!("avx512f")
+    }
+
+    /// [`super::row`] compiled for AVX-512F, its pairs by [`pair_sums`].
+    ///
+    /// # Safety
+    /// The CPU runs AVX-512F ([`available`]).
+    #[target_feature(enable = "avx512f")]
+    pub(super) unsafe fn row<const THREE_D: bool>(
+        j: usize,
+        p: &SphPoints32,
+        grid: &NeighbourGrid,
+        kn: &Kernel32,
+        base: usize,
+        acc: &mut Sums,
+    ) {
+        super::row::<THREE_D, false, true>(j, p, grid, kn, base, acc)
+    }
+
+    /// [`super::portable::pair_sums`] sixteen candidates (two groups of eight) per vector; the
+    /// particle's own sums stay in eight lanes, the first group's terms added before the
+    /// second's (the order of the AVX2 and the portable paths).
+    ///
+    /// # Safety
+    /// The CPU runs AVX-512F; the bands lie inside the copies and inside `base..base +
+    /// acc[0].len()` (the caller, `super::pair_sums`, checked it).
+    #[target_feature(enable = "avx512f")]
+    #[inline]
+    pub(super) unsafe fn pair_sums<const THREE_D: bool>(
+        p: &SphPoints32,
+        k: usize,
+        bands: Bands,
+        kn: &Kernel32,
+        base: usize,
+        acc: &mut Sums,
+    ) -> [f64; 3] {
+        let (px, py, pz, pm) = (p.x.as_ptr(), p.y.as_ptr(), p.z.as_ptr(), p.md.as_ptr());
+        let (ax, ay, az) = (acc[0].as_mut_ptr(), acc[1].as_mut_ptr(), acc[2].as_mut_ptr());
+        let mut out = [[0.0f32; LANES]; 3];
+        // SAFETY: AVX-512F by the caller's contract; a full vector reads and writes `o..o + 16`
+        // inside a band (inside the copies and `acc`), the last one of a band only the lanes
+        // inside it (masked loads and stores touch no other lane, and cannot fault there)
+        unsafe {
+            let pk = [_mm512_set1_ps(p.x[k]), _mm512_set1_ps(p.y[k]), _mm512_set1_ps(p.z[k])];
+            let mdk = _mm512_set1_ps(p.md[k]);
+            let (rk, rk2, rmin) = (_mm512_set1_ps(kn.rk), _mm512_set1_ps(kn.rk2), _mm512_set1_ps(kn.rmin));
+            let mut s = [_mm256_setzero_ps(); 3];
+            // `m`: the lanes inside the band (all sixteen: `FULL`); `two`: the second group
+            // (lanes 8-15) holds candidates
+            const FULL: __mmask16 = 0xffff;
+            let lo = |v: __m512| _mm512_castps512_ps256(v);
+            let hi = |v: __m512| _mm256_castpd_ps(_mm512_extractf64x4_pd::<1>(_mm512_castps_pd(v)));
+            let mut group = |o: usize, m: __mmask16, two: bool| {
+                let ld = |ptr: *const f32| {
+                    if m == FULL {
+                        _mm512_loadu_ps(ptr)
+                    } else {
+                        _mm512_maskz_loadu_ps(m, ptr)
+                    }
+                };
+                let dx = _mm512_sub_ps(ld(px.add(o)), pk[0]);
+                let dy = _mm512_sub_ps(ld(py.add(o)), pk[1]);
+                let dz = if THREE_D {
+                    _mm512_sub_ps(ld(pz.add(o)), pk[2])
+                } else {
+                    _mm512_setzero_ps()
+                };
+                let fm = ld(pm.add(o));
+                let d2 = _mm512_fmadd_ps(dx, dx, _mm512_fmadd_ps(dy, dy, _mm512_mul_ps(dz, dz)));
+                let d = _mm512_max_ps(_mm512_sqrt_ps(d2), rmin);
+                let hr = _mm512_sub_ps(rk, d);
+                // w = hr hr / d within r_k, +0 elsewhere (as the and-mask of the AVX2 path)
+                let inside = _mm512_mask_cmp_ps_mask::<_CMP_LT_OQ>(m, d2, rk2);
+                let w = _mm512_maskz_div_ps(inside, _mm512_mul_ps(hr, hr), d);
+                let (t, t2) = (_mm512_mul_ps(fm, w), _mm512_mul_ps(mdk, w));
+                let a = o - base;
+                let upd = |s: &mut __m256, d: __m512, ac: *mut f32| {
+                    // the lanes outside the band add t = +0 times d: as the AVX2 path's
+                    *s = _mm256_fmadd_ps(lo(t), lo(d), *s);
+                    if two {
+                        *s = _mm256_fmadd_ps(hi(t), hi(d), *s);
+                    }
+                    if m == FULL {
+                        _mm512_storeu_ps(ac, _mm512_fnmadd_ps(t2, d, _mm512_loadu_ps(ac)));
+                    } else {
+                        _mm512_mask_storeu_ps(ac, m, _mm512_fnmadd_ps(t2, d, _mm512_maskz_loadu_ps(m, ac)));
+                    }
+                };
+                let [s0, s1, s2] = &mut s;
+                upd(s0, dx, ax.add(a));
+                upd(s1, dy, ay.add(a));
+                if THREE_D {
+                    upd(s2, dz, az.add(a));
+                }
             };
-            v.0.push(x);
-            v.1.push(y);
-            v.2.push(1500.0 + 3.0 * r());
-            v.3.push(50.0 + 100.0 * r());
-        }
-        v
-    }
-
-    /// Sorted copies of the points and the grid.
-    fn sorted(n: usize, w: f64, h: f64, rk: f64) -> (NeighbourGrid, [Vec<f64>; 4]) {
-        let (x, y, z, m) = points(n, w, h);
-        let mut g = NeighbourGrid::new(rk);
-        let mut perm = vec![];
-        g.sort(&x, &y, &mut perm);
-        let by = |v: &[f64]| perm.iter().map(|&p| v[p as usize]).collect::<Vec<_>>();
-        (g, [by(&x), by(&y), by(&z), by(&m)])
-    }
-
-    fn sums(g: &NeighbourGrid, v: &[Vec<f64>; 4], kn: &Kernel, three_d: bool) -> (Vec<[f32; 4]>, [Vec<f32>; 3]) {
-        sums_with::<false>(g, v, kn, three_d)
-    }
-
-    /// The copies `[x, y, z, md]` and the sums of the sorted points `v`.
-    fn sums_with<const PORTABLE: bool>(g: &NeighbourGrid, v: &[Vec<f64>; 4], kn: &Kernel, three_d: bool) -> (Vec<[f32; 4]>, [Vec<f32>; 3]) {
-        let n = v[0].len();
-        let mut b = vec![vec![0.0f32; n]; 4];
-        let [b0, b1, b2, b3] = &mut b[..] else { unreachable!() };
-        let org = SphPoints32::origin(g, &v[2]);
-        let p = SphPoints32::fill(&v[0], &v[1], &v[2], &v[3], kn, org, [b0, b1, b2, b3]);
-        let copies = (0..n).map(|l| [p.x[l], p.y[l], p.z[l], p.md[l]]).collect();
-        let mut out = [vec![f32::NAN; n], vec![f32::NAN; n], vec![f32::NAN; n]];
-        let [o0, o1, o2] = &mut out;
-        sums_by::<PORTABLE>(&p, g, kn, three_d, [o0, o1, o2]);
-        (copies, out)
-    }
-
-    /// Every particle's sum equals the definition, the sum over all particles within r_k
-    /// (brute force, f64 from the same single-precision copies), to single precision; the
-    /// z component is zero for option 1; and the sums are the same bits on 1 and 3 threads
-    /// (the parallel rows) and by the portable path; in rows sorted by x (trimmed to r_k
-    /// in x) and out of order.
-    #[test]
-    fn pair_sums_are_the_sums_over_all_neighbours_on_every_thread_count_and_path() {
-        let rk = 5.0;
-        let kn = Kernel::new(rk, 0.001);
-        // `rev`: each cell reversed, so its rows are out of x order: the pair sum takes the
-        // whole bands of those rows (its fallback), with the same sums
-        for (n, w, h, rev) in [
-            (3000, 90.0, 60.0, false),
-            (3000, 90.0, 60.0, true),
-            (200, 300.0, 4.0, false),
-            (1, 1.0, 1.0, false),
-            (37, 7.0, 9.0, false),
-        ] {
-            let (g, mut v) = sorted(n, w, h, rk);
-            if rev {
-                for c in 0..g.ni * g.nj {
-                    for a in v.iter_mut() {
-                        a[g.start[c] as usize..g.start[c + 1] as usize].reverse();
-                    }
+            for r in bands {
+                let mut o = r.start;
+                while o + 2 * LANES <= r.end {
+                    group(o, FULL, true);
+                    o += 2 * LANES;
                 }
-                assert!(v[0].windows(2).any(|w| w[0] > w[1]));
-            }
-            for three_d in [false, true] {
-                let one = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
-                let three = rayon::ThreadPoolBuilder::new().num_threads(3).build().unwrap();
-                let (cp, s1) = one.install(|| sums(&g, &v, &kn, three_d));
-                let (_, s3) = three.install(|| sums(&g, &v, &kn, three_d));
-                for c in 0..3 {
-                    assert!(s1[c].iter().zip(&s3[c]).all(|(a, b)| a.to_bits() == b.to_bits()), "n {n} comp {c}");
-                }
-                for k in 0..n {
-                    let mut exact = [0.0f64; 3];
-                    let mut scale = 0.0f64;
-                    for l in 0..n {
-                        let d3 = [
-                            (cp[l][0] - cp[k][0]) as f64,
-                            (cp[l][1] - cp[k][1]) as f64,
-                            if three_d { (cp[l][2] - cp[k][2]) as f64 } else { 0.0 },
-                        ];
-                        let d2 = d3[0] * d3[0] + d3[1] * d3[1] + d3[2] * d3[2];
-                        if d2 < rk * rk {
-                            let d = d2.sqrt().max(0.001 * rk);
-                            let c = cp[l][3] as f64 * (rk - d) * (rk - d) / d;
-                            for q in 0..3 {
-                                exact[q] += c * d3[q];
-                            }
-                            scale += (c * d).abs();
-                        }
-                    }
-                    for q in 0..3 {
-                        let got = s1[q][k] as f64;
-                        assert!(
-                            (got - exact[q]).abs() <= 2e-6 * scale.max(1e-30),
-                            "n {n} 3-D {three_d} particle {k} comp {q}: {got} vs {}",
-                            exact[q]
-                        );
-                    }
-                    if !three_d {
-                        assert_eq!(s1[2][k], 0.0);
-                    }
-                }
-                // the portable path: the same bits
-                let (_, pa) = three.install(|| sums_with::<true>(&g, &v, &kn, three_d));
-                for c in 0..3 {
-                    assert!(
-                        s1[c].iter().zip(&pa[c]).all(|(a, b)| a.to_bits() == b.to_bits()),
-                        "portable n {n} comp {c}"
-                    );
+                if o < r.end {
+                    let n = r.end - o;
+                    group(o, ((1u32 << n) - 1) as __mmask16, n > LANES);
                 }
             }
+            for c in 0..3 {
+                _mm256_storeu_ps(out[c].as_mut_ptr(), s[c]);
+            }
         }
+        lane_sums(&out)
     }
 }
+
+#[cfg(test)]
+mod tests;
