@@ -236,22 +236,51 @@ impl Particles {
         gather_region(perm, [&mut self.ux, &mut self.uy, &mut self.uz], [a, b, c], [], [], streaming());
     }
 
-    /// Keep only the particles with `keep[k]`, preserving order.
+    /// Keep only the particles with `keep[k]`, preserving order. The particles before the
+    /// first one dropped stay where they are; the arrays are compacted in parallel (one task
+    /// per array) from 8 192 particles on: the same result, the removal of a few particles
+    /// per step (a flow leaving the DEM) no longer costs a serial pass over every array.
     pub fn retain(&mut self, keep: &[bool]) {
-        let apply = |v: &mut Vec<f64>| retain_by(v, keep);
-        each_f64!(self, apply);
-        retain_by(&mut self.id, keep);
+        let n = self.len();
+        assert!(keep.len() >= n, "retain: {} flags for {} particles", keep.len(), n);
+        let Some(first) = keep[..n].iter().position(|&k| !k) else {
+            return;
+        };
+        let Particles {
+            x,
+            y,
+            z,
+            ux,
+            uy,
+            uz,
+            m,
+            h,
+            s_xy,
+            l_xyz,
+            id,
+            ..
+        } = self;
+        let f64s: [&mut Vec<f64>; 10] = [x, y, z, ux, uy, uz, m, h, s_xy, l_xyz];
+        if n >= PERMUTE_PAR_MIN {
+            rayon::join(
+                || f64s.into_par_iter().for_each(|v| retain_from(v, keep, first)),
+                || retain_from(id, keep, first),
+            );
+        } else {
+            f64s.into_iter().for_each(|v| retain_from(v, keep, first));
+            retain_from(id, keep, first);
+        }
     }
 }
 
-/// Keep `v[k]` where `keep[k]`, in order.
-fn retain_by<T: Copy>(v: &mut Vec<T>, keep: &[bool]) {
-    let mut j = 0;
-    for k in 0..v.len() {
-        if keep[k] {
-            v[j] = v[k];
-            j += 1;
-        }
+/// Keep `v[k]` where `keep[k]`, in order, given that `v[..first]` are all kept.
+fn retain_from<T: Copy>(v: &mut Vec<T>, keep: &[bool], first: usize) {
+    let n = v.len();
+    let (keep, mut j) = (&keep[..n], first);
+    for k in first..n {
+        // branch-free: every element is written, the write index moves on where kept
+        v[j] = v[k];
+        j += keep[k] as usize;
     }
     v.truncate(j);
 }
@@ -475,6 +504,48 @@ mod tests {
                     // an odd particle o split from o - 1: its parent and release elevation
                     assert_eq!((q.id[k], q.parent(k)), (o as u32, (o - o % 2) as u32));
                     assert_eq!(q.h[k], 5.0 * v);
+                }
+            }
+        }
+    }
+
+    /// `retain` keeps the flagged particles of every array in order, for serial and parallel
+    /// sizes, nothing or everything dropped, and the first or the last particle dropped.
+    #[test]
+    fn retain_keeps_flagged_particles_in_order() {
+        for n in [0usize, 1, 7, 9000, 20000] {
+            let mut p = Particles::default();
+            for k in 0..n {
+                let v = k as f64;
+                p.push(v, 2.0 * v, 3.0 * v, 4.0 * v, 5.0 * v, k as u32);
+                p.ux[k] = 6.0 * v;
+                p.uy[k] = 7.0 * v;
+                p.uz[k] = 8.0 * v;
+                p.s_xy[k] = 9.0 * v;
+                p.l_xyz[k] = 10.0 * v;
+            }
+            let patterns: [&dyn Fn(usize) -> bool; 5] = [&|_| true, &|_| false, &|k| k != 0, &|k| k + 1 != n, &|k| {
+                (k * 2_654_435_761) % 97 > 3
+            }];
+            for keep_fn in patterns {
+                let keep: Vec<bool> = (0..n).map(keep_fn).collect();
+                let mut q = p.clone();
+                q.retain(&keep);
+                let kept: Vec<usize> = (0..n).filter(|&k| keep[k]).collect();
+                assert_eq!(q.len(), kept.len());
+                for (j, &k) in kept.iter().enumerate() {
+                    let v = k as f64;
+                    let got = [
+                        q.x[j], q.y[j], q.z[j], q.m[j], q.h[j], q.ux[j], q.uy[j], q.uz[j], q.s_xy[j], q.l_xyz[j],
+                    ];
+                    assert_eq!(
+                        got,
+                        [v, 2.0 * v, 3.0 * v, 4.0 * v, 5.0 * v, 6.0 * v, 7.0 * v, 8.0 * v, 9.0 * v, 10.0 * v]
+                    );
+                    assert_eq!(q.id[j], k as u32);
+                }
+                for a in [&q.y, &q.z, &q.ux, &q.uy, &q.uz, &q.m, &q.h, &q.s_xy, &q.l_xyz] {
+                    assert_eq!(a.len(), kept.len());
                 }
             }
         }
