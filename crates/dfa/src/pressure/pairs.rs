@@ -161,9 +161,9 @@ fn row<const THREE_D: bool, const PORTABLE: bool, const WIDE: bool>(
     // window of a long, narrow flow is mostly empty)
     let cells = &st[r0..=r0 + ni];
     let (mut a, end) = (cells[0] as usize, cells[ni] as usize);
-    // rows j ..= j + REACH sorted by x (the grid's sort orders each cell by x): each band is
-    // trimmed to the candidates within r_k in x; a row out of order (never, by the sort) takes
-    // the whole bands of its cells, as correct and slower
+    // rows j ..= j + REACH sorted by x (the grid's sort orders the cells of dense rows by x):
+    // a band in a sorted row is trimmed to the candidates within r_k in x, along a sorted own
+    // row; a row out of order (a sparse one) takes the whole bands of its cells
     let sorted: [bool; REACH + 1] = std::array::from_fn(|d| {
         j + d >= nj || {
             let r = st[(j + d) * ni] as usize..st[(j + d + 1) * ni] as usize;
@@ -205,7 +205,9 @@ fn row<const THREE_D: bool, const PORTABLE: bool, const WIDE: bool>(
             };
             for d in 0..REACH {
                 let r = above[d].clone();
-                bands[d + 1] = if sorted[d + 1] && r.len() > TRIM_MIN {
+                // the ends move forward with `xk`: only along a sorted own row (a sparse row
+                // below a dense one is not sorted by x, and its particles' bands are taken whole)
+                bands[d + 1] = if sorted[0] && sorted[d + 1] && r.len() > TRIM_MIN {
                     lo[d] = first_of::<false, PORTABLE>(p.x, lo[d].max(r.start), r.end, xk, kn.rk2);
                     hi[d] = first_of::<true, PORTABLE>(p.x, hi[d].max(lo[d]), r.end, xk, kn.rk2);
                     lo[d]..hi[d]

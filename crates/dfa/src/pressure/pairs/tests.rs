@@ -84,6 +84,8 @@ fn pair_sums_are_the_sums_over_all_neighbours_on_every_thread_count_and_path() {
         (37, 7.0, 9.0, false),
         // dense: long bands, trimmed in x, many full vectors of sixteen
         (4000, 30.0, 20.0, false),
+        // tall: 120 rows, several per task of the parallel phases
+        (3000, 20.0, 600.0, false),
     ] {
         let (g, mut v) = sorted(n, w, h, rk);
         if rev {
