@@ -133,15 +133,43 @@ fn sums_by<const PORTABLE: bool>(p: &SphPoints32, grid: &NeighbourGrid, kn: &Ker
         }
     };
     const PHASES: usize = REACH + 1;
+    // the rows cut into TASKS runs of about equal particle counts (a flow fills a part of the
+    // grid's rows, unevenly: a task per row left one thread idle a fifth of the time); a row
+    // whose band holds no particle has nothing to do (nothing to zero either)
+    let first_row = |t: usize| {
+        // the first row whose particles start at or after t / TASKS of them (bisection)
+        let (mut lo, mut hi) = (0, nj);
+        while lo < hi {
+            let mid = lo + (hi - lo) / 2;
+            if (grid.start[mid * ni] as usize) * TASKS < t * n {
+                lo = mid + 1;
+            } else {
+                hi = mid;
+            }
+        }
+        lo
+    };
+    let run = |t: usize, phase: usize| {
+        let (a, b) = (first_row(t), if t + 1 == TASKS { nj } else { first_row(t + 1) });
+        let a = a + (PHASES + phase - a % PHASES) % PHASES;
+        for j in (a..b).step_by(PHASES) {
+            if grid.start[j * ni] != grid.start[(j + REACH + 1).min(nj) * ni] {
+                job(j, phase);
+            }
+        }
+    };
     for phase in 0..PHASES.min(nj) {
-        let rows = (nj - phase).div_ceil(PHASES);
         if n < PAR_MIN || rayon::current_num_threads() == 1 {
-            (0..rows).for_each(|q| job(PHASES * q + phase, phase));
+            (0..TASKS).for_each(|t| run(t, phase));
         } else {
-            (0..rows).into_par_iter().for_each(|q| job(PHASES * q + phase, phase));
+            (0..TASKS).into_par_iter().for_each(|t| run(t, phase));
         }
     }
 }
+
+/// Tasks per phase of the pair sums ([`gradient_sums`]): runs of rows of about `n / TASKS`
+/// particles each (the sums do not depend on it: the rows of a phase write disjoint sums).
+const TASKS: usize = 32;
 
 /// The pairs of the particles of row `j`; `acc` holds the sums of rows `j ..= j + REACH`
 /// (particles `base..`). `WIDE`: by the AVX-512 pairs (only inside [`avx512::row`]).
