@@ -3,8 +3,9 @@
 use super::*;
 
 /// Pseudo-random points on a `w` x `h` m patch with clusters (several per cell),
-/// elevations 0-3 m, masses 50-150 kg.
-fn points(n: usize, w: f64, h: f64) -> (Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>) {
+/// elevations 0-3 m, masses 50-150 kg; with `blob`, every other point in a disc of a sixth
+/// of the patch at its centre (dense rows beside sparse ones, above and below).
+fn points(n: usize, w: f64, h: f64, blob: bool) -> (Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>) {
     let mut s = 11u64;
     let mut r = || {
         s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
@@ -15,6 +16,9 @@ fn points(n: usize, w: f64, h: f64) -> (Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>) 
         let (x, y) = if q % 5 == 4 && q > 0 {
             // a coincident or nearly coincident particle
             (v.0[q - 1] + 1e-3 * r(), v.1[q - 1])
+        } else if blob && q % 2 == 1 {
+            let (a, d) = (std::f64::consts::TAU * r(), w.min(h) / 6.0 * r().sqrt());
+            (0.5 * w + d * a.cos() + 2503.0, 0.5 * h + d * a.sin() - 1201.0)
         } else {
             (w * r() + 2503.0, h * r() - 1201.0)
         };
@@ -27,8 +31,8 @@ fn points(n: usize, w: f64, h: f64) -> (Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>) 
 }
 
 /// Sorted copies of the points and the grid.
-fn sorted(n: usize, w: f64, h: f64, rk: f64) -> (NeighbourGrid, [Vec<f64>; 4]) {
-    let (x, y, z, m) = points(n, w, h);
+fn sorted(n: usize, w: f64, h: f64, blob: bool, rk: f64) -> (NeighbourGrid, [Vec<f64>; 4]) {
+    let (x, y, z, m) = points(n, w, h, blob);
     let mut g = NeighbourGrid::new(rk);
     let mut perm = vec![];
     g.sort(&x, &y, &mut perm);
@@ -76,18 +80,20 @@ fn pair_sums_are_the_sums_over_all_neighbours_on_every_thread_count_and_path() {
     let kn = Kernel::new(rk, 0.001);
     // `rev`: each cell reversed, so its rows are out of x order: the pair sum takes the
     // whole bands of those rows (its fallback), with the same sums
-    for (n, w, h, rev) in [
-        (3000, 90.0, 60.0, false),
-        (3000, 90.0, 60.0, true),
-        (200, 300.0, 4.0, false),
-        (1, 1.0, 1.0, false),
-        (37, 7.0, 9.0, false),
+    for (n, w, h, rev, blob) in [
+        (3000, 90.0, 60.0, false, false),
+        (3000, 90.0, 60.0, true, false),
+        (200, 300.0, 4.0, false, false),
+        (1, 1.0, 1.0, false, false),
+        (37, 7.0, 9.0, false, false),
         // dense: long bands, trimmed in x, many full vectors of sixteen
-        (4000, 30.0, 20.0, false),
+        (4000, 30.0, 20.0, false, false),
         // tall: 120 rows, several per task of the parallel phases
-        (3000, 20.0, 600.0, false),
+        (3000, 20.0, 600.0, false, false),
+        // a dense blob in a sparse patch: sorted rows beside rows out of x order
+        (4000, 120.0, 120.0, false, true),
     ] {
-        let (g, mut v) = sorted(n, w, h, rk);
+        let (g, mut v) = sorted(n, w, h, blob, rk);
         if rev {
             for c in 0..g.ni * g.nj {
                 for a in v.iter_mut() {
