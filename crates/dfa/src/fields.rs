@@ -586,3 +586,6 @@ mod tests {
         assert!(left > 0, "some cells were left by the flow");
     }
 }
+
+#[cfg(test)]
+mod scatter_tests;
