@@ -271,22 +271,13 @@ impl NeighbourGrid {
                 }
             }
         };
-        let n = perm.len();
         if chunks <= 1 || nj < 2 {
             cells(perm, 0, 0..nj);
             return;
         }
-        // groups of rows of about n / chunks particles: group g starts at the first row whose
-        // first particle is at or after g n / chunks, i.e. at the first row starting at or after
-        // the first cell that does (the cell starts are sorted); the rows after the last
-        // particle are empty
-        let row_at = |g: usize| {
-            let want = g * n / chunks;
-            st.partition_point(|&c| (c as usize) < want).div_ceil(ni).min(nj)
-        };
         let sh = SharedSlice::new(perm);
         (0..chunks).into_par_iter().for_each(|g| {
-            let (ra, rb) = (row_at(g), row_at(g + 1));
+            let (ra, rb) = (self.row_at(g, chunks), self.row_at(g + 1, chunks));
             if ra >= rb {
                 return;
             }
@@ -296,6 +287,17 @@ impl NeighbourGrid {
             let sl = unsafe { sh.slice(a..b) };
             cells(sl, a, ra..rb);
         });
+    }
+
+    /// Rows in `groups` runs of about equal particle counts: run `g` is the rows
+    /// `row_at(g, groups)..row_at(g + 1, groups)`, starting at the first row whose first particle
+    /// is at or after `g n / groups`, i.e. at the first row starting at or after the first
+    /// cell that does (the cell starts are sorted); the rows after the last particle, empty,
+    /// may be left out of every run.
+    pub(crate) fn row_at(&self, g: usize, groups: usize) -> usize {
+        let (ni, nj, st) = (self.ni, self.nj, &self.start);
+        let want = g * st[ni * nj] as usize / groups;
+        st.partition_point(|&c| (c as usize) < want).div_ceil(ni).min(nj)
     }
 
     /// [`NeighbourGrid::sort`] with the caller's buffer for the cell keys (the

@@ -92,21 +92,6 @@ impl ColdCols<'_> {
     }
 }
 
-macro_rules! each_f64 {
-    ($s:ident, $f:ident) => {
-        $f(&mut $s.x);
-        $f(&mut $s.y);
-        $f(&mut $s.z);
-        $f(&mut $s.ux);
-        $f(&mut $s.uy);
-        $f(&mut $s.uz);
-        $f(&mut $s.m);
-        $f(&mut $s.h);
-        $f(&mut $s.s_xy);
-        $f(&mut $s.l_xyz);
-    };
-}
-
 impl Particles {
     /// Number of particles.
     pub fn len(&self) -> usize {
@@ -150,10 +135,28 @@ impl Particles {
     pub fn total_mass(&self) -> f64 {
         crate::sum::sum_fixed(&self.m)
     }
+    /// The per-particle f64 arrays and the ids, each as long as the particles.
+    pub(crate) fn arrays(&mut self) -> ([&mut Vec<f64>; 10], &mut Vec<u32>) {
+        let Particles {
+            x,
+            y,
+            z,
+            ux,
+            uy,
+            uz,
+            m,
+            h,
+            s_xy,
+            l_xyz,
+            id,
+            ..
+        } = self;
+        ([x, y, z, ux, uy, uz, m, h, s_xy, l_xyz], id)
+    }
+
     /// Give back the spare capacity of every array (after placement by `push`).
     pub fn shrink_to_fit(&mut self) {
-        let apply = |v: &mut Vec<f64>| v.shrink_to_fit();
-        each_f64!(self, apply);
+        self.arrays().0.into_iter().for_each(|v| v.shrink_to_fit());
         self.id.shrink_to_fit();
         self.parent_of.shrink_to_fit();
         self.z0_of.shrink_to_fit();
@@ -163,8 +166,7 @@ impl Particles {
     pub fn push(&mut self, x: f64, y: f64, z: f64, m: f64, h: f64, id: u32) {
         // a sixteenth more room in a full array (`grow.rs`), not twice as much (each array
         // on its own: the permutation swaps them with buffers of other capacities)
-        let apply = |v: &mut Vec<f64>| crate::grow::reserve(v, 1);
-        each_f64!(self, apply);
+        self.arrays().0.into_iter().for_each(|v| crate::grow::reserve(v, 1));
         crate::grow::reserve(&mut self.id, 1);
         self.x.push(x);
         self.y.push(y);
@@ -246,21 +248,7 @@ impl Particles {
         let Some(first) = keep[..n].iter().position(|&k| !k) else {
             return;
         };
-        let Particles {
-            x,
-            y,
-            z,
-            ux,
-            uy,
-            uz,
-            m,
-            h,
-            s_xy,
-            l_xyz,
-            id,
-            ..
-        } = self;
-        let f64s: [&mut Vec<f64>; 10] = [x, y, z, ux, uy, uz, m, h, s_xy, l_xyz];
+        let (f64s, id) = self.arrays();
         if n >= PERMUTE_PAR_MIN {
             rayon::join(
                 || f64s.into_par_iter().for_each(|v| retain_from(v, keep, first)),
@@ -449,22 +437,29 @@ fn gather_region<const F: usize, const U: usize>(
 mod tests {
     use super::*;
 
+    /// `n` particles whose arrays hold multiples of their index `k`: x, y, z, m, h = 1..5 k,
+    /// ux, uy, uz, s_xy, l_xyz = 6..10 k, id k.
+    fn numbered(n: usize) -> Particles {
+        let mut p = Particles::default();
+        for k in 0..n {
+            let v = k as f64;
+            p.push(v, 2.0 * v, 3.0 * v, 4.0 * v, 5.0 * v, k as u32);
+            p.ux[k] = 6.0 * v;
+            p.uy[k] = 7.0 * v;
+            p.uz[k] = 8.0 * v;
+            p.s_xy[k] = 9.0 * v;
+            p.l_xyz[k] = 10.0 * v;
+        }
+        p
+    }
+
     /// Every array follows the permutation, serial and parallel sizes alike.
     #[test]
     fn permute_moves_every_array() {
         for n in [5usize, 9000, 20000] {
-            let mut p = Particles::default();
-            for k in 0..n {
-                let v = k as f64;
-                p.push(v, 2.0 * v, 3.0 * v, 4.0 * v, 5.0 * v, k as u32);
-                p.ux[k] = 6.0 * v;
-                p.uy[k] = 7.0 * v;
-                p.uz[k] = 8.0 * v;
-                p.s_xy[k] = 9.0 * v;
-                p.l_xyz[k] = 10.0 * v;
-                if k % 2 == 1 {
-                    p.split_from(k, k - 1);
-                }
+            let mut p = numbered(n);
+            for k in (1..n).step_by(2) {
+                p.split_from(k, k - 1);
             }
             // a permutation with long and short cycles
             let perm: Vec<u32> = (0..n).map(|k| ((k * 7 + 3) % n) as u32).collect();
@@ -514,16 +509,7 @@ mod tests {
     #[test]
     fn retain_keeps_flagged_particles_in_order() {
         for n in [0usize, 1, 7, 9000, 20000] {
-            let mut p = Particles::default();
-            for k in 0..n {
-                let v = k as f64;
-                p.push(v, 2.0 * v, 3.0 * v, 4.0 * v, 5.0 * v, k as u32);
-                p.ux[k] = 6.0 * v;
-                p.uy[k] = 7.0 * v;
-                p.uz[k] = 8.0 * v;
-                p.s_xy[k] = 9.0 * v;
-                p.l_xyz[k] = 10.0 * v;
-            }
+            let p = numbered(n);
             let patterns: [&dyn Fn(usize) -> bool; 5] = [&|_| true, &|_| false, &|k| k != 0, &|k| k + 1 != n, &|k| {
                 (k * 2_654_435_761) % 97 > 3
             }];

@@ -117,19 +117,7 @@ pub(crate) fn move_chunks<'a>(
     keep: &'a mut [bool],
     size: usize,
 ) -> (&'a [f64], impl IndexedParallelIterator<Item = MoveChunk<'a>>) {
-    let Particles {
-        x,
-        y,
-        z,
-        ux,
-        uy,
-        uz,
-        m,
-        h,
-        s_xy,
-        l_xyz,
-        ..
-    } = pp;
+    let ([x, y, z, ux, uy, uz, m, h, s_xy, l_xyz], _) = pp.arrays();
     let chunks = (
         (x.par_chunks_mut(size), y.par_chunks_mut(size), z.par_chunks_mut(size)),
         (ux.par_chunks_mut(size), uy.par_chunks_mut(size), uz.par_chunks_mut(size)),

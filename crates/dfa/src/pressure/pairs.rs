@@ -133,24 +133,12 @@ fn sums_by<const PORTABLE: bool>(p: &SphPoints32, grid: &NeighbourGrid, kn: &Ker
         }
     };
     const PHASES: usize = REACH + 1;
-    // the rows cut into TASKS runs of about equal particle counts (a flow fills a part of the
-    // grid's rows, unevenly: a task per row left one thread idle a fifth of the time); a row
-    // whose band holds no particle has nothing to do (nothing to zero either)
-    let first_row = |t: usize| {
-        // the first row whose particles start at or after t / TASKS of them (bisection)
-        let (mut lo, mut hi) = (0, nj);
-        while lo < hi {
-            let mid = lo + (hi - lo) / 2;
-            if (grid.start[mid * ni] as usize) * TASKS < t * n {
-                lo = mid + 1;
-            } else {
-                hi = mid;
-            }
-        }
-        lo
-    };
+    // the rows cut into TASKS runs of about equal particle counts (`NeighbourGrid::row_at`: a
+    // flow fills a part of the grid's rows, unevenly, and a task per row left one thread idle a
+    // fifth of the time); a row whose band holds no particle has nothing to do (nothing to zero
+    // either)
     let run = |t: usize, phase: usize| {
-        let (a, b) = (first_row(t), if t + 1 == TASKS { nj } else { first_row(t + 1) });
+        let (a, b) = (grid.row_at(t, TASKS), grid.row_at(t + 1, TASKS));
         let a = a + (PHASES + phase - a % PHASES) % PHASES;
         for j in (a..b).step_by(PHASES) {
             if grid.start[j * ni] != grid.start[(j + REACH + 1).min(nj) * ni] {
