@@ -539,7 +539,7 @@ mod avx2 {
 /// masked off: they neither read nor write), so the same bits.
 #[cfg(target_arch = "x86_64")]
 mod avx512 {
-    use super::{lane_sums, Bands, Kernel32, NeighbourGrid, SphPoints32, Sums, LANES};
+    use super::{Bands, Kernel32, NeighbourGrid, SphPoints32, Sums, LANES};
     use std::arch::x86_64::*;
 
     /// Whether this CPU runs AVX-512F (cached by the standard library).
@@ -582,7 +582,6 @@ mod avx512 {
     ) -> [f64; 3] {
         let (px, py, pz, pm) = (p.x.as_ptr(), p.y.as_ptr(), p.z.as_ptr(), p.md.as_ptr());
         let (ax, ay, az) = (acc[0].as_mut_ptr(), acc[1].as_mut_ptr(), acc[2].as_mut_ptr());
-        let mut out = [[0.0f32; LANES]; 3];
         // SAFETY: AVX-512F by the caller's contract; a full vector reads and writes `o..o + 16`
         // inside a band (inside the copies and `acc`), the last one of a band only the lanes
         // inside it (masked loads and stores touch no other lane, and cannot fault there)
@@ -650,11 +649,28 @@ mod avx512 {
                     group(o, ((1u32 << n) - 1) as __mmask16, n > LANES);
                 }
             }
-            for c in 0..3 {
-                _mm256_storeu_ps(out[c].as_mut_ptr(), s[c]);
-            }
+            lane_sums16(s)
         }
-        lane_sums(&out)
+    }
+
+    /// [`super::lane_sums`] of the three sums' eight lanes in vector registers: each converted to
+    /// eight f64, then the same tree of additions, ((l0 + l1) + (l2 + l3)) + ((l4 + l5) +
+    /// (l6 + l7)), by adding each vector to its own lanes swapped in pairs, then in pairs of
+    /// pairs, then halves (lane 0 ends with the tree's sum; IEEE addition commutes, so the same
+    /// bits as the scalar tree).
+    ///
+    /// # Safety
+    /// The CPU runs AVX-512F.
+    #[target_feature(enable = "avx512f")]
+    #[inline]
+    unsafe fn lane_sums16(s: [__m256; 3]) -> [f64; 3] {
+        s.map(|v| {
+            let a = _mm512_cvtps_pd(v);
+            let b = _mm512_add_pd(a, _mm512_permute_pd::<0x55>(a));
+            let c = _mm512_add_pd(b, _mm512_permutex_pd::<0x4e>(b));
+            let d = _mm512_add_pd(c, _mm512_shuffle_f64x2::<0x4e>(c, c));
+            _mm512_cvtsd_f64(d)
+        })
     }
 }
 
