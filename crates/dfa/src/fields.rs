@@ -165,6 +165,21 @@ fn scatter<const ROWS: bool>(
     bx
 }
 
+/// Whether the scatter bands can run in parallel by parity ([`Fields::accumulate`]): at
+/// least three, and bands two apart never share a cell (each one starts where the one two
+/// before it ended or later).
+fn parallel_bands(bands: &[Band]) -> bool {
+    let disjoint = |par: usize| {
+        let mut end = 0;
+        bands.iter().skip(par).step_by(2).all(|b| {
+            let ok = b.1 .0 >= end;
+            end = b.1 .1;
+            ok
+        })
+    };
+    bands.len() >= 3 && disjoint(0) && disjoint(1)
+}
+
 impl Fields {
     /// Empty fields (no flow, no peaks) on the cells of `mesh`.
     pub fn new(mesh: &Mesh) -> Self {
@@ -280,16 +295,7 @@ impl Fields {
     pub fn accumulate(&mut self, mesh: &Mesh, p: ScatterCols, travel_angle: Option<&[f64]>) {
         let bands = std::mem::take(&mut self.band_buf);
         self.ta_used = travel_angle.is_some();
-        // bands two apart never share a cell: each one starts where the one before it ended or later
-        let disjoint = |par: usize| {
-            let mut end = 0;
-            bands.iter().skip(par).step_by(2).all(|b| {
-                let ok = b.1 .0 >= end;
-                end = b.1 .1;
-                ok
-            })
-        };
-        if bands.len() < 3 || !disjoint(0) || !disjoint(1) {
+        if !parallel_bands(&bands) {
             // one serial scatter: the spans row by row, as in `update`
             let bx = scatter::<true>(mesh, p, 0..p.len(), 0, &mut self.acc, &mut self.ta, travel_angle, &mut self.span);
             self.add_rows(bx);

@@ -87,16 +87,7 @@ enum Path {
 
 /// The path `accumulate` took (its own condition, read from the bands it kept).
 fn path_taken(f: &Fields, n: usize) -> Path {
-    let b = &f.band_buf;
-    let disjoint = |par: usize| {
-        let mut end = 0;
-        b.iter().skip(par).step_by(2).all(|b| {
-            let ok = b.1 .0 >= end;
-            end = b.1 .1;
-            ok
-        })
-    };
-    if b.len() < 3 || !disjoint(0) || !disjoint(1) {
+    if !parallel_bands(&f.band_buf) {
         Path::Fallback
     } else if n < SCATTER_PAR_MIN {
         Path::Bands
