@@ -121,29 +121,21 @@ impl MassOut {
 /// [`ForceOut`], and with mass exchange the normal accelerations `g3` of [`MassOut`] (the
 /// pressure, which reads them, runs after the exchange). The mass exchange demands wait in
 /// the permutation's free buffers instead ([`DemandSink`]). Empty in the one-pass step.
-///
-/// Between the steps `f` holds the unit normals at the particles instead (with mass exchange,
-/// where `ff` and `g3` are there too): the position pass writes each particle's normal at its
-/// new position there once it has read its forces, the field update permutes them with the
-/// particles (`ff`, `g3` and `particles.h`, free then, as the buffers), and the next forces
-/// pass reads them instead of interpolating and normalising the normal again. The same bits:
-/// the forces pass computes the normal at the same stencil by the same expressions.
-/// `normals` says for which [`crate::particles::Particles::generation`] they hold.
 #[derive(Default)]
 pub(crate) struct PassForces {
-    pub(crate) f: [Vec<f64>; 3],
+    pub(crate) f: Vec<[f64; 3]>,
     pub(crate) ff: Vec<f64>,
     pub(crate) g3: Vec<f64>,
-    /// `f` holds the unit normals at the particles of this generation
-    pub(crate) normals: Option<u64>,
 }
 
 impl PassForces {
-    /// The unit normals at the particles of generation `generation` (`n` of them), if `f`
-    /// holds them.
-    pub(crate) fn normals_of(&self, generation: u64, n: usize) -> Option<[&[f64]; 3]> {
-        let [x, y, z] = &self.f;
-        (self.normals == Some(generation) && [x, y, z].iter().all(|v| v.len() == n)).then_some([&x[..], &y[..], &z[..]])
+    /// The forces of particle `k`.
+    #[inline]
+    pub(crate) fn at(&self, k: usize) -> ForceOut {
+        ForceOut {
+            f: self.f[k],
+            ff: self.ff[k],
+        }
     }
 }
 

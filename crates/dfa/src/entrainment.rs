@@ -81,7 +81,7 @@ impl Simulation {
                     for c in 0..3 {
                         u[c] *= m / (m + dm);
                         // gravity acts on the grown mass
-                        f[c][k] *= (m + dm) / m;
+                        f[k][c] *= (m + dm) / m;
                     }
                     // optional energy spent breaking and compacting the entrained snow
                     if ent_shear > 0.0 || ent_def > 0.0 {
@@ -109,7 +109,7 @@ impl Simulation {
                     // the rest keeps its velocity; forces scale with its mass
                     if mn > 0.0 {
                         for c in 0..3 {
-                            f[c][k] *= mn / m;
+                            f[k][c] *= mn / m;
                         }
                         ff[k] *= mn / m;
                     }

@@ -38,15 +38,9 @@ impl Simulation {
         let (mesh, rho) = (&self.mesh, self.params.rho);
         self.fields.begin(mesh, &self.particles, &self.grid);
         let (grid, perm, fields, scratch) = (&mut self.grid, &mut self.perm, &mut self.fields, &mut self.scratch);
-        // the normals at the particles, if the position pass left them (`PassForces`), permuted
-        // with them: `ff`, `g3` (free until the next forces pass) and `h` as the buffers
-        let n = self.particles.len();
-        let pass = &mut self.pass;
-        let normals = pass.normals_of(self.particles.generation(), n).is_some() && pass.ff.len() == n && pass.g3.len() == n;
-        pass.normals = None;
         // the sort, then the arrays the scatter does not read permuted, beside the scatter
         // (`h` is not permuted: it is interpolated again before it is read, `h_fresh`)
-        let (cols, mut cold, h) = self.particles.split_for_scatter();
+        let (cols, mut cold) = self.particles.split_for_scatter();
         let since = |t: Instant| t.elapsed().as_secs_f64();
         let ((t_sort, t_cold), t_scatter) = rayon::join(
             || {
@@ -56,10 +50,6 @@ impl Simulation {
                 let t_sort = since(t);
                 let t = Instant::now();
                 cold.permute(perm, scratch);
-                if normals {
-                    let [fx, fy, fz] = &mut pass.f;
-                    crate::particles::permute3(perm, [fx, fy, fz], [&mut pass.ff, &mut pass.g3, h]);
-                }
                 (t_sort, since(t))
             },
             || {
@@ -84,9 +74,6 @@ impl Simulation {
         );
         // the thickness at the particles comes with the next forces pass (or `refresh_particle_h`)
         self.h_fresh = false;
-        if normals {
-            self.pass.normals = Some(self.particles.generation());
-        }
         FieldPartTimes {
             sort: t_sort,
             permute_cold: t_cold,

@@ -24,15 +24,9 @@ impl Simulation {
     pub(crate) fn stage_forces(&mut self, dt: f64, with_pressure: bool) {
         let n = self.particles.len();
         let exchange = self.ent_mass.is_some() || self.res_cells.is_some();
-        // the normals at the particles the last position pass left in `f` (for the particles as
-        // they are now), read before each block's forces replace them
-        let cached = self.normal_cache && self.pass.normals_of(self.particles.generation(), n).is_some();
         // every particle's entries are written below (`forces_block`): no clearing pass
-        let PassForces { f, ff, g3, normals } = &mut self.pass;
-        *normals = None;
-        for c in f.iter_mut() {
-            crate::grow::resize(c, n, 0.0);
-        }
+        let PassForces { f, ff, g3 } = &mut self.pass;
+        crate::grow::resize(f, n, [0.0; 3]);
         crate::grow::resize(ff, n, 0.0);
         if exchange {
             crate::grow::resize(g3, n, 0.0);
@@ -55,35 +49,21 @@ impl Simulation {
             }
         });
         let pc = with_pressure.then(|| pressure_ctx!(self, [x, y, z, m], f64));
-        let [fx, fy, fz] = f;
         (
-            (
-                ux.par_chunks_mut(FORCE_CHUNK),
-                uy.par_chunks_mut(FORCE_CHUNK),
-                uz.par_chunks_mut(FORCE_CHUNK),
-            ),
+            ux.par_chunks_mut(FORCE_CHUNK),
+            uy.par_chunks_mut(FORCE_CHUNK),
+            uz.par_chunks_mut(FORCE_CHUNK),
             h.par_chunks_mut(FORCE_CHUNK),
-            (
-                fx[..n].par_chunks_mut(FORCE_CHUNK),
-                fy[..n].par_chunks_mut(FORCE_CHUNK),
-                fz[..n].par_chunks_mut(FORCE_CHUNK),
-            ),
+            f[..n].par_chunks_mut(FORCE_CHUNK),
             ff[..n].par_chunks_mut(FORCE_CHUNK),
         )
             .into_par_iter()
             .enumerate()
-            .for_each(|(ci, ((ux, uy, uz), h, (fx, fy, fz), ff))| {
+            .for_each(|(ci, (ux, uy, uz, h, f, ff))| {
                 let mut fo = [ForceOut::default(); FORCE_BLOCK];
                 let mut sc = BlockScratch::default();
                 for r in blocks(ux.len()) {
                     let (k0, nb) = (ci * FORCE_CHUNK + r.start, r.len());
-                    // the block's cached normals, copied out before its forces take their place
-                    let mut nc = [[0.0; FORCE_BLOCK]; 3];
-                    if cached {
-                        for (o, s) in nc.iter_mut().zip([&*fx, &*fy, &*fz]) {
-                            o[..nb].copy_from_slice(&s[r.clone()]);
-                        }
-                    }
                     let blk = ForceBlock::new(k0, [x, y, z], m, k0..k0 + nb);
                     let mo = |q: usize, o: MassOut| {
                         if let Some(s) = &sink {
@@ -100,13 +80,11 @@ impl Simulation {
                         &mut h[r.clone()],
                         &mut fo[..nb],
                         exchange.then_some(&mo),
-                        cached.then_some(&nc),
                         &mut sc.proj,
                     );
                     for (q, o) in fo[..nb].iter().enumerate() {
-                        let k = r.start + q;
-                        (fx[k], fy[k], fz[k]) = (o.f[0], o.f[1], o.f[2]);
-                        ff[k] = o.ff;
+                        f[r.start + q] = o.f;
+                        ff[r.start + q] = o.ff;
                     }
                 }
             });
@@ -142,11 +120,8 @@ impl<'a> ForceBlock<'a> {
 /// [`force_pre_block`]): the thickness at each particle into `h`, the velocity after the
 /// viscosity into `u`, the forces into `fo`; with mass exchange `mout(q, ..)` takes the
 /// demand of the block's particle `q` (a generic, not `&dyn Fn`: with the trait object the
-/// one-pass step ran 2.5 % slower). `normals`: the unit normals at the block's particles, where
-/// the last position pass left them ([`PassForces`]; the same bits as computed here), else
-/// `None`. `pe`: the task's scratch for the projected end points.
+/// one-pass step ran 2.5 % slower). `pe`: the task's scratch for the projected end points.
 #[inline]
-#[allow(clippy::too_many_arguments)]
 pub(crate) fn forces_block<F: Fn(usize, MassOut)>(
     ctx: &StepCtx,
     pc: Option<&PressureCtx>,
@@ -155,7 +130,6 @@ pub(crate) fn forces_block<F: Fn(usize, MassOut)>(
     h: &mut [f64],
     fo: &mut [ForceOut],
     mout: Option<&F>,
-    normals: Option<&[[f64; FORCE_BLOCK]; 3]>,
     pe: &mut ProjectedBlock<FORCE_BLOCK>,
 ) {
     let nb = b.x.len();
@@ -165,14 +139,11 @@ pub(crate) fn forces_block<F: Fn(usize, MassOut)>(
     let mut on = [false; FORCE_BLOCK];
     let mut vb = [[0.0; FORCE_BLOCK]; 4];
     // the unit normals at the particles: interpolated one by one, normalised all at once (the
-    // same bits as `Mesh::normal`, and as the position update's normals at the same stencil,
-    // which it leaves for this pass: `normals`)
+    // same bits as `Mesh::normal`, and as the position update's normals at the same stencil)
     let (mut nx, mut ny, mut nz) = ([0.0; FORCE_BLOCK], [0.0; FORCE_BLOCK], [0.0; FORCE_BLOCK]);
     for q in 0..nb {
         let v = ctx.mesh.stencil(x[q], y[q]).map(|s| {
-            if normals.is_none() {
-                [nx[q], ny[q], nz[q]] = ctx.mesh.normal_raw(&s);
-            }
+            [nx[q], ny[q], nz[q]] = ctx.mesh.normal_raw(&s);
             ctx.fields.velocity_thickness(&s)
         });
         on[q] = v.is_some();
@@ -182,17 +153,7 @@ pub(crate) fn forces_block<F: Fn(usize, MassOut)>(
         }
         h[q] = v[3];
     }
-    match normals {
-        // (a particle off the grid has the zero normal, as `normalize_block` leaves it)
-        Some([cx, cy, cz]) => {
-            for q in 0..nb {
-                if on[q] {
-                    (nx[q], ny[q], nz[q]) = (cx[q], cy[q], cz[q]);
-                }
-            }
-        }
-        None => normalize_block(&mut nx, &mut ny, &mut nz),
-    }
+    normalize_block(&mut nx, &mut ny, &mut nz);
     debug_assert!((0..nb).all(|q| !on[q] || [nx[q], ny[q], nz[q]] == ctx.mesh.normal(&ctx.mesh.stencil(x[q], y[q]).unwrap())));
     let (mut uv, mut hu) = ([[0.0; FORCE_BLOCK]; 3], [0.0; FORCE_BLOCK]);
     force_pre_block(ctx, &vb, [&*ux, &*uy, &*uz], m, [&nx, &ny, &nz], &mut uv, &mut hu);

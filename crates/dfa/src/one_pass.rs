@@ -76,11 +76,10 @@ impl Simulation {
                             &mut c.h[r.clone()],
                             &mut fo[..nb],
                             None,
-                            None,
                             &mut sc.proj,
                         );
                     }
-                    position_block(&ctx, dams, &fo[..nb], &mc[r.clone()], c.block(r), None, &mut s, &mut sc);
+                    position_block(&ctx, dams, &fo[..nb], &mc[r.clone()], c.block(r), &mut s, &mut sc);
                 }
                 s
             })

@@ -33,8 +33,6 @@ pub struct Particles {
     pub s_xy: Vec<f64>,
     /// travelled 3-D distance \[m\]
     pub l_xyz: Vec<f64>,
-    /// changed by every method that adds, removes or reorders particles ([`Particles::generation`])
-    generation: u64,
 }
 
 /// What the field scatter reads of the particles: positions, masses and
@@ -104,7 +102,7 @@ impl Particles {
         self.x.is_empty()
     }
     /// The arrays the field scatter reads, and the others apart (mutable).
-    pub fn split_for_scatter(&mut self) -> (ScatterCols<'_>, ColdCols<'_>, &mut Vec<f64>) {
+    pub fn split_for_scatter(&mut self) -> (ScatterCols<'_>, ColdCols<'_>) {
         let Particles {
             x,
             y,
@@ -116,10 +114,9 @@ impl Particles {
             id,
             s_xy,
             l_xyz,
-            h,
             ..
         } = self;
-        (ScatterCols { x, y, m, ux, uy, uz }, ColdCols { z, s_xy, l_xyz, id }, h)
+        (ScatterCols { x, y, m, ux, uy, uz }, ColdCols { z, s_xy, l_xyz, id })
     }
 
     /// The arrays the field scatter reads.
@@ -132,14 +129,6 @@ impl Particles {
             uy: &self.uy,
             uz: &self.uz,
         }
-    }
-
-    /// A number that changes whenever a method adds, removes or reorders particles (`push`,
-    /// `retain` when it drops one, `permute`, `permute_scatter_cols`): what the solver keeps
-    /// per particle beside the store (the normals of `PassForces`) is valid for one generation.
-    /// Writes into the public arrays do not change it.
-    pub fn generation(&self) -> u64 {
-        self.generation
     }
 
     /// Total mass \[kg\], a deterministic sum ([`crate::sum_fixed`]).
@@ -179,7 +168,6 @@ impl Particles {
         // on its own: the permutation swaps them with buffers of other capacities)
         self.arrays().0.into_iter().for_each(|v| crate::grow::reserve(v, 1));
         crate::grow::reserve(&mut self.id, 1);
-        self.generation += 1;
         self.x.push(x);
         self.y.push(y);
         self.z.push(z);
@@ -238,7 +226,6 @@ impl Particles {
     /// reads (with [`ColdCols::permute`], in either order, this is `permute`
     /// without `h`).
     pub fn permute_scatter_cols(&mut self, perm: &[u32], scratch: &mut PermuteScratch) {
-        self.generation += 1;
         let [a, b, c] = &mut scratch.f;
         gather_region(
             perm,
@@ -261,7 +248,6 @@ impl Particles {
         let Some(first) = keep[..n].iter().position(|&k| !k) else {
             return;
         };
-        self.generation += 1;
         let (f64s, id) = self.arrays();
         if n >= PERMUTE_PAR_MIN {
             rayon::join(
@@ -285,13 +271,6 @@ fn retain_from<T: Copy>(v: &mut Vec<T>, keep: &[bool], first: usize) {
         j += keep[k] as usize;
     }
     v.truncate(j);
-}
-
-/// Reorder three arrays of `perm.len()` elements, `new[k] = old[perm[k]]`, with three
-/// buffers the caller lends (resized to that length; they are left holding the arrays'
-/// old storage, so what they held is lost): the parallel gather of [`Particles::permute`].
-pub(crate) fn permute3(perm: &[u32], cols: [&mut Vec<f64>; 3], bufs: [&mut Vec<f64>; 3]) {
-    gather_region(perm, cols, bufs, [], [], streaming());
 }
 
 /// Fewest particles for the parallel permutation.

@@ -4,7 +4,7 @@
 //! the DEM. The per-block kernel [`position_block`] is shared by the two-pass stage here
 //! ([`Simulation::stage_position`]) and the one-pass step (`one_pass.rs`).
 
-use crate::ctx::{blocks, normalize_block, pos_chunk, BlockScratch, ForceOut, PassForces, StepCtx, StepSums, FORCE_BLOCK};
+use crate::ctx::{blocks, normalize_block, pos_chunk, BlockScratch, ForceOut, StepCtx, StepSums, FORCE_BLOCK};
 use crate::move_pre::move_pre_block;
 use crate::particles::Particles;
 use crate::pressure::particle::pressure_ctx;
@@ -30,19 +30,8 @@ impl Simulation {
         // the pressure here passes no normal (below): never sphOption 3, the one that reads it
         assert!(!(with_pressure && self.pressure_reads_moving()), "sphOption 3 in the position pass");
         let press = with_pressure.then(|| pressure_ctx!(self, [&pp.x, &pp.y, &pp.z, &pp.m]));
-        let dams = &self.dams;
+        let (dams, pass) = (&self.dams, &self.pass);
         let n = self.particles.len();
-        // each particle's normal at its new position into `f` once its forces are read, for the
-        // next forces pass (`PassForces`): with mass exchange (`ff`, `g3` are the buffers of the
-        // normals' permutation), and without dams (a dam moves a particle after its normal)
-        let PassForces {
-            f: [fx, fy, fz],
-            ff,
-            g3,
-            normals,
-        } = &mut self.pass;
-        let cache = self.normal_cache && dams.is_empty() && ff.len() == n && g3.len() == n;
-        let (ff, g3) = (&ff[..], &g3[..]);
         self.keep.clear();
         crate::grow::resize(&mut self.keep, n, true);
         let mut chunks = std::mem::take(&mut self.chunk_sums);
@@ -50,39 +39,32 @@ impl Simulation {
         let pc = pos_chunk(n);
         let (m, parts) = move_chunks(&mut self.particles, &mut self.keep, pc);
         parts
-            .zip((fx[..n].par_chunks_mut(pc), fy[..n].par_chunks_mut(pc), fz[..n].par_chunks_mut(pc)))
             .enumerate()
-            .map(|(ci, (mut c, (fx, fy, fz)))| {
+            .map(|(ci, mut c)| {
                 let mut s = StepSums::default();
                 let mut fb = [ForceOut::default(); FORCE_BLOCK];
                 let mut sc = BlockScratch::default();
                 for r in blocks(c.x.len()) {
                     let g = ci * pc + r.start..ci * pc + r.end;
-                    for (q, (l, k)) in r.clone().zip(g.clone()).enumerate() {
-                        fb[q] = ForceOut {
-                            f: [fx[l], fy[l], fz[l]],
-                            ff: ff[k],
-                        };
+                    for (q, k) in g.clone().enumerate() {
+                        fb[q] = pass.at(k);
                     }
                     if let Some(press) = &press {
                         // the block's forces with the pressure added (`pass.g3` is there: the
                         // pressure runs here only with mass exchange; it is not sphOption 3, the
                         // only one that reads the normal)
-                        let mut g3b = [0.0; FORCE_BLOCK];
-                        g3b[..g.len()].copy_from_slice(&g3[g.clone()]);
+                        let mut g3 = [0.0; FORCE_BLOCK];
+                        g3[..g.len()].copy_from_slice(&pass.g3[g.clone()]);
                         let zero = [0.0; FORCE_BLOCK];
                         let u = [&c.u[0][r.clone()], &c.u[1][r.clone()], &c.u[2][r.clone()]];
                         let pos = [&c.x[r.clone()], &c.y[r.clone()], &m[g.clone()]];
-                        press.add_block(g.start, pos, [&zero; 3], u, &g3b, &mut fb[..g.len()]);
+                        press.add_block(g.start, pos, [&zero; 3], u, &g3, &mut fb[..g.len()]);
                     }
-                    let nout = cache.then(|| [&mut fx[r.clone()], &mut fy[r.clone()], &mut fz[r.clone()]]);
-                    position_block(&ctx, dams, &fb[..g.len()], &m[g], c.block(r), nout, &mut s, &mut sc);
+                    position_block(&ctx, dams, &fb[..g.len()], &m[g], c.block(r), &mut s, &mut sc);
                 }
                 s
             })
             .collect_into_vec(&mut chunks);
-        // (a particle removed now changes the generation: `remove_left`)
-        *normals = cache.then(|| self.particles.generation());
         let tot = StepSums::total(&chunks);
         self.chunk_sums = chunks;
         tot
@@ -172,17 +154,14 @@ pub(crate) struct MoveBlock<'a> {
 /// Step 8 for one block of particles of masses `m` with forces `fo`, in three phases (see
 /// [`force_pre_block`]): the new velocity, position on the terrain and normal before
 /// normalisation; the normals normalised at once; the rest. Adds to the sums `s`; `sc`: the
-/// task's scratch ([`BlockScratch`]). With `normals` (only without dams) the unit normal at
-/// each particle's new position goes there too (those of removed particles: undefined).
+/// task's scratch ([`BlockScratch`]).
 #[inline]
-#[allow(clippy::too_many_arguments)]
 pub(crate) fn position_block(
     ctx: &StepCtx,
     dams: &[crate::dam::Dam],
     fo: &[ForceOut],
     m: &[f64],
     b: MoveBlock,
-    normals: Option<[&mut [f64]; 3]>,
     s: &mut StepSums,
     sc: &mut BlockScratch,
 ) {
@@ -219,12 +198,6 @@ pub(crate) fn position_block(
     // the velocities in the tangent planes, also at once (the lanes without a `Moving` are
     // computed too and not used)
     let (ut, umag) = tangential_block(&pre.un, [&nx, &ny, &nz], ctx.p.vel_mag_min);
-    debug_assert!(normals.is_none() || dams.is_empty(), "the normals after a dam are not these");
-    if let Some([ox, oy, oz]) = normals {
-        ox.copy_from_slice(&nx[..nb]);
-        oy.copy_from_slice(&ny[..nb]);
-        oz.copy_from_slice(&nz[..nb]);
-    }
     if dams.is_empty() {
         // `move_post` without dams: the travelled distances and the speeds of the block at
         // once, without branches (vector square roots; the same expressions, so the same bits)

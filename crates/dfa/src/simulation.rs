@@ -109,7 +109,6 @@ impl Simulation {
             n_particles_start: 0,
             times: StageTimes::default(),
             keep_pool_awake: true,
-            normal_cache: true,
             speed_guard: crate::SPEED_GUARD_MS,
             blow_up: None,
             nppk0: 0.0,
@@ -602,45 +601,6 @@ mod tests {
         // the run goes on with valid normals
         assert!(sim.advance().is_none());
         assert_eq!(sim.take_mass(&vec![0.0; sim.particles.len()]), 0.0);
-    }
-
-    /// With entrainment the position pass leaves the normals at the particles for the next
-    /// forces pass (`PassForces`); the run gives the same bits as one that computes them again,
-    /// also across the steps where particles split (the cache is dropped there).
-    #[test]
-    fn normals_kept_between_the_passes_give_the_same_bits() {
-        let go = |cache: bool| {
-            let dem = topo::parabola(600.0, 200.0, 5.0, 200.0, 450.0, 10.0);
-            let rel = topo::disc_release(&dem, 60.0, 100.0, 20.0, 1.5);
-            // (particles split from 1.2 times their initial mass on)
-            let p = Params {
-                t_end: 20.0,
-                threshold_mass_split: 1.2,
-                ..Params::default()
-            };
-            let mut sc = Scenario::null(Mesh::new(&dem), rel, p);
-            sc.entrainment_thickness = Some(vec![0.3; dem.geom.len()]);
-            let mut sim = Simulation::new(sc).expect("valid scenario");
-            sim.normal_cache = cache;
-            let (mut kept, mut steps, n0) = (0, 0, sim.particles.len());
-            while sim.advance().is_none() {
-                steps += 1;
-                kept += sim.pass.normals_of(sim.particles.generation(), sim.particles.len()).is_some() as usize;
-            }
-            (sim, kept, steps, n0)
-        };
-        let ((a, kept, steps, n0), (b, none, _, _)) = (go(true), go(false));
-        assert!(
-            a.mass_entrained > 0.0 && a.particles.len() > n0,
-            "entrainment and splitting ran: {} kg, {n0} -> {} particles",
-            a.mass_entrained,
-            a.particles.len()
-        );
-        assert!(kept * 2 >= steps && kept < steps, "normals kept after {kept} of {steps} steps");
-        assert_eq!(none, 0);
-        assert_eq!(a.ke_log(), b.ke_log());
-        assert!(a.particles.x == b.particles.x && a.particles.uz == b.particles.uz && a.particles.m == b.particles.m);
-        assert!(a.fields.pft == b.fields.pft && a.fields.pfv == b.fields.pfv);
     }
 
     #[test]

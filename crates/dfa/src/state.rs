@@ -77,10 +77,6 @@ pub struct Simulation {
     /// when several simulations share the pool, as a waiting thread holds up
     /// the simulation it was taken from)
     pub keep_pool_awake: bool,
-    /// keep the normals at the particles from the position pass to the next forces pass
-    /// (runs with mass exchange, `ctx::PassForces`); off, the forces pass computes them again,
-    /// to the same bits (tests compare the two)
-    pub normal_cache: bool,
     /// a particle faster than this ends the run as blown up \[m/s\] (default
     /// [`crate::SPEED_GUARD_MS`]; tests lower it to see the guard work)
     pub speed_guard: f64,

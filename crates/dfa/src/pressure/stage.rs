@@ -17,17 +17,14 @@ impl Simulation {
         let (x, y, m, mesh) = (&pp.x, &pp.y, &pp.m, &self.mesh);
         let (ux, uy, uz) = (&pp.ux, &pp.uy, &pp.uz);
         // the pressure stage runs on its own only with mass exchange, so `g3` is there
-        let ([fx, fy, fz], g3) = (&mut self.pass.f, &self.pass.g3);
-        let n = pp.len();
-        (&mut fx[..n], &mut fy[..n], &mut fz[..n])
-            .into_par_iter()
-            .enumerate()
-            .with_min_len(MIN_LEN)
-            .for_each(|(k, (fx, fy, fz))| {
-                // the unit normal at the particle (sphOption 3 reads it; as the forces pass has it)
-                let nrm = mesh.stencil(x[k], y[k]).map(|s| mesh.normal(&s)).unwrap_or([0.0; 3]);
-                let fs = pc.at(k, [x[k], y[k], m[k]], nrm, [ux[k], uy[k], uz[k]], g3[k]);
-                (*fx, *fy, *fz) = (*fx + fs[0], *fy + fs[1], *fz + fs[2]);
-            });
+        let (f, g3) = (&mut self.pass.f, &self.pass.g3);
+        f[..pp.len()].par_iter_mut().enumerate().with_min_len(MIN_LEN).for_each(|(k, fo)| {
+            // the unit normal at the particle (sphOption 3 reads it; as the forces pass has it)
+            let nrm = mesh.stencil(x[k], y[k]).map(|s| mesh.normal(&s)).unwrap_or([0.0; 3]);
+            let fs = pc.at(k, [x[k], y[k], m[k]], nrm, [ux[k], uy[k], uz[k]], g3[k]);
+            for c in 0..3 {
+                fo[c] += fs[c];
+            }
+        });
     }
 }
