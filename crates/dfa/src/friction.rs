@@ -39,6 +39,16 @@ pub enum Friction {
     SpatialVoellmy,
 }
 
+/// Natural logarithms of four values at once: `wide`'s vector logarithm (two AVX2 vectors'
+/// worth of work where glibc's `log` is a call per value; within one unit in the last place of
+/// the exact value, as `f64::ln`, but not always the same bits). Every lane computes its value
+/// alone, so a value gets the same bits in any lane: [`Friction::thickness_term`] (one value)
+/// and [`Friction::thickness_terms`] (a block) agree.
+#[inline(always)]
+fn ln4(v: [f64; 4]) -> [f64; 4] {
+    wide::f64x4::from(v).ln().to_array()
+}
+
 impl Friction {
     /// Resolve the configured model; `release_volume` \[m3\] classifies samosATAuto.
     /// Returns the law and the name of the set used (e.g. `samosATSmall`).
@@ -93,7 +103,7 @@ impl Friction {
     pub fn thickness_term(&self, h: f64) -> f64 {
         match *self {
             Friction::SamosAT(c) => {
-                let div = (h / c.r).max(1.0).ln() / c.kappa + c.b;
+                let div = ln4([(h / c.r).max(1.0); 4])[0] / c.kappa + c.b;
                 div * div
             }
             _ => 0.0,
@@ -101,8 +111,8 @@ impl Friction {
     }
 
     /// [`Friction::thickness_term`] of `h[..n]` into `out[..n]`, in three loops over the
-    /// lanes (SamosAT: the divisions by `R` and `kappa` in vector form, the logarithm a call
-    /// per lane): the same operations, so the same bits.
+    /// lanes (SamosAT: the divisions by `R` and `kappa` in vector form, the logarithm four
+    /// lanes at a time): the same operations, so the same bits.
     #[inline]
     pub fn thickness_terms<const B: usize>(&self, h: &[f64; B], n: usize, out: &mut [f64; B]) {
         let n = n.min(B);
@@ -112,9 +122,18 @@ impl Friction {
                 for l in 0..B {
                     t[l] = (h[l] / c.r).max(1.0);
                 }
-                for l in 0..n {
-                    t[l] = t[l].ln();
+                // four lanes per vector logarithm ([`ln4`]; the lanes past `n` are computed too
+                // and not used)
+                let mut q = t.chunks_exact_mut(4);
+                for c in &mut q {
+                    c.copy_from_slice(&ln4([c[0], c[1], c[2], c[3]]));
                 }
+                let rest = q.into_remainder();
+                let mut v = [1.0; 4];
+                v[..rest.len()].copy_from_slice(rest);
+                let len = rest.len();
+                rest.copy_from_slice(&ln4(v)[..len]);
+                let _ = n;
                 for l in 0..B {
                     let div = t[l] / c.kappa + c.b;
                     out[l] = div * div;
@@ -169,6 +188,27 @@ mod tests {
         let exp = sigma * c.mu * (1.0 + 0.222 / (0.222 + rs)) + 200.0 * u * u / (div * div);
         assert!((t - exp).abs() < 1e-9);
     }
+    /// The vector logarithm lies within one unit in the last place of the standard library's
+    /// (itself within one of the exact value) over the thickness term's range (`h / R` from 1
+    /// to 10^5), is exact at 1, and gives a value the same bits in every lane.
+    #[test]
+    fn vector_logarithm_is_within_one_ulp_and_lane_independent() {
+        assert_eq!(ln4([1.0; 4]), [0.0; 4]);
+        let (mut x, mut worst, mut n) = (1.0f64, 0u64, 0);
+        while x < 1e5 {
+            let v = [x, x * (1.0 + 1e-9), x.next_up(), x * 1.7];
+            let r = ln4(v);
+            for l in 0..4 {
+                worst = worst.max((r[l].to_bits() as i64 - v[l].ln().to_bits() as i64).unsigned_abs());
+                let mut w = [2.0; 4];
+                w[3 - l] = v[l];
+                assert_eq!(ln4(w)[3 - l].to_bits(), r[l].to_bits(), "lane {l} of {x}");
+            }
+            (x, n) = (x * 1.000_73, n + 1);
+        }
+        assert!(n > 10_000 && worst <= 1, "{worst} ulps");
+    }
+
     /// The block's thickness terms are `thickness_term`'s bit for bit (thicknesses below and
     /// above `R`, blocks of every length up to 32).
     #[test]
