@@ -18,7 +18,7 @@
 //! Per particle the pairs run over contiguous slices of the single-precision copies
 //! ([`SphPoints32`]) in groups of `LANES` (8) candidates: one AVX2 vector per group, or two
 //! groups per AVX-512 vector where the CPU has AVX-512F (detected at run time), with the
-//! particle's own partial sums in eight lanes (candidate `q` of a band into lane `q mod 8`,
+//! particle's own partial sums in sixteen lanes (candidate `q` of a band into lane `q mod 16`,
 //! added in f64 in a fixed order at the end) and the candidates' sums updated in place (load,
 //! fused multiply-add, store). The portable path does the same operations lane by lane: the
 //! same bits on every path.
@@ -29,6 +29,11 @@ use rayon::prelude::*;
 
 /// Candidates per group: one AVX2 vector of eight f32.
 pub(crate) const LANES: usize = 8;
+
+/// Lanes of a particle's own partial sums: candidate `q` of a band adds into lane `q mod 16`
+/// (two groups of eight, one AVX-512 vector), so that consecutive groups do not wait for each
+/// other's sums.
+const OWN: usize = 2 * LANES;
 
 /// The candidate bands of one particle: the rest of its row's band, then one band per row above.
 type Bands = [std::ops::Range<usize>; REACH + 1];
@@ -270,12 +275,14 @@ fn first_of<const RIGHT: bool, const PORTABLE: bool>(x: &[f32], from: usize, to:
     l
 }
 
-/// The lanes of the partial sums added in f64 in a fixed order.
+/// The sixteen lanes of the partial sums added in f64 in a fixed order: lane `l` and lane
+/// `l + 8` first, then the eight sums by the tree ((w0 + w1) + (w2 + w3)) + ((w4 + w5) + (w6 +
+/// w7)).
 #[inline]
-fn lane_sums(acc: &[[f32; LANES]; 3]) -> [f64; 3] {
-    let lanes = |a: [f32; LANES]| {
-        let a = a.map(f64::from);
-        ((a[0] + a[1]) + (a[2] + a[3])) + ((a[4] + a[5]) + (a[6] + a[7]))
+fn lane_sums(acc: &[[f32; OWN]; 3]) -> [f64; 3] {
+    let lanes = |a: [f32; OWN]| {
+        let w: [f64; LANES] = std::array::from_fn(|l| f64::from(a[l]) + f64::from(a[l + LANES]));
+        ((w[0] + w[1]) + (w[2] + w[3])) + ((w[4] + w[5]) + (w[6] + w[7]))
     };
     [lanes(acc[0]), lanes(acc[1]), lanes(acc[2])]
 }
@@ -312,7 +319,7 @@ fn pair_sums<const THREE_D: bool, const PORTABLE: bool, const WIDE: bool>(
 /// The pairs lane by lane (IEEE sub, mul, fused multiply-add, div, sqrt, max: the same bits
 /// as the AVX2 path on every CPU).
 mod portable {
-    use super::{lane_sums, Bands, Kernel32, SphPoints32, Sums, LANES};
+    use super::{lane_sums, Bands, Kernel32, SphPoints32, Sums, OWN};
 
     #[inline(always)]
     pub(super) fn pair_sums<const THREE_D: bool>(
@@ -324,7 +331,7 @@ mod portable {
         acc: &mut Sums,
     ) -> [f64; 3] {
         let (pk, mdk) = ([p.x[k], p.y[k], p.z[k]], p.md[k]);
-        let mut s = [[0.0f32; LANES]; 3];
+        let mut s = [[0.0f32; OWN]; 3];
         for r in bands {
             let mut q = 0;
             for l in r {
@@ -347,8 +354,8 @@ mod portable {
                     s[2][q] = t.mul_add(dz, s[2][q]);
                     acc[2][a] = (-t2).mul_add(dz, acc[2][a]);
                 }
-                // lane of the candidate in its group of eight from the band's start
-                q = (q + 1) % LANES;
+                // lane of the candidate in its sixteen from the band's start
+                q = (q + 1) % OWN;
             }
         }
         lane_sums(&s)
@@ -359,7 +366,7 @@ mod portable {
 /// multiply-adds), so it gives the same bits.
 #[cfg(all(target_arch = "x86_64", target_feature = "avx2"))]
 mod avx2 {
-    use super::{lane_sums, Bands, Kernel32, SphPoints32, Sums, LANES};
+    use super::{lane_sums, Bands, Kernel32, SphPoints32, Sums, LANES, OWN};
     use std::arch::x86_64::*;
 
     /// Lane masks: row `c` has the lanes `< c` on (`c` = 0 ..= 8).
@@ -463,7 +470,7 @@ mod avx2 {
         let (ax, ay, az) = (acc[0].as_mut_ptr(), acc[1].as_mut_ptr(), acc[2].as_mut_ptr());
         // `acc` covers particles `base..base + len`, inside the copies
         let len = acc[0].len();
-        let mut out = [[0.0f32; LANES]; 3];
+        let mut out = [[0.0f32; OWN]; 3];
         // SAFETY: AVX2 is enabled for this build (cfg above). The caller checked that every
         // band lies inside the copies and inside `base..base + len` (all three sums of that
         // length, `base + len` at most the particles); full groups read and write `o..o + 8`
@@ -473,11 +480,13 @@ mod avx2 {
             let pk = [_mm256_set1_ps(p.x[k]), _mm256_set1_ps(p.y[k]), _mm256_set1_ps(p.z[k])];
             let mdk = _mm256_set1_ps(p.md[k]);
             let (rk, rk2, rmin) = (_mm256_set1_ps(kn.rk), _mm256_set1_ps(kn.rk2), _mm256_set1_ps(kn.rmin));
-            let mut s = [_mm256_setzero_ps(); 3];
+            // the own sums' lanes 0-7 and 8-15: a band's groups of eight in turn
+            let mut s = [[_mm256_setzero_ps(); 2]; 3];
             // `mask`: the lanes of the group inside its band; `mem`: the lanes read and written
             // (`None`: all eight, which lie in the particles and in `acc`; the lanes outside
-            // the band add an exact zero to their sums, which leaves them as they are)
-            let mut group = |o: usize, mask: Option<__m256i>, mem: Option<__m256i>| {
+            // the band add an exact zero to their sums, which leaves them as they are); `h`: the
+            // half of the own sums it adds to (its group's parity in the band)
+            let mut group = |o: usize, mask: Option<__m256i>, mem: Option<__m256i>, h: usize| {
                 let dx = _mm256_sub_ps(load8(px.add(o), mem), pk[0]);
                 let dy = _mm256_sub_ps(load8(py.add(o), mem), pk[1]);
                 let dz = if THREE_D {
@@ -499,13 +508,13 @@ mod avx2 {
                 let w = _mm256_and_ps(w, inside);
                 // `md` holds m * dfac
                 let (t, t2) = (_mm256_mul_ps(fm, w), _mm256_mul_ps(mdk, w));
-                s[0] = _mm256_fmadd_ps(t, dx, s[0]);
-                s[1] = _mm256_fmadd_ps(t, dy, s[1]);
+                s[0][h] = _mm256_fmadd_ps(t, dx, s[0][h]);
+                s[1][h] = _mm256_fmadd_ps(t, dy, s[1][h]);
                 let a = o - base;
                 store8(ax.add(a), mem, _mm256_fnmadd_ps(t2, dx, load8(ax.add(a), mem)));
                 store8(ay.add(a), mem, _mm256_fnmadd_ps(t2, dy, load8(ay.add(a), mem)));
                 if THREE_D {
-                    s[2] = _mm256_fmadd_ps(t, dz, s[2]);
+                    s[2][h] = _mm256_fmadd_ps(t, dz, s[2][h]);
                     store8(az.add(a), mem, _mm256_fnmadd_ps(t2, dz, load8(az.add(a), mem)));
                 }
             };
@@ -513,7 +522,7 @@ mod avx2 {
                 let n8 = r.len() - r.len() % LANES;
                 let mut o = r.start;
                 while o < r.start + n8 {
-                    group(o, None, None);
+                    group(o, None, None, (o - r.start) / LANES % 2);
                     o += LANES;
                 }
                 if o < r.end {
@@ -523,11 +532,12 @@ mod avx2 {
                     // `TAIL` holds 8 i32
                     let mask = _mm256_loadu_si256(TAIL[r.end - o].as_ptr() as *const __m256i);
                     let mem = (o + LANES > base + len).then_some(mask);
-                    group(o, Some(mask), mem);
+                    group(o, Some(mask), mem, (o - r.start) / LANES % 2);
                 }
             }
             for c in 0..3 {
-                _mm256_storeu_ps(out[c].as_mut_ptr(), s[c]);
+                _mm256_storeu_ps(out[c].as_mut_ptr(), s[c][0]);
+                _mm256_storeu_ps(out[c][LANES..].as_mut_ptr(), s[c][1]);
             }
         }
         lane_sums(&out)
@@ -539,7 +549,7 @@ mod avx2 {
 /// masked off: they neither read nor write), so the same bits.
 #[cfg(target_arch = "x86_64")]
 mod avx512 {
-    use super::{Bands, Kernel32, NeighbourGrid, SphPoints32, Sums, LANES};
+    use super::{Bands, Kernel32, NeighbourGrid, SphPoints32, Sums, OWN};
     use std::arch::x86_64::*;
 
     /// Whether this CPU runs AVX-512F (cached by the standard library).
@@ -563,9 +573,9 @@ mod avx512 {
         super::row::<THREE_D, false, true>(j, p, grid, kn, base, acc)
     }
 
-    /// [`super::portable::pair_sums`] sixteen candidates (two groups of eight) per vector; the
-    /// particle's own sums stay in eight lanes, the first group's terms added before the
-    /// second's (the order of the AVX2 and the portable paths).
+    /// [`super::portable::pair_sums`] sixteen candidates (two groups of eight) per vector, into
+    /// the particle's sixteen own lanes by one fused multiply-add (the AVX2 path adds its groups
+    /// of eight into the two halves in turn: the same lanes, the same order).
     ///
     /// # Safety
     /// The CPU runs AVX-512F; the bands lie inside the copies and inside `base..base +
@@ -589,13 +599,10 @@ mod avx512 {
             let pk = [_mm512_set1_ps(p.x[k]), _mm512_set1_ps(p.y[k]), _mm512_set1_ps(p.z[k])];
             let mdk = _mm512_set1_ps(p.md[k]);
             let (rk, rk2, rmin) = (_mm512_set1_ps(kn.rk), _mm512_set1_ps(kn.rk2), _mm512_set1_ps(kn.rmin));
-            let mut s = [_mm256_setzero_ps(); 3];
-            // `m`: the lanes inside the band (all sixteen: `FULL`); `two`: the second group
-            // (lanes 8-15) holds candidates
+            let mut s = [_mm512_setzero_ps(); 3];
+            // `m`: the lanes inside the band (all sixteen: `FULL`)
             const FULL: __mmask16 = 0xffff;
-            let lo = |v: __m512| _mm512_castps512_ps256(v);
-            let hi = |v: __m512| _mm256_castpd_ps(_mm512_extractf64x4_pd::<1>(_mm512_castps_pd(v)));
-            let mut group = |o: usize, m: __mmask16, two: bool| {
+            let mut group = |o: usize, m: __mmask16| {
                 let ld = |ptr: *const f32| {
                     if m == FULL {
                         _mm512_loadu_ps(ptr)
@@ -619,12 +626,9 @@ mod avx512 {
                 let w = _mm512_maskz_div_ps(inside, _mm512_mul_ps(hr, hr), d);
                 let (t, t2) = (_mm512_mul_ps(fm, w), _mm512_mul_ps(mdk, w));
                 let a = o - base;
-                let upd = |s: &mut __m256, d: __m512, ac: *mut f32| {
+                let upd = |s: &mut __m512, d: __m512, ac: *mut f32| {
                     // the lanes outside the band add t = +0 times d: as the AVX2 path's
-                    *s = _mm256_fmadd_ps(lo(t), lo(d), *s);
-                    if two {
-                        *s = _mm256_fmadd_ps(hi(t), hi(d), *s);
-                    }
+                    *s = _mm512_fmadd_ps(t, d, *s);
                     if m == FULL {
                         _mm512_storeu_ps(ac, _mm512_fnmadd_ps(t2, d, _mm512_loadu_ps(ac)));
                     } else {
@@ -640,32 +644,33 @@ mod avx512 {
             };
             for r in bands {
                 let mut o = r.start;
-                while o + 2 * LANES <= r.end {
-                    group(o, FULL, true);
-                    o += 2 * LANES;
+                while o + OWN <= r.end {
+                    group(o, FULL);
+                    o += OWN;
                 }
                 if o < r.end {
-                    let n = r.end - o;
-                    group(o, ((1u32 << n) - 1) as __mmask16, n > LANES);
+                    group(o, ((1u32 << (r.end - o)) - 1) as __mmask16);
                 }
             }
             lane_sums16(s)
         }
     }
 
-    /// [`super::lane_sums`] of the three sums' eight lanes in vector registers: each converted to
-    /// eight f64, then the same tree of additions, ((l0 + l1) + (l2 + l3)) + ((l4 + l5) +
-    /// (l6 + l7)), by adding each vector to its own lanes swapped in pairs, then in pairs of
-    /// pairs, then halves (lane 0 ends with the tree's sum; IEEE addition commutes, so the same
-    /// bits as the scalar tree).
+    /// [`super::lane_sums`] of the three sums' sixteen lanes in vector registers: each half
+    /// converted to eight f64 and the halves added (lane `l` and lane `l + 8`), then the same
+    /// tree of additions, ((w0 + w1) + (w2 + w3)) + ((w4 + w5) + (w6 + w7)), by adding the
+    /// vector to its own lanes swapped in pairs, then in pairs of pairs, then halves (lane 0
+    /// ends with the tree's sum; IEEE addition commutes, so the same bits as the scalar tree).
     ///
     /// # Safety
     /// The CPU runs AVX-512F.
     #[target_feature(enable = "avx512f")]
     #[inline]
-    unsafe fn lane_sums16(s: [__m256; 3]) -> [f64; 3] {
+    unsafe fn lane_sums16(s: [__m512; 3]) -> [f64; 3] {
         s.map(|v| {
-            let a = _mm512_cvtps_pd(v);
+            let lo = _mm512_castps512_ps256(v);
+            let hi = _mm256_castpd_ps(_mm512_extractf64x4_pd::<1>(_mm512_castps_pd(v)));
+            let a = _mm512_add_pd(_mm512_cvtps_pd(lo), _mm512_cvtps_pd(hi));
             let b = _mm512_add_pd(a, _mm512_permute_pd::<0x55>(a));
             let c = _mm512_add_pd(b, _mm512_permutex_pd::<0x4e>(b));
             let d = _mm512_add_pd(c, _mm512_shuffle_f64x2::<0x4e>(c, c));
