@@ -39,9 +39,9 @@ pub enum Friction {
     SpatialVoellmy,
 }
 
-/// Natural logarithms of four values at once: `wide`'s vector logarithm (two AVX2 vectors'
-/// worth of work where glibc's `log` is a call per value; within one unit in the last place of
-/// the exact value, as `f64::ln`, but not always the same bits). Every lane computes its value
+/// Natural logarithms of four values at once: `wide`'s vector logarithm (one AVX2 evaluation
+/// for the four, where glibc's `log` is a call per value; within one unit in the last place
+/// of `f64::ln`, not always its bits). Every lane computes its value
 /// alone, so a value gets the same bits in any lane: [`Friction::thickness_term`] (one value)
 /// and [`Friction::thickness_terms`] (a block) agree.
 #[inline(always)]
@@ -133,7 +133,6 @@ impl Friction {
                 v[..rest.len()].copy_from_slice(rest);
                 let len = rest.len();
                 rest.copy_from_slice(&ln4(v)[..len]);
-                let _ = n;
                 for l in 0..B {
                     let div = t[l] / c.kappa + c.b;
                     out[l] = div * div;
