@@ -123,16 +123,12 @@ impl Friction {
                     t[l] = (h[l] / c.r).max(1.0);
                 }
                 // four lanes per vector logarithm ([`ln4`]; the lanes past `n` are computed too
-                // and not used)
-                let mut q = t.chunks_exact_mut(4);
-                for c in &mut q {
-                    c.copy_from_slice(&ln4([c[0], c[1], c[2], c[3]]));
+                // and not used; a last group of fewer than four padded with ones)
+                for c in t.chunks_mut(4) {
+                    let mut v = [1.0; 4];
+                    v[..c.len()].copy_from_slice(c);
+                    c.copy_from_slice(&ln4(v)[..c.len()]);
                 }
-                let rest = q.into_remainder();
-                let mut v = [1.0; 4];
-                v[..rest.len()].copy_from_slice(rest);
-                let len = rest.len();
-                rest.copy_from_slice(&ln4(v)[..len]);
                 for l in 0..B {
                     let div = t[l] / c.kappa + c.b;
                     out[l] = div * div;
