@@ -124,10 +124,20 @@ impl Friction {
                 }
                 // four lanes per vector logarithm ([`ln4`]; the lanes past `n` are computed too
                 // and not used; a last group of fewer than four padded with ones)
-                for c in t.chunks_mut(4) {
+                // (lane by lane with the block's length a constant: no copy of a run-time length)
+                for g in (0..B).step_by(4) {
                     let mut v = [1.0; 4];
-                    v[..c.len()].copy_from_slice(c);
-                    c.copy_from_slice(&ln4(v)[..c.len()]);
+                    for l in 0..4 {
+                        if g + l < B {
+                            v[l] = t[g + l];
+                        }
+                    }
+                    let r = ln4(v);
+                    for l in 0..4 {
+                        if g + l < B {
+                            t[g + l] = r[l];
+                        }
+                    }
                 }
                 for l in 0..B {
                     let div = t[l] / c.kappa + c.b;

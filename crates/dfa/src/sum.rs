@@ -14,21 +14,56 @@ pub fn sum_fixed(v: &[f64]) -> f64 {
 /// on the stack, then added to the total in chunk order (the same additions in
 /// the same order for any batch size).
 pub fn sum_fixed_by(n: usize, f: impl Fn(usize) -> f64 + Sync) -> f64 {
-    const CH: usize = 4096;
     let nch = n.div_ceil(CH);
-    let chunk = |c: usize| (c * CH..((c + 1) * CH).min(n)).fold(0.0, |s, k| s + f(k));
     if nch <= 16 {
         // the same chunks summed the same way, on this thread
-        return (0..nch).fold(0.0, |tot, c| tot + chunk(c));
+        let mut parts = [0.0f64; 16];
+        chunk_sums(n, &f, 0, &mut parts[..nch]);
+        return parts[..nch].iter().fold(0.0, |a, &b| a + b);
     }
     let mut tot = 0.0;
     let mut parts = [0.0f64; BATCH];
     for b0 in (0..nch).step_by(BATCH) {
         let nb = BATCH.min(nch - b0);
-        parts[..nb].par_iter_mut().enumerate().for_each(|(i, p)| *p = chunk(b0 + i));
+        parts[..nb]
+            .par_chunks_mut(LANES)
+            .enumerate()
+            .for_each(|(i, p)| chunk_sums(n, &f, b0 + i * LANES, p));
         tot = parts[..nb].iter().fold(tot, |a, &b| a + b);
     }
     tot
+}
+
+/// Particles (terms) per chunk of [`sum_fixed_by`].
+const CH: usize = 4096;
+
+/// Chunks summed side by side by [`chunk_sums`].
+const LANES: usize = 8;
+
+/// The sums of the chunks `c0..c0 + out.len()` of `f(0..n)` into `out`, each the terms of its
+/// chunk added one after the other from 0 (a fold); the full chunks [`LANES`] at a time, one
+/// term of each in turn, so that their chains of additions overlap instead of waiting on each
+/// other (each chunk's sum the same additions in the same order: the same bits; a group of
+/// fewer than [`LANES`] fills its other lanes with its first chunk again, not used).
+fn chunk_sums(n: usize, f: &impl Fn(usize) -> f64, c0: usize, out: &mut [f64]) {
+    let full = (n / CH).saturating_sub(c0).min(out.len());
+    let (whole, rest) = out.split_at_mut(full);
+    for (g, o) in whole.chunks_mut(LANES).enumerate() {
+        let first = c0 + g * LANES;
+        let base: [usize; LANES] = std::array::from_fn(|l| (first + l.min(o.len() - 1)) * CH);
+        let mut s = [0.0f64; LANES];
+        for i in 0..CH {
+            for l in 0..LANES {
+                s[l] += f(base[l] + i);
+            }
+        }
+        o.copy_from_slice(&s[..o.len()]);
+    }
+    // the last chunk, shorter
+    for (l, v) in rest.iter_mut().enumerate() {
+        let c = c0 + full + l;
+        *v = (c * CH..((c + 1) * CH).min(n)).fold(0.0, |s, k| s + f(k));
+    }
 }
 
 /// Chunk sums formed in parallel at a time by [`sum_fixed_by`].
@@ -49,7 +84,19 @@ mod tests {
         let v: Vec<f64> = (0..4096 * 150 + 17)
             .map(|k| ((k * 7919) % 1000) as f64 * 1e-3 + if k % 97 == 0 { 1e12 } else { 0.0 })
             .collect();
-        for n in [0, 1, 4096 * 16, 4096 * 16 + 1, 4096 * 64, 4096 * 64 + 5, 4096 * 129, v.len()] {
+        for n in [
+            0,
+            1,
+            4096 * 5 + 3,
+            4096 * 11,
+            4096 * 16,
+            4096 * 16 + 1,
+            4096 * 16 + 4095,
+            4096 * 64,
+            4096 * 64 + 5,
+            4096 * 129,
+            v.len(),
+        ] {
             let want = reference(&v[..n]);
             for threads in [1, 2, 3] {
                 let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
