@@ -21,6 +21,9 @@ pub const REACH: usize = 1;
 /// saves in sparser rows (round 11, docs/performance.md).
 pub(crate) const X_SORT_PER_CELL: usize = 8;
 
+/// Groups of rows per thread for the sort by x after the serial counting sort.
+const X_SORT_GROUPS: usize = 4;
+
 /// Fewest particles per chunk of the parallel sort.
 const SORT_MIN_CHUNK: usize = 8192;
 
@@ -359,7 +362,10 @@ impl NeighbourGrid {
             perm[*e as usize] = k as u32;
         }
         self.start[nc] = n as u32;
-        self.sort_cells_by_x(x, perm, 1);
+        // the rows by x in groups that another thread can take over (the solver sorts beside the
+        // scatter: the thread that finishes the scatter first helps with the rest)
+        let t = rayon::current_num_threads();
+        self.sort_cells_by_x(x, perm, if t > 1 { X_SORT_GROUPS * t } else { 1 });
     }
 
     /// Ranges of particle indices (in sorted order) in the `(2 REACH + 1)^2` block of
