@@ -81,6 +81,9 @@ pub(crate) struct StepCtx<'a> {
     pub(crate) ent_mass: Option<&'a [f64]>,
     pub(crate) res_cells: Option<&'a [bool]>,
     pub(crate) dt: f64,
+    /// run the block kernels' AVX-512 copies (`crate::isa`); true only where the processor
+    /// has AVX-512 (the kernels rely on it)
+    pub(crate) avx512: bool,
 }
 
 /// Forces on one particle (steps 1-7); its velocity after the artificial
@@ -205,7 +208,7 @@ pub(crate) fn blocks(len: usize) -> impl Iterator<Item = std::ops::Range<usize>>
 /// `normalize` of the `n` vectors `(x, y, z)[..n]` in place, written over
 /// lanes without branches so that it compiles to vector square roots and
 /// divisions (the same bits as `normalize`).
-#[inline]
+#[inline(always)]
 pub(crate) fn normalize_block(x: &mut [f64; FORCE_BLOCK], y: &mut [f64; FORCE_BLOCK], z: &mut [f64; FORCE_BLOCK]) {
     for l in 0..FORCE_BLOCK {
         let n = (x[l] * x[l] + y[l] * y[l] + z[l] * z[l]).sqrt();

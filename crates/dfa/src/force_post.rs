@@ -28,7 +28,7 @@ pub(crate) struct PostIn<'a> {
 /// [`force_post`] of the block's particles: the forces into `fo`, the normal accelerations
 /// into `g3` and, with mass exchange, the demands into `mo`; zeros where a particle is off
 /// the grid.
-#[inline]
+#[inline(always)]
 pub(crate) fn force_post_block(
     ctx: &StepCtx,
     b: &PostIn,
@@ -365,6 +365,7 @@ mod tests {
                 ent_mass: with_ent.then_some(&ent[..]),
                 res_cells: None,
                 dt: 0.1,
+                avx512: false,
             };
             for nb in 0..=FORCE_BLOCK {
                 let mut a = vec![[0.0; 15]; nb];

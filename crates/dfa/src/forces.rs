@@ -121,8 +121,46 @@ impl<'a> ForceBlock<'a> {
 /// viscosity into `u`, the forces into `fo`; with mass exchange `mout(q, ..)` takes the
 /// demand of the block's particle `q` (a generic, not `&dyn Fn`: with the trait object the
 /// one-pass step ran 2.5 % slower). `pe`: the task's scratch for the projected end points.
+/// Runs the AVX-512 copy where `ctx.avx512` ([`crate::isa`]; the same bits).
 #[inline]
 pub(crate) fn forces_block<F: Fn(usize, MassOut)>(
+    ctx: &StepCtx,
+    pc: Option<&PressureCtx>,
+    b: &ForceBlock,
+    u: [&mut [f64]; 3],
+    h: &mut [f64],
+    fo: &mut [ForceOut],
+    mout: Option<&F>,
+    pe: &mut ProjectedBlock<FORCE_BLOCK>,
+) {
+    #[cfg(target_arch = "x86_64")]
+    if ctx.avx512 {
+        // SAFETY: `ctx.avx512` is true only where the processor has these features
+        // (`step_ctx!` checks `isa::avx512_available`)
+        return unsafe { forces_block_avx512(ctx, pc, b, u, h, fo, mout, pe) };
+    }
+    forces_block_body(ctx, pc, b, u, h, fo, mout, pe)
+}
+
+/// [`forces_block`] compiled for AVX-512 ([`crate::isa`]).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx512dq,avx512vl,avx512bw,avx512cd")]
+fn forces_block_avx512<F: Fn(usize, MassOut)>(
+    ctx: &StepCtx,
+    pc: Option<&PressureCtx>,
+    b: &ForceBlock,
+    u: [&mut [f64]; 3],
+    h: &mut [f64],
+    fo: &mut [ForceOut],
+    mout: Option<&F>,
+    pe: &mut ProjectedBlock<FORCE_BLOCK>,
+) {
+    forces_block_body(ctx, pc, b, u, h, fo, mout, pe)
+}
+
+/// The body of [`forces_block`], compiled into each of its copies.
+#[inline(always)]
+fn forces_block_body<F: Fn(usize, MassOut)>(
     ctx: &StepCtx,
     pc: Option<&PressureCtx>,
     b: &ForceBlock,
@@ -142,10 +180,13 @@ pub(crate) fn forces_block<F: Fn(usize, MassOut)>(
     // same bits as `Mesh::normal`, and as the position update's normals at the same stencil)
     let (mut nx, mut ny, mut nz) = ([0.0; FORCE_BLOCK], [0.0; FORCE_BLOCK], [0.0; FORCE_BLOCK]);
     for q in 0..nb {
-        let v = ctx.mesh.stencil(x[q], y[q]).map(|s| {
+        // (`if let`, not a closure: the AVX-512 copy inlines no closure of a plain function)
+        let v = if let Some(s) = ctx.mesh.stencil(x[q], y[q]) {
             [nx[q], ny[q], nz[q]] = ctx.mesh.normal_raw(&s);
-            ctx.fields.velocity_thickness(&s)
-        });
+            Some(ctx.fields.velocity_thickness(&s))
+        } else {
+            None
+        };
         on[q] = v.is_some();
         let v = v.unwrap_or_default();
         for c in 0..4 {

@@ -113,7 +113,7 @@ impl Friction {
     /// [`Friction::thickness_term`] of `h[..n]` into `out[..n]`, in three loops over the
     /// lanes (SamosAT: the divisions by `R` and `kappa` in vector form, the logarithm four
     /// lanes at a time): the same operations, so the same bits.
-    #[inline]
+    #[inline(always)]
     pub fn thickness_terms<const B: usize>(&self, h: &[f64; B], n: usize, out: &mut [f64; B]) {
         let n = n.min(B);
         match *self {

@@ -43,6 +43,7 @@ mod forces;
 pub mod friction;
 mod grow;
 pub mod init;
+pub mod isa;
 mod move_pre;
 pub mod neighbours;
 mod one_pass;

@@ -22,7 +22,7 @@ impl PreBlock {
 
 /// [`move_pre`] of the block's particles (forces `fo`, velocities `u`, masses `m`,
 /// positions `x`, `y`, `z`, all of the block's length) into `out`.
-#[inline]
+#[inline(always)]
 pub(crate) fn move_pre_block(ctx: &StepCtx, fo: &[ForceOut], u: [&[f64]; 3], m: &[f64], [x, y, z]: [&[f64]; 3], out: &mut PreBlock) {
     let nb = m.len();
     assert!(nb <= FORCE_BLOCK && fo.len() == nb && x.len() == nb && y.len() == nb && z.len() == nb && u.iter().all(|c| c.len() == nb));
@@ -211,6 +211,7 @@ mod tests {
                 ent_mass: None,
                 res_cells: None,
                 dt: 0.1,
+                avx512: false,
             };
             for nb in 0..=FORCE_BLOCK {
                 let mut fo = vec![ForceOut::default(); nb];

@@ -109,6 +109,7 @@ impl Simulation {
             n_particles_start: 0,
             times: StageTimes::default(),
             keep_pool_awake: true,
+            avx512: crate::isa::avx512(),
             speed_guard: crate::SPEED_GUARD_MS,
             blow_up: None,
             nppk0: 0.0,

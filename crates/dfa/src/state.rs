@@ -28,6 +28,7 @@ macro_rules! step_ctx {
             ent_mass: $sim.ent_mass.as_deref(),
             res_cells: $sim.res_cells.as_deref(),
             dt: $dt,
+            avx512: $sim.avx512 && $crate::isa::avx512_available(),
         }
     };
 }
@@ -77,6 +78,9 @@ pub struct Simulation {
     /// when several simulations share the pool, as a waiting thread holds up
     /// the simulation it was taken from)
     pub keep_pool_awake: bool,
+    /// run the per-particle kernels' AVX-512 copies where the processor has them (default:
+    /// [`crate::isa::avx512`]); the same results either way, only the speed differs
+    pub avx512: bool,
     /// a particle faster than this ends the run as blown up \[m/s\] (default
     /// [`crate::SPEED_GUARD_MS`]; tests lower it to see the guard work)
     pub speed_guard: f64,

@@ -115,7 +115,7 @@ impl<'a> PressureCtx<'a> {
     /// their forces `fo`: for sphOption 1 and 2 without a branch per particle (the same
     /// products, so the same bits), else particle by particle.
     #[allow(clippy::too_many_arguments)]
-    #[inline]
+    #[inline(always)]
     pub(crate) fn add_block(
         &self,
         k0: usize,
