@@ -116,51 +116,15 @@ impl<'a> ForceBlock<'a> {
     }
 }
 
+crate::isa::with_avx512_copy! {
 /// Steps 1-6 (and 7 with `pc`) for one block of particles, one phase at a time (see
 /// [`force_pre_block`]): the thickness at each particle into `h`, the velocity after the
 /// viscosity into `u`, the forces into `fo`; with mass exchange `mout(q, ..)` takes the
 /// demand of the block's particle `q` (a generic, not `&dyn Fn`: with the trait object the
 /// one-pass step ran 2.5 % slower). `pe`: the task's scratch for the projected end points.
-/// Runs the AVX-512 copy where `ctx.avx512` ([`crate::isa`]; the same bits).
-#[inline]
+///
+/// With an AVX-512 copy ([`crate::isa`]): the same bits.
 pub(crate) fn forces_block<F: Fn(usize, MassOut)>(
-    ctx: &StepCtx,
-    pc: Option<&PressureCtx>,
-    b: &ForceBlock,
-    u: [&mut [f64]; 3],
-    h: &mut [f64],
-    fo: &mut [ForceOut],
-    mout: Option<&F>,
-    pe: &mut ProjectedBlock<FORCE_BLOCK>,
-) {
-    #[cfg(target_arch = "x86_64")]
-    if ctx.avx512 {
-        // SAFETY: `ctx.avx512` is true only where the processor has these features
-        // (`step_ctx!` checks `isa::avx512_available`)
-        return unsafe { forces_block_avx512(ctx, pc, b, u, h, fo, mout, pe) };
-    }
-    forces_block_body(ctx, pc, b, u, h, fo, mout, pe)
-}
-
-/// [`forces_block`] compiled for AVX-512 ([`crate::isa`]).
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f,avx512dq,avx512vl,avx512bw,avx512cd")]
-fn forces_block_avx512<F: Fn(usize, MassOut)>(
-    ctx: &StepCtx,
-    pc: Option<&PressureCtx>,
-    b: &ForceBlock,
-    u: [&mut [f64]; 3],
-    h: &mut [f64],
-    fo: &mut [ForceOut],
-    mout: Option<&F>,
-    pe: &mut ProjectedBlock<FORCE_BLOCK>,
-) {
-    forces_block_body(ctx, pc, b, u, h, fo, mout, pe)
-}
-
-/// The body of [`forces_block`], compiled into each of its copies.
-#[inline(always)]
-fn forces_block_body<F: Fn(usize, MassOut)>(
     ctx: &StepCtx,
     pc: Option<&PressureCtx>,
     b: &ForceBlock,
@@ -251,6 +215,7 @@ fn forces_block_body<F: Fn(usize, MassOut)>(
     if let Some(pc) = pc {
         pc.add_block(b.k0, [x, y, m], [&nx, &ny, &nz], [&*ux, &*uy, &*uz], &g3, fo);
     }
+}
 }
 
 /// Steps 1-6 (§4.1-4.6) for a particle run in phases, [`force_pre_block`],

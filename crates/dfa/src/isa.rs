@@ -30,3 +30,36 @@ pub fn avx512() -> bool {
     let off = std::env::var_os("LAWINE_NO_AVX512").is_some_and(|v| v != "0");
     !off && avx512_available()
 }
+
+/// Defines a block kernel with an AVX-512 copy: `fn name(ctx: &StepCtx, ...) { body }` becomes
+/// a function that runs `body` compiled for AVX-512 (F, DQ, VL, BW, CD) where `ctx.avx512`
+/// (true only where the processor has them: `step_ctx!` checks [`avx512_available`]), and
+/// compiled for the build's target (x86-64-v3) otherwise. The body's helpers should be
+/// `#[inline(always)]`: with two copies calling them they lose LLVM's single-caller inlining,
+/// and an AVX-512 copy that calls AVX2 helpers out of line runs slower than the AVX2 build.
+macro_rules! with_avx512_copy {
+    (
+        $(#[$m:meta])*
+        $vis:vis fn $name:ident $(<$($g:ident: $bound:path),*>)? ($ctx:ident: $cty:ty $(, $arg:ident: $ty:ty)* $(,)?) $body:block
+    ) => {
+        $(#[$m])*
+        #[inline]
+        $vis fn $name $(<$($g: $bound),*>)? ($ctx: $cty $(, $arg: $ty)*) {
+            #[inline(always)]
+            fn body $(<$($g: $bound),*>)? ($ctx: $cty $(, $arg: $ty)*) $body
+            #[cfg(target_arch = "x86_64")]
+            {
+                #[target_feature(enable = "avx512f,avx512dq,avx512vl,avx512bw,avx512cd")]
+                fn avx512 $(<$($g: $bound),*>)? ($ctx: $cty $(, $arg: $ty)*) {
+                    body($ctx $(, $arg)*)
+                }
+                if $ctx.avx512 {
+                    // SAFETY: `avx512` is true only where the processor has these features
+                    return unsafe { avx512($ctx $(, $arg)*) };
+                }
+            }
+            body($ctx $(, $arg)*)
+        }
+    };
+}
+pub(crate) use with_avx512_copy;

@@ -151,48 +151,14 @@ pub(crate) struct MoveBlock<'a> {
     pub(crate) keep: &'a mut [bool],
 }
 
+crate::isa::with_avx512_copy! {
 /// Step 8 for one block of particles of masses `m` with forces `fo`, in three phases (see
 /// [`force_pre_block`]): the new velocity, position on the terrain and normal before
 /// normalisation; the normals normalised at once; the rest. Adds to the sums `s`; `sc`: the
 /// task's scratch ([`BlockScratch`]).
-/// Runs the AVX-512 copy where `ctx.avx512` ([`crate::isa`]; the same bits).
-#[inline]
+///
+/// With an AVX-512 copy ([`crate::isa`]): the same bits.
 pub(crate) fn position_block(
-    ctx: &StepCtx,
-    dams: &[crate::dam::Dam],
-    fo: &[ForceOut],
-    m: &[f64],
-    b: MoveBlock,
-    s: &mut StepSums,
-    sc: &mut BlockScratch,
-) {
-    #[cfg(target_arch = "x86_64")]
-    if ctx.avx512 {
-        // SAFETY: `ctx.avx512` is true only where the processor has these features
-        // (`step_ctx!` checks `isa::avx512_available`)
-        return unsafe { position_block_avx512(ctx, dams, fo, m, b, s, sc) };
-    }
-    position_block_body(ctx, dams, fo, m, b, s, sc)
-}
-
-/// [`position_block`] compiled for AVX-512 ([`crate::isa`]).
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f,avx512dq,avx512vl,avx512bw,avx512cd")]
-fn position_block_avx512(
-    ctx: &StepCtx,
-    dams: &[crate::dam::Dam],
-    fo: &[ForceOut],
-    m: &[f64],
-    b: MoveBlock,
-    s: &mut StepSums,
-    sc: &mut BlockScratch,
-) {
-    position_block_body(ctx, dams, fo, m, b, s, sc)
-}
-
-/// The body of [`position_block`], compiled into each of its copies.
-#[inline(always)]
-fn position_block_body(
     ctx: &StepCtx,
     dams: &[crate::dam::Dam],
     fo: &[ForceOut],
@@ -288,6 +254,7 @@ fn position_block_body(
         }
         s.umax = s.umax.max(norm(mv.u));
     }
+}
 }
 
 /// A particle after the position update.
