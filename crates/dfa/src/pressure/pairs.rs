@@ -17,8 +17,8 @@
 //!
 //! Per particle the pairs run over contiguous slices of the single-precision copies
 //! ([`SphPoints32`]) in groups of `LANES` (8) candidates: one AVX2 vector per group, or two
-//! groups per AVX-512 vector where the CPU has AVX-512F (detected at run time), with the
-//! particle's own partial sums in sixteen lanes (candidate `q` of a band into lane `q mod 16`,
+//! groups per AVX-512 vector where the CPU has AVX-512 (F, DQ, VL, BW, CD; detected at run
+//! time), with the particle's own partial sums in sixteen lanes (candidate `q` of a band into lane `q mod 16`,
 //! added in f64 in a fixed order at the end) and the candidates' sums updated in place (load,
 //! fused multiply-add, store). The portable path does the same operations lane by lane: the
 //! same bits on every path.
@@ -126,7 +126,7 @@ fn sums_by<const PORTABLE: bool>(p: &SphPoints32, grid: &NeighbourGrid, kn: &Ker
             }
         }
         match (three_d, wide) {
-            // SAFETY: `wide` only where the CPU has AVX-512F (`avx512::available`)
+            // SAFETY: `wide` only where the CPU has AVX-512 (`avx512::available`)
             #[cfg(target_arch = "x86_64")]
             (true, true) => unsafe { avx512::row::<true>(j, p, grid, &k32, lo, &mut acc) },
             #[cfg(target_arch = "x86_64")]
@@ -306,7 +306,7 @@ fn pair_sums<const THREE_D: bool, const PORTABLE: bool, const WIDE: bool>(
     }
     #[cfg(target_arch = "x86_64")]
     if WIDE {
-        // SAFETY: `WIDE` only inside `avx512::row`, which runs where the CPU has AVX-512F
+        // SAFETY: `WIDE` only inside `avx512::row`, which runs where the CPU has AVX-512 (`avx512::available`)
         return unsafe { avx512::pair_sums::<THREE_D>(p, k, bands, kn, base, acc) };
     }
     #[cfg(all(target_arch = "x86_64", target_feature = "avx2"))]
@@ -552,16 +552,18 @@ mod avx512 {
     use super::{Bands, Kernel32, NeighbourGrid, SphPoints32, Sums, OWN};
     use std::arch::x86_64::*;
 
-    /// Whether this CPU runs AVX-512F (cached by the standard library).
+    /// Whether this CPU runs AVX-512 F, DQ, VL, BW and CD, the features these functions are
+    /// compiled for (the block kernels' set, `crate::isa`: LLVM then also vectorises the rows'
+    /// bookkeeping with them; F alone was 1 % slower).
     pub(super) fn available() -> bool {
-        std::arch::is_x86_feature_detected!("avx512f")
+        crate::isa::avx512_available()
     }
 
-    /// [`super::row`] compiled for AVX-512F, its pairs by [`pair_sums`].
+    /// [`super::row`] compiled for AVX-512, its pairs by [`pair_sums`].
     ///
     /// # Safety
-    /// The CPU runs AVX-512F ([`available`]).
-    #[target_feature(enable = "avx512f")]
+    /// The CPU runs AVX-512 F, DQ, VL, BW and CD ([`available`]).
+    #[target_feature(enable = "avx512f,avx512dq,avx512vl,avx512bw,avx512cd")]
     pub(super) unsafe fn row<const THREE_D: bool>(
         j: usize,
         p: &SphPoints32,
@@ -578,9 +580,9 @@ mod avx512 {
     /// of eight into the two halves in turn: the same lanes, the same order).
     ///
     /// # Safety
-    /// The CPU runs AVX-512F; the bands lie inside the copies and inside `base..base +
+    /// The CPU runs AVX-512 ([`available`]); the bands lie inside the copies and inside `base..base +
     /// acc[0].len()` (the caller, `super::pair_sums`, checked it).
-    #[target_feature(enable = "avx512f")]
+    #[target_feature(enable = "avx512f,avx512dq,avx512vl,avx512bw,avx512cd")]
     #[inline]
     pub(super) unsafe fn pair_sums<const THREE_D: bool>(
         p: &SphPoints32,
@@ -592,7 +594,7 @@ mod avx512 {
     ) -> [f64; 3] {
         let (px, py, pz, pm) = (p.x.as_ptr(), p.y.as_ptr(), p.z.as_ptr(), p.md.as_ptr());
         let (ax, ay, az) = (acc[0].as_mut_ptr(), acc[1].as_mut_ptr(), acc[2].as_mut_ptr());
-        // SAFETY: AVX-512F by the caller's contract; a full vector reads and writes `o..o + 16`
+        // SAFETY: AVX-512 by the caller's contract; a full vector reads and writes `o..o + 16`
         // inside a band (inside the copies and `acc`), the last one of a band only the lanes
         // inside it (masked loads and stores touch no other lane, and cannot fault there)
         unsafe {
@@ -663,8 +665,8 @@ mod avx512 {
     /// ends with the tree's sum; IEEE addition commutes, so the same bits as the scalar tree).
     ///
     /// # Safety
-    /// The CPU runs AVX-512F.
-    #[target_feature(enable = "avx512f")]
+    /// The CPU runs AVX-512 ([`available`]).
+    #[target_feature(enable = "avx512f,avx512dq,avx512vl,avx512bw,avx512cd")]
     #[inline]
     unsafe fn lane_sums16(s: [__m512; 3]) -> [f64; 3] {
         s.map(|v| {
