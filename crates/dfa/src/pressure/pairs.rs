@@ -18,9 +18,9 @@
 //! Per particle the pairs run over contiguous slices of the single-precision copies
 //! ([`SphPoints32`]) in groups of `LANES` (8) candidates: one AVX2 vector per group, or two
 //! groups per AVX-512 vector where the CPU has AVX-512 (F, DQ, VL, BW, CD; detected at run
-//! time), with the particle's own partial sums in sixteen lanes (candidate `q` of a band into lane `q mod 16`,
-//! added in f64 in a fixed order at the end) and the candidates' sums updated in place (load,
-//! fused multiply-add, store). The portable path does the same operations lane by lane: the
+//! time), with the particle's own partial sums in sixteen lanes (candidate `q` of a band into
+//! lane `q mod 16`, added in f64 in a fixed order at the end) and the candidates' sums updated
+//! in place (load, fused multiply-add, store). The portable path does the same operations lane by lane: the
 //! same bits on every path.
 
 use super::sph::{Kernel, SphPoints32};
