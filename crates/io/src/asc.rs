@@ -217,7 +217,7 @@ pub fn read_asc(path: &Path) -> Result<(Raster<f64>, Crs), IoError> {
             let mut v = Vec::new();
             for (_, line) in ch {
                 for tok in line.split_ascii_whitespace() {
-                    v.push(tok.parse::<f64>().ok()?);
+                    v.push(parse_value(tok)?);
                 }
             }
             Some(v)
@@ -238,7 +238,7 @@ pub fn read_asc(path: &Path) -> Result<(Raster<f64>, Crs), IoError> {
     for (ln, line) in lines {
         let line_no = ln + 1;
         for tok in line.split_ascii_whitespace() {
-            let v = tok.parse::<f64>().map_err(|_| {
+            let v = parse_value(tok).ok_or(()).map_err(|_| {
                 IoError::parse(
                     path,
                     line_no,
@@ -380,6 +380,23 @@ fn push_value(s: &mut String, v: f64) {
     }
 }
 
+/// A data value of a grid: an integer token (an optional `-` and at most 15 digits, exact in
+/// f64) by integer arithmetic, anything else by `str::parse`; the same value either way, the
+/// integer path several times faster (peak rasters are mostly the nodata value -9999).
+#[inline]
+fn parse_value(tok: &str) -> Option<f64> {
+    let b = tok.as_bytes();
+    let (neg, digits) = match b.strip_prefix(b"-") {
+        Some(d) => (true, d),
+        None => (false, b),
+    };
+    if !digits.is_empty() && digits.len() <= 15 && digits.iter().all(u8::is_ascii_digit) {
+        let v = digits.iter().fold(0i64, |v, &d| v * 10 + i64::from(d - b'0')) as f64;
+        return Some(if neg { -v } else { v });
+    }
+    tok.parse().ok()
+}
+
 /// Formats a raster as ESRI ASCII grid text (northern row first).
 pub fn format_asc(r: &Raster<f64>) -> String {
     let g = &r.geom;
@@ -417,6 +434,23 @@ pub fn write_asc(path: &Path, r: &Raster<f64>, crs: &Crs) -> Result<(), IoError>
 
 #[cfg(test)]
 mod tests {
+    use super::parse_value;
+
+    /// Integer tokens take the integer path, the rest `str::parse`: the same value (and sign
+    /// of zero) as `str::parse` for every token, `None` where it fails.
+    #[test]
+    fn grid_values_parse_as_str_parse_does() {
+        let toks = [
+            "-9999", "0", "-0", "7", "007", "-123456789012345", "999999999999999", "1234567890123456",
+            "-1234567890123456789", "2.5", "-0.000001", "1e3", "-9999.0", "+5", "nan", "inf", "-", "", "12a", "--1",
+        ];
+        for t in toks {
+            let want = t.parse::<f64>().ok();
+            let got = parse_value(t);
+            assert_eq!(got.map(f64::to_bits), want.map(f64::to_bits), "token '{t}'");
+        }
+    }
+
     use super::*;
 
     fn write(dir: &Path, name: &str, text: &str) -> std::path::PathBuf {
