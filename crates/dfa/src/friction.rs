@@ -123,8 +123,8 @@ impl Friction {
                     t[l] = (h[l] / c.r).max(1.0);
                 }
                 // four lanes per vector logarithm ([`ln4`]; the lanes past `n` are computed too
-                // and not used; a last group of fewer than four padded with ones)
-                // (lane by lane with the block's length a constant: no copy of a run-time length)
+                // and not used; a last group of fewer than four padded with ones), copied lane
+                // by lane under the constant `B` (no copy of a run-time length, no memmove call)
                 for g in (0..B).step_by(4) {
                     let mut v = [1.0; 4];
                     for l in 0..4 {

@@ -238,7 +238,7 @@ pub fn read_asc(path: &Path) -> Result<(Raster<f64>, Crs), IoError> {
     for (ln, line) in lines {
         let line_no = ln + 1;
         for tok in line.split_ascii_whitespace() {
-            let v = parse_value(tok).ok_or(()).map_err(|_| {
+            let v = parse_value(tok).ok_or_else(|| {
                 IoError::parse(
                     path,
                     line_no,
