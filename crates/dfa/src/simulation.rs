@@ -565,6 +565,18 @@ mod tests {
         Simulation::new(Scenario::null(Mesh::new(&dem), rel, p)).expect("valid scenario")
     }
 
+    /// The step's kernels see the simulation's choice of instruction set (what the
+    /// `instruction_sets` tests switch), and never the AVX-512 copies where the processor
+    /// lacks them.
+    #[test]
+    fn the_avx512_switch_reaches_the_step_context() {
+        let mut sim = small();
+        sim.avx512 = false;
+        assert!(!crate::state::step_ctx!(sim, 0.1).avx512);
+        sim.avx512 = true;
+        assert_eq!(crate::state::step_ctx!(sim, 0.1).avx512, crate::isa::avx512_available());
+    }
+
     #[test]
     fn take_mass_removes_exactly_what_it_reports_and_the_emptied_particles() {
         let mut sim = small();
