@@ -33,7 +33,7 @@ fn fnv(bytes: &[u8]) -> String {
 }
 
 /// Hash of every file under `dir` (path and bytes), sorted by path.
-fn tree_hash(dir: &Path) -> String {
+pub fn tree_hash(dir: &Path) -> String {
     fn walk(d: &Path, out: &mut Vec<PathBuf>) {
         if let Ok(rd) = std::fs::read_dir(d) {
             for e in rd.flatten() {
@@ -67,7 +67,9 @@ pub fn run_jobs(ctx: &Ctx, jobs: Vec<Job>) -> Result<Vec<SimOutput>> {
     std::fs::create_dir_all(&ctx.out_dir)
         .with_context(|| format!("{}: cannot create the output folder — check the permissions", ctx.out_dir.display()))?;
     // every input file: any change redoes the simulations
-    let inputs_hash = tree_hash(&ctx.ava.root.join("Inputs"));
+    let inputs_hash = &ctx.inputs_hash;
+    // a report will draw the maps: plain runs (run_jobs writes it) and variations (run_members)
+    let keep_peaks = ctx.report_maps;
     let n = jobs.len();
     let workers = ctx.opts.jobs.max(1).min(n.max(1));
     let results: Vec<Mutex<Option<Result<SimOutput>>>> = (0..n).map(|_| Mutex::new(None)).collect();
@@ -79,7 +81,9 @@ pub fn run_jobs(ctx: &Ctx, jobs: Vec<Job>) -> Result<Vec<SimOutput>> {
         if i >= n {
             break;
         }
-        let r = run_one(ctx, &jobs[i], &inputs_hash);
+        // the first simulations' rasters kept for the report's sections (which only they get)
+        let keep = i < crate::report::MAX_SECTIONS && keep_peaks;
+        let r = run_one(ctx, &jobs[i], inputs_hash, keep);
         if let Err(e) = &r {
             ctx.ui.line(&format!("failed: {e:#}"));
         }
@@ -139,6 +143,7 @@ fn complete_outputs(out_dir: &Path, summary_path: &Path, fingerprint: &str) -> O
         name: v.get("simulation")?.as_str()?.to_string(),
         files,
         summary: v,
+        peaks: vec![],
     })
 }
 
@@ -146,7 +151,7 @@ fn rel_to(out_dir: &Path, p: &Path) -> String {
     p.strip_prefix(out_dir).unwrap_or(p).to_string_lossy().replace('\\', "/")
 }
 
-fn run_one(ctx: &Ctx, job: &Job, inputs_hash: &str) -> Result<SimOutput> {
+fn run_one(ctx: &Ctx, job: &Job, inputs_hash: &str, keep_peaks: bool) -> Result<SimOutput> {
     let cfg = job.member.as_ref().map(|m| &m.cfg).unwrap_or(ctx.cfg);
     let p = &cfg.params;
     let rel = &job.rel;
@@ -251,7 +256,9 @@ fn run_one(ctx: &Ctx, job: &Job, inputs_hash: &str) -> Result<SimOutput> {
     )?;
     output::finite_or_err(&out_dir.join(format!("energy_{name}.txt")), "the kinetic energy log", &r.ke_log)?;
     let t = ctx.terrain;
-    let mut outs = output::write_peak_files(out_dir, &name, &t.ext, &t.dem.geom, &t.crs, &r)?;
+    // the rasters as written kept for the report's maps (a section of their own), not read back
+    let peaks = output::write_peak_files(out_dir, &name, &t.ext, &t.dem.geom, &t.crs, &r, keep_peaks)?;
+    let mut outs = peaks.paths;
     let mass = out_dir.join(format!("mass_{name}.txt"));
     let energy = out_dir.join(format!("energy_{name}.txt"));
     let cloud_summary = match &cloud {
@@ -326,6 +333,7 @@ fn run_one(ctx: &Ctx, job: &Job, inputs_hash: &str) -> Result<SimOutput> {
         name,
         files: outs,
         summary,
+        peaks: peaks.kept,
     })
 }
 

@@ -45,6 +45,13 @@ pub struct Ctx<'a> {
     pub t_steps: Option<TSteps>,
     /// progress bars and status lines
     pub ui: &'a Ui,
+    /// whether a report with maps follows the run (the peak rasters are then kept in memory
+    /// for it, [`SimOutput::peaks`])
+    pub report_maps: bool,
+    /// the hash of every input file (part of each simulation's fingerprint)
+    pub inputs_hash: String,
+    /// the report's hillshade of the DEM, once made (`run.rs` makes it beside the jobs' set-up)
+    pub hillshade: std::sync::OnceLock<Vec<f64>>,
 }
 
 /// What one finished simulation wrote.
@@ -55,6 +62,10 @@ pub struct SimOutput {
     pub files: Vec<PathBuf>,
     /// the summary JSON as written
     pub summary: serde_json::Value,
+    /// the dfa peak rasters (`ppr`, `pft`, `pfv`) as their files hold them, kept for the
+    /// report's maps when the run just wrote them (`lawine_io::output::PeakFiles::kept`);
+    /// empty otherwise (the report then reads the files)
+    pub peaks: Vec<(&'static str, lawine_io::Raster<f64>)>,
 }
 
 impl SimOutput {

@@ -16,6 +16,7 @@ use geo::MultiPolygon;
 use lawine_dfa::params::StopCritType;
 use lawine_io::Raster;
 use rayon::prelude::*;
+use std::borrow::Cow;
 use std::fmt::Write as _;
 use std::path::PathBuf;
 
@@ -71,7 +72,7 @@ pub fn write_report_with(ctx: &Ctx, outs: &[SimOutput], extra: &str) -> Result<P
     std::fs::create_dir_all(&plots).with_context(|| format!("{}: cannot create the folder — check the permissions", plots.display()))?;
     let dem = &ctx.terrain.dem;
     let g = &dem.geom;
-    let hs = render::hillshade(dem);
+    let hs = ctx.hillshade.get_or_init(|| render::hillshade(dem));
     let ent_polys = polygons_of(ctx.ava.ent.as_ref());
     let res_polys = polygons_of(ctx.ava.res.as_ref());
     let p = &ctx.cfg.params;
@@ -104,11 +105,15 @@ pub fn write_report_with(ctx: &Ctx, outs: &[SimOutput], extra: &str) -> Result<P
             })
             .cloned();
         let rel_polys = polygons_of(rel_path.as_ref());
-        let read = |res: &str| -> Option<Raster<f64>> {
-            o.peak_file("dfa", res)
-                .and_then(|f| lawine_io::read_raster(&f).ok())
-                .map(|(r, _)| r)
-                .filter(|r| r.geom.ncols == g.ncols && r.geom.nrows == g.nrows)
+        // the rasters the run kept (the values its files hold), else the files
+        let read = |res: &str| -> Option<Cow<Raster<f64>>> {
+            let kept = o.peaks.iter().find(|(r, _)| *r == res).map(|(_, r)| Cow::Borrowed(r));
+            kept.or_else(|| {
+                o.peak_file("dfa", res)
+                    .and_then(|f| lawine_io::read_raster(&f).ok())
+                    .map(|(r, _)| Cow::Owned(r))
+            })
+            .filter(|r| r.geom.ncols == g.ncols && r.geom.nrows == g.nrows)
         };
         // the three files read side by side (only ppr for a line of the index alone)
         let (ppr, (pft, pfv)) = if own_section {
@@ -245,7 +250,7 @@ pub fn write_report_with(ctx: &Ctx, outs: &[SimOutput], extra: &str) -> Result<P
             .par_iter()
             .map(|(_, raster, spec, _)| {
                 raster.as_ref().map(|r| {
-                    let img = render::render_map(dem, &hs, win, &MapSpec { values: &r.data, ..*spec }, &outlines);
+                    let img = render::render_map(dem, hs, win, &MapSpec { values: &r.data, ..*spec }, &outlines);
                     let bytes = img.encode_png();
                     (img, bytes)
                 })
@@ -399,7 +404,7 @@ pub fn write_report_with(ctx: &Ctx, outs: &[SimOutput], extra: &str) -> Result<P
             );
         }
         files.push_str("</ul>");
-        let cloud = crate::report_cloud::section(o, dem, &hs, ppr.as_ref(), &outlines, &plots, out_dir, p.stop_crit)?;
+        let cloud = crate::report_cloud::section(o, dem, hs, ppr.as_deref(), &outlines, &plots, out_dir, p.stop_crit)?;
         let _ = writeln!(
             sections,
             "<section class=\"sim\" id=\"{anchor}\"><h2>{}</h2><div class=\"cols\"><div>{table}</div><div class=\"charts\">{charts}</div></div><div class=\"maps\">{figures}</div>{cloud}<details><summary>files of this simulation (in <code>{}</code>)</summary>{files}</details></section>",

@@ -247,9 +247,29 @@ pub fn run_members(
     after: impl FnOnce(&crate::job::Ctx, &[SimOutput]) -> Result<String>,
 ) -> Result<Vec<SimOutput>> {
     let ava = AvaDir::discover(dir)?;
-    let terrain = terrain_of(&ava, cfg, opts)?;
-    let members = wrap_members(members);
-    let (jobs, _) = build_jobs(dir, &ava, &terrain, cfg, &members, opts.only_jobs.as_deref())?;
+    let report_maps = !opts.no_report && opts.only_jobs.is_none();
+    // the inputs' hash beside the terrain and the jobs' set-up, the report's hillshade beside
+    // the jobs' set-up: threads of their own, while those stages have serial parts
+    let inputs = ava.root.join("Inputs");
+    let hillshade = std::sync::OnceLock::new();
+    let (terrain, jobs, members, inputs_hash) = std::thread::scope(|s| -> Result<_> {
+        let hash = s.spawn(|| crate::exec::tree_hash(&inputs));
+        let terrain = terrain_of(&ava, cfg, opts)?;
+        let members = wrap_members(members);
+        let (jobs, hs) = std::thread::scope(|s2| {
+            let hs = s2.spawn(|| report_maps.then(|| crate::render::hillshade(&terrain.dem)));
+            let jobs = build_jobs(dir, &ava, &terrain, cfg, &members, opts.only_jobs.as_deref());
+            (jobs, hs.join())
+        });
+        let (jobs, _) = jobs?;
+        if let Ok(Some(h)) = hs {
+            let _ = hillshade.set(h);
+        }
+        let inputs_hash = hash
+            .join()
+            .map_err(|_| anyhow::anyhow!("{}: hashing the inputs failed", inputs.display()))?;
+        Ok((terrain, jobs, members, inputs_hash))
+    })?;
     // t_steps: --t-steps, else the configuration files (checked before anything is written)
     let t_steps = crate::export::t_steps_from_config(config_path(dir, opts).as_deref(), opts.ini.as_deref(), opts.t_steps.as_deref())?;
     let out_dir = ava.output_dir();
@@ -269,6 +289,9 @@ pub fn run_members(
         out_dir: out_dir.clone(),
         t_steps,
         ui: &ui,
+        report_maps,
+        inputs_hash,
+        hillshade,
     };
     let outs = crate::exec::run_jobs(&ctx, jobs)?;
     if opts.only_jobs.is_some() {

@@ -240,11 +240,27 @@ fn rerun_skips_complete_simulations_and_force_redoes_them() {
         before.keys().all(|p| !p.file_name().unwrap().to_string_lossy().starts_with('.')),
         "{before:?}"
     );
+    let maps = || -> BTreeMap<PathBuf, Vec<u8>> {
+        mtimes(&out(&d).join("plots"))
+            .into_keys()
+            .map(|p| (p.clone(), std::fs::read(&p).unwrap()))
+            .collect()
+    };
+    let maps_fresh = maps();
     std::thread::sleep(std::time::Duration::from_millis(30));
     let second = run_dir(&d, &o).unwrap();
     assert_eq!(peak_and_logs(&mtimes(&out(&d))), before, "a complete simulation was redone");
     assert_eq!(first[0].name, second[0].name);
     assert_eq!(first[0].files, second[0].files);
+    // the report's maps: from the rasters the first run kept, from the files the second read
+    // (it skipped the simulation): the same pictures
+    assert_eq!(first[0].peaks.len(), 3, "a fresh run keeps ppr, pft and pfv for its report");
+    assert!(second[0].peaks.is_empty());
+    assert_eq!(maps_fresh.len(), 3);
+    assert!(
+        maps() == maps_fresh,
+        "the maps drawn from the kept rasters differ from those drawn from the files"
+    );
     // --force redoes it
     let mut f = o.clone();
     f.force = true;

@@ -6,6 +6,7 @@ use geo::MultiPolygon;
 use lawine_terrain::{polygon, Mesh};
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64;
+use rayon::prelude::*;
 
 /// Result of the initialisation.
 pub struct Initialised {
@@ -88,7 +89,9 @@ pub fn place_particles(
     let placed: Vec<f64> = if ring {
         let (nc, nr) = (mesh.ncols, mesh.nrows);
         let mut v = thickness.to_vec();
-        for j in 0..nr {
+        debug_assert_eq!(v.len(), nc * nr);
+        // rows side by side (each cell reads `thickness` only)
+        v.par_chunks_mut(nc).enumerate().for_each(|(j, row)| {
             for i in 0..nc {
                 let c = j * nc + i;
                 if thickness[c] > 0.0 {
@@ -106,9 +109,9 @@ pub fn place_particles(
                         }
                     }
                 }
-                v[c] = hmax;
+                row[i] = hmax;
             }
-        }
+        });
         v
     } else {
         thickness.to_vec()

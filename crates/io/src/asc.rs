@@ -397,6 +397,25 @@ fn parse_value(tok: &str) -> Option<f64> {
     tok.parse().ok()
 }
 
+/// The values [`read_asc`] returns from the file [`write_asc`] writes for `data`: each value
+/// through its text ([`push_value`], then [`parse_value`]), NaN, infinities and the nodata
+/// value as NaN. A caller keeps what the file holds without reading it back (the report's
+/// maps of a run just written).
+pub fn values_as_written(data: &[f64]) -> Vec<f64> {
+    let mut out = vec![f64::NAN; data.len()];
+    out.par_chunks_mut(4096).zip(data.par_chunks(4096)).for_each(|(o, d)| {
+        let mut s = String::with_capacity(32);
+        for (o, &v) in o.iter_mut().zip(d) {
+            if v.is_finite() {
+                s.clear();
+                push_value(&mut s, v);
+                *o = parse_value(&s).filter(|&x| x != ASC_NODATA).unwrap_or(f64::NAN);
+            }
+        }
+    });
+    out
+}
+
 /// Formats a raster as ESRI ASCII grid text (northern row first).
 pub fn format_asc(r: &Raster<f64>) -> String {
     let g = &r.geom;
@@ -407,15 +426,29 @@ pub fn format_asc(r: &Raster<f64>) -> String {
     let _ = writeln!(s, "yllcorner    {:.12}", g.yll_corner());
     let _ = writeln!(s, "cellsize     {:.12}", g.csz);
     let _ = writeln!(s, "NODATA_value {}", ASC_NODATA);
-    for j in (0..g.nrows).rev() {
-        let row = &r.data[j * g.ncols..(j + 1) * g.ncols];
-        for (i, &v) in row.iter().enumerate() {
-            if i > 0 {
-                s.push(' ');
+    // groups of rows formatted side by side, appended in file order (northern row first)
+    const ROWS: usize = 32;
+    let groups: Vec<String> = (0..g.nrows.div_ceil(ROWS))
+        .into_par_iter()
+        .map(|q| {
+            let mut t = String::with_capacity(ROWS * g.ncols * 8);
+            for jj in q * ROWS..((q + 1) * ROWS).min(g.nrows) {
+                let j = g.nrows - 1 - jj;
+                let row = &r.data[j * g.ncols..(j + 1) * g.ncols];
+                for (i, &v) in row.iter().enumerate() {
+                    if i > 0 {
+                        t.push(' ');
+                    }
+                    push_value(&mut t, v);
+                }
+                t.push('\n');
             }
-            push_value(&mut s, v);
-        }
-        s.push('\n');
+            t
+        })
+        .collect();
+    s.reserve(groups.iter().map(String::len).sum());
+    for t in &groups {
+        s.push_str(t);
     }
     s
 }
@@ -467,6 +500,64 @@ mod tests {
             let got = parse_value(t);
             assert_eq!(got.map(f64::to_bits), want.map(f64::to_bits), "token '{t}'");
         }
+    }
+
+    /// What `values_as_written` says a file holds is what `read_asc` reads from it, bit for
+    /// bit: rounding to the written decimals, integers, tiny and huge values, -0, the nodata
+    /// value and NaN/inf.
+    #[test]
+    fn values_as_written_are_the_values_read_back() {
+        use super::{read_asc, values_as_written, write_asc};
+        let mut data = vec![
+            0.0,
+            -0.0,
+            1.0,
+            -9999.0,
+            0.99999975,
+            1.0000004,
+            2.5e-7,
+            1e-13,
+            -3.2e-12,
+            1e15,
+            1.5e16,
+            -7.25,
+            123456.789012345,
+            f64::NAN,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            1.0 / 3.0,
+            -2.0 / 3.0,
+            0.1,
+            6e-7,
+            4.9e-7,
+        ];
+        // and a spread of magnitudes, from a fixed sequence
+        let mut x = 0.123_f64;
+        for k in 0..3000 {
+            x = (x * 3.917 + 0.311).fract();
+            data.push((x - 0.5) * 10f64.powi(k % 19 - 9));
+        }
+        let (ncols, nrows) = (7, data.len().div_ceil(7));
+        data.resize(ncols * nrows, 0.5);
+        let r = Raster {
+            geom: GridGeom::new(ncols, nrows, 10.0, 20.0, 5.0),
+            data,
+        };
+        let d = tempfile::tempdir().unwrap();
+        let p = d.path().join("v.asc");
+        write_asc(&p, &r, &Crs::default()).unwrap();
+        let (back, _) = read_asc(&p).unwrap();
+        let kept = values_as_written(&r.data);
+        assert_eq!(kept.len(), back.data.len());
+        for (k, (a, b)) in kept.iter().zip(&back.data).enumerate() {
+            assert!(
+                a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan()),
+                "value {k} ({}): kept {a}, read {b}",
+                r.data[k]
+            );
+        }
+        // the rounding is real: some values differ from what was handed to the writer
+        assert!(kept.iter().zip(&r.data).any(|(a, b)| a.is_finite() && a != b));
     }
 
     use super::*;

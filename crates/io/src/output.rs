@@ -30,8 +30,19 @@ pub fn sim_name(release: &str, hash: &str, changed: bool, friction: lawine_dfa::
     format!("{release}_{hash}_{}_{size}_{sim_type}_dfa", if changed { "C" } else { "D" })
 }
 
-/// Write the peak rasters; returns the paths written. Values are NaN
-/// (written as -9999) where the flow never reached.
+/// The peak files [`write_peak_files`] wrote, and with its `keep` (ESRI ASCII grids only) the
+/// rasters a reader of those files gets (`ppr`, `pft`, `pfv`, each as [`read_asc`](crate::read_asc)
+/// would return it, by [`crate::asc::values_as_written`]): what the report draws, not read back.
+#[derive(Debug, Default)]
+pub struct PeakFiles {
+    /// every file written
+    pub paths: Vec<PathBuf>,
+    /// (result type, raster as read back), empty without `keep` or for GeoTIFF
+    pub kept: Vec<(&'static str, Raster<f64>)>,
+}
+
+/// Write the peak rasters; returns the paths written (and with `keep` the rasters as written,
+/// [`PeakFiles`]). Values are NaN (written as -9999) where the flow never reached.
 pub fn write_peak_files(
     dir: &Path,
     name: &str,
@@ -39,7 +50,8 @@ pub fn write_peak_files(
     geom: &lawine_terrain::GridGeom,
     crs: &Crs,
     r: &SimResult,
-) -> Result<Vec<PathBuf>, IoError> {
+    keep: bool,
+) -> Result<PeakFiles, IoError> {
     let peak = dir.join("peakFiles");
     std::fs::create_dir_all(&peak).map_err(|cause| IoError::Write { path: peak.clone(), cause })?;
     let f = &r.fields;
@@ -62,7 +74,7 @@ pub fn write_peak_files(
             .map(|(&x, &reached)| if reached { x * scale } else { f64::NAN })
             .collect(),
     };
-    let mut out = vec![];
+    let mut out = PeakFiles::default();
     let mut list = vec![("ppr", mk(&f.ppr, 1e-3)), ("pft", mk(&f.pft, 1.0)), ("pfv", mk(&f.pfv, 1.0))];
     if f.dm_det.iter().any(|&v| v != 0.0) {
         // detrained mass per cell [kg] (positive = deposited by detrainment)
@@ -75,15 +87,29 @@ pub fn write_peak_files(
         ));
     }
     // the files formatted and written side by side (each atomically); the first error wins
-    let written: Vec<Result<PathBuf, IoError>> = list
+    type Written = (PathBuf, Option<(&'static str, Raster<f64>)>);
+    let written: Vec<Result<Written, IoError>> = list
         .into_par_iter()
         .map(|(res, raster)| {
             let p = peak.join(format!("{name}_{res}.{ext}"));
-            crate::write_raster(&p, &raster, crs).map(|()| p)
+            // what a reader of the file gets (ESRI ASCII: the values through their text)
+            let keep = keep && res != "dmDet" && matches!(crate::RasterFormat::from_path(&p), Ok(crate::RasterFormat::Asc));
+            let (w, kept) = rayon::join(
+                || crate::write_raster(&p, &raster, crs),
+                || {
+                    keep.then(|| Raster {
+                        geom: raster.geom.clone(),
+                        data: crate::asc::values_as_written(&raster.data),
+                    })
+                },
+            );
+            w.map(|()| (p, kept.map(|k| (res, k))))
         })
         .collect();
     for w in written {
-        out.push(w?);
+        let (p, kept) = w?;
+        out.paths.push(p);
+        out.kept.extend(kept);
     }
     Ok(out)
 }

@@ -22,7 +22,7 @@ fn a_nan_in_a_peak_field_is_refused_and_nothing_is_written() {
     let k = r.fields.reached().iter().position(|&x| x).expect("the flow reached a cell");
     r.fields.pfv[k] = f64::NAN;
     let d = tempfile::tempdir().unwrap();
-    let e = lawine_io::output::write_peak_files(d.path(), "sim", "asc", &g, &Crs::default(), &r).unwrap_err();
+    let e = lawine_io::output::write_peak_files(d.path(), "sim", "asc", &g, &Crs::default(), &r, false).unwrap_err();
     let msg = e.to_string();
     assert!(
         msg.contains("sim_pfv.asc") && msg.contains("not a finite number") && msg.contains("cell (column"),
@@ -34,7 +34,7 @@ fn a_nan_in_a_peak_field_is_refused_and_nothing_is_written() {
     // an infinity too
     r.fields.pfv[k] = 1.0;
     r.fields.ppr[k] = f64::INFINITY;
-    assert!(lawine_io::output::write_peak_files(d.path(), "sim", "asc", &g, &Crs::default(), &r).is_err());
+    assert!(lawine_io::output::write_peak_files(d.path(), "sim", "asc", &g, &Crs::default(), &r, false).is_err());
 }
 
 #[test]
