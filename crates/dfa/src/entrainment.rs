@@ -32,46 +32,63 @@ impl Simulation {
         let (ent_shear, ent_def) = (self.params.ent_shear_resistance, self.params.ent_def_resistance);
         let (rho, dep_min, vel_min) = (self.params.rho, self.params.dep_min, self.params.vel_mag_min);
         let n = self.particles.len();
-        let ([d_ent, d_det], cell) = self.scratch.free_f64x2_u32(n);
+        let ([d_ent, d_det], cell, list) = self.scratch.free_f64x2_u32x2(n);
         let PassForces { f, ff, .. } = &mut self.pass;
         if let Some(em) = self.ent_mass.as_mut() {
             let area = &self.mesh.area;
+            // the particles that demand, in particle order (in a free buffer of the permutation):
+            // in real runs a few percent or less (avaHelixChannel ent: 0.4 % of the
+            // particle-steps), so the loops below visit only them
+            // (only in the chunks where the forces pass saw a demand)
+            let ch = crate::ctx::FORCE_CHUNK;
+            debug_assert_eq!(self.ent_chunks.len(), n.div_ceil(ch));
+            let mut nt = 0;
+            for (c, _) in self.ent_chunks.iter().enumerate().filter(|(_, &t)| t) {
+                for k in c * ch..((c + 1) * ch).min(n) {
+                    if d_ent[k] > 0.0 {
+                        list[nt] = k as u32;
+                        nt += 1;
+                    }
+                }
+            }
+            let takers = &list[..nt];
+            debug_assert!(takers.iter().copied().eq((0..n as u32).filter(|&k| d_ent[k as usize] > 0.0)));
             // each cell's demand summed in particle order, in a raster of zeros kept between steps
-            // (no allocation in the time loop, no sort)
+            // (no sort)
             let acc = &mut self.ent_demand;
             if acc.len() != em.len() {
                 acc.clear();
                 acc.resize(em.len(), 0.0);
             }
-            for k in 0..n {
-                if d_ent[k] > 0.0 {
-                    acc[cell[k] as usize] += d_ent[k];
-                }
+            for &k in takers.iter() {
+                let k = k as usize;
+                acc[cell[k] as usize] += d_ent[k];
             }
             // each cell's demand limited to what it holds (at its first demanding particle the
             // cell's scale replaces its sum, negated: a sum is > 0, a scale's negation <= 0), the
             // demands scaled in place
-            for k in 0..n {
-                if d_ent[k] > 0.0 {
-                    let c = cell[k] as usize;
-                    if acc[c] > 0.0 {
-                        let d = acc[c];
-                        let avail = em[c] * area[c];
-                        let scale = if d >= avail {
-                            em[c] = 0.0;
-                            avail / d
-                        } else {
-                            em[c] = (avail - d) / area[c];
-                            1.0
-                        };
-                        acc[c] = -scale;
-                    }
-                    d_ent[k] *= -acc[c];
+            for &k in takers.iter() {
+                let k = k as usize;
+                let c = cell[k] as usize;
+                if acc[c] > 0.0 {
+                    let d = acc[c];
+                    let avail = em[c] * area[c];
+                    let scale = if d >= avail {
+                        em[c] = 0.0;
+                        avail / d
+                    } else {
+                        em[c] = (avail - d) / area[c];
+                        1.0
+                    };
+                    acc[c] = -scale;
                 }
+                d_ent[k] *= -acc[c];
             }
             let pp = &mut self.particles;
-            for k in 0..n {
-                // the raster back to zeros (a -0.0 left adds as 0.0)
+            for &k in takers.iter() {
+                let k = k as usize;
+                // the raster back to zeros (a -0.0 left adds as 0.0); only the takers' cells
+                // were touched
                 acc[cell[k] as usize] = 0.0;
                 // (a demand scaled to exactly zero, an underflow, takes nothing)
                 if d_ent[k] > 0.0 {

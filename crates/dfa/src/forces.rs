@@ -49,6 +49,9 @@ impl Simulation {
             }
         });
         let pc = with_pressure.then(|| pressure_ctx!(self, [x, y, z, m], f64));
+        // which chunks hold a particle with an entrainment demand (the exchange visits only them)
+        crate::grow::resize(&mut self.ent_chunks, n.div_ceil(FORCE_CHUNK), false);
+        let takers = SharedSlice::new(&mut self.ent_chunks);
         (
             ux.par_chunks_mut(FORCE_CHUNK),
             uy.par_chunks_mut(FORCE_CHUNK),
@@ -62,11 +65,13 @@ impl Simulation {
             .for_each(|(ci, (ux, uy, uz, h, f, ff))| {
                 let mut fo = [ForceOut::default(); FORCE_BLOCK];
                 let mut sc = BlockScratch::default();
+                let taker = std::cell::Cell::new(false);
                 for r in blocks(ux.len()) {
                     let (k0, nb) = (ci * FORCE_CHUNK + r.start, r.len());
                     let blk = ForceBlock::new(k0, [x, y, z], m, k0..k0 + nb);
                     let mo = |q: usize, o: MassOut| {
                         if let Some(s) = &sink {
+                            taker.set(taker.get() | (o.dm_ent > 0.0));
                             // SAFETY: index k0 + q belongs to this chunk only
                             unsafe { s.write(k0 + q, o) }
                         }
@@ -87,6 +92,8 @@ impl Simulation {
                         ff[r.start + q] = o.ff;
                     }
                 }
+                // SAFETY: entry ci belongs to this chunk only
+                unsafe { takers.write(ci, taker.get()) };
             });
     }
 }

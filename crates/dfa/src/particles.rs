@@ -329,6 +329,23 @@ impl PermuteScratch {
         }
         ([&mut a[..n], &mut b[..n]], &mut u[..n])
     }
+
+    /// [`PermuteScratch::free_f64x2_u32`] and the third `f64` buffer as `n` more `u32`
+    /// (the mass exchange's list of the particles that demand: no memory of its own).
+    pub fn free_f64x2_u32x2(&mut self, n: usize) -> ([&mut [f64]; 2], &mut [u32], &mut [u32]) {
+        let [a, b, c] = &mut self.f;
+        for v in [&mut *a, &mut *b, &mut *c] {
+            if v.len() < n {
+                crate::grow::resize(v, n, 0.0);
+            }
+        }
+        let u = &mut self.u[0];
+        if u.len() < n {
+            crate::grow::resize(u, n, 0);
+        }
+        let list = &mut bytemuck::cast_slice_mut::<f64, u32>(&mut c[..n])[..n];
+        ([&mut a[..n], &mut b[..n]], &mut u[..n], list)
+    }
 }
 
 /// Whether the permutation writes past the caches ([`gather_region`]): with more than one

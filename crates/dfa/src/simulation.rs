@@ -128,6 +128,7 @@ impl Simulation {
             scratch: Default::default(),
             pass: Default::default(),
             ent_demand: Vec::new(),
+            ent_chunks: Vec::new(),
             h_fresh: true,
             keep: Vec::new(),
             ta: Vec::new(),

@@ -109,6 +109,9 @@ pub struct Simulation {
     /// per mesh cell, the entrainment demand of the step (`entrainment.rs`; zeros between
     /// steps; empty without entrainment)
     pub(crate) ent_demand: Vec<f64>,
+    /// per chunk of [`crate::ctx::FORCE_CHUNK`] particles of the forces pass: whether one of
+    /// them demands entrainment (where `entrainment.rs` looks for the takers)
+    pub(crate) ent_chunks: Vec<bool>,
     /// `particles.h` was interpolated from the current fields at the current
     /// positions (by `refresh_particle_h`); the field update clears it. The
     /// forces pass interpolates `h` for its own step, and the stages after

@@ -81,7 +81,7 @@ mod tests {
     #[test]
     fn sums_of_many_chunks_are_the_chunk_sums_in_order_on_any_thread_count() {
         // values whose sum depends on the order of the additions
-        let v: Vec<f64> = (0..4096 * 150 + 17)
+        let v: Vec<f64> = (0u64..4096 * 150 + 17)
             .map(|k| ((k * 7919) % 1000) as f64 * 1e-3 + if k % 97 == 0 { 1e12 } else { 0.0 })
             .collect();
         for n in [
