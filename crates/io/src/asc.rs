@@ -398,8 +398,8 @@ fn parse_value(tok: &str) -> Option<f64> {
 }
 
 /// The values [`read_asc`] returns from the file [`write_asc`] writes for `data`: each value
-/// through its text ([`push_value`], then [`parse_value`]), NaN, infinities and the nodata
-/// value as NaN. A caller keeps what the file holds without reading it back (the report's
+/// through its text (formatted as the writer does, parsed as the reader does), NaN,
+/// infinities and the nodata value as NaN. A caller keeps what the file holds without reading it back (the report's
 /// maps of a run just written).
 pub fn values_as_written(data: &[f64]) -> Vec<f64> {
     let mut out = vec![f64::NAN; data.len()];
