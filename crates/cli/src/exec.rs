@@ -68,9 +68,12 @@ pub fn run_jobs(ctx: &Ctx, jobs: Vec<Job>) -> Result<Vec<SimOutput>> {
         .with_context(|| format!("{}: cannot create the output folder — check the permissions", ctx.out_dir.display()))?;
     // every input file: any change redoes the simulations
     let inputs_hash = &ctx.inputs_hash;
-    // a report will draw the maps: plain runs (run_jobs writes it) and variations (run_members)
-    let keep_peaks = ctx.report_maps;
     let n = jobs.len();
+    // a report will draw the maps (plain runs: run_jobs writes it; variations: run_members): a
+    // run of one simulation keeps its peak rasters for it (as much memory as the report's reads
+    // of the files took); with more, the report reads each simulation's files when it draws it,
+    // so that memory does not grow with the number of simulations
+    let keep_peaks = ctx.report_maps && n == 1;
     let workers = ctx.opts.jobs.max(1).min(n.max(1));
     let results: Vec<Mutex<Option<Result<SimOutput>>>> = (0..n).map(|_| Mutex::new(None)).collect();
     let next = AtomicUsize::new(0);
@@ -81,9 +84,7 @@ pub fn run_jobs(ctx: &Ctx, jobs: Vec<Job>) -> Result<Vec<SimOutput>> {
         if i >= n {
             break;
         }
-        // the first simulations' rasters kept for the report's sections (which only they get)
-        let keep = i < crate::report::MAX_SECTIONS && keep_peaks;
-        let r = run_one(ctx, &jobs[i], inputs_hash, keep);
+        let r = run_one(ctx, &jobs[i], inputs_hash, keep_peaks);
         if let Err(e) = &r {
             ctx.ui.line(&format!("failed: {e:#}"));
         }

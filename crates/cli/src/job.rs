@@ -63,8 +63,8 @@ pub struct SimOutput {
     /// the summary JSON as written
     pub summary: serde_json::Value,
     /// the dfa peak rasters (`ppr`, `pft`, `pfv`) as their files hold them, kept for the
-    /// report's maps when the run just wrote them (`lawine_io::output::PeakFiles::kept`);
-    /// empty otherwise (the report then reads the files)
+    /// report's maps when a run of one simulation just wrote them
+    /// (`lawine_io::output::PeakFiles::kept`); empty otherwise (the report then reads the files)
     pub peaks: Vec<(&'static str, lawine_io::Raster<f64>)>,
 }
 
