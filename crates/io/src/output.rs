@@ -94,16 +94,14 @@ pub fn write_peak_files(
             let p = peak.join(format!("{name}_{res}.{ext}"));
             // what a reader of the file gets (ESRI ASCII: the values through their text)
             let keep = keep && res != "dmDet" && matches!(crate::RasterFormat::from_path(&p), Ok(crate::RasterFormat::Asc));
-            let (w, kept) = rayon::join(
-                || crate::write_raster(&p, &raster, crs),
-                || {
-                    keep.then(|| Raster {
-                        geom: raster.geom.clone(),
-                        data: crate::asc::values_as_written(&raster.data),
-                    })
-                },
-            );
-            w.map(|()| (p, kept.map(|k| (res, k))))
+            crate::write_raster(&p, &raster, crs)?;
+            // (the raster itself turned into those values: no second copy)
+            let kept = keep.then(|| {
+                let mut raster = raster;
+                crate::asc::to_values_as_written(&mut raster.data);
+                (res, raster)
+            });
+            Ok((p, kept))
         })
         .collect();
     for w in written {
