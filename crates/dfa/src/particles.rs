@@ -284,6 +284,19 @@ pub struct PermuteScratch {
 }
 
 impl PermuteScratch {
+    /// The three free `f64` buffers and the `u32` one at least `n` long (each grows on its own).
+    fn size_free(&mut self, n: usize) {
+        for v in &mut self.f {
+            if v.len() < n {
+                crate::grow::resize(v, n, 0.0);
+            }
+        }
+        let u = &mut self.u[0];
+        if u.len() < n {
+            crate::grow::resize(u, n, 0);
+        }
+    }
+
     /// A `u32` buffer that holds nothing between permutations (the sort's keys).
     pub fn free_u32(&mut self) -> &mut Vec<u32> {
         &mut self.u[0]
@@ -294,16 +307,9 @@ impl PermuteScratch {
     /// SPH points there, `pressure::sph::SphPoints32`, and their gradient sums,
     /// `pressure::sph::GradSums`: no memory of their own).
     pub fn free_f32x7(&mut self, n: usize) -> [&mut [f32]; 7] {
+        self.size_free(n);
         let [a, b, c] = &mut self.f;
-        for v in [&mut *a, &mut *b, &mut *c] {
-            if v.len() < n {
-                crate::grow::resize(v, n, 0.0);
-            }
-        }
         let u = &mut self.u[0];
-        if u.len() < n {
-            crate::grow::resize(u, n, 0);
-        }
         let (a0, a1) = bytemuck::cast_slice_mut::<f64, f32>(&mut a[..n]).split_at_mut(n);
         let (b0, b1) = bytemuck::cast_slice_mut::<f64, f32>(&mut b[..n]).split_at_mut(n);
         let (c0, c1) = bytemuck::cast_slice_mut::<f64, f32>(&mut c[..n]).split_at_mut(n);
@@ -317,32 +323,16 @@ impl PermuteScratch {
     /// the SPH copies take the buffers: no memory of their own). What they held is left in
     /// them (every element is written before it is read).
     pub fn free_f64x2_u32(&mut self, n: usize) -> ([&mut [f64]; 2], &mut [u32]) {
-        let [a, b, _] = &mut self.f;
-        for v in [&mut *a, &mut *b] {
-            if v.len() < n {
-                crate::grow::resize(v, n, 0.0);
-            }
-        }
-        let u = &mut self.u[0];
-        if u.len() < n {
-            crate::grow::resize(u, n, 0);
-        }
-        ([&mut a[..n], &mut b[..n]], &mut u[..n])
+        let (d, cell, _) = self.free_f64x2_u32x2(n);
+        (d, cell)
     }
 
     /// [`PermuteScratch::free_f64x2_u32`] and the third `f64` buffer as `n` more `u32`
     /// (the mass exchange's list of the particles that demand: no memory of its own).
     pub fn free_f64x2_u32x2(&mut self, n: usize) -> ([&mut [f64]; 2], &mut [u32], &mut [u32]) {
+        self.size_free(n);
         let [a, b, c] = &mut self.f;
-        for v in [&mut *a, &mut *b, &mut *c] {
-            if v.len() < n {
-                crate::grow::resize(v, n, 0.0);
-            }
-        }
         let u = &mut self.u[0];
-        if u.len() < n {
-            crate::grow::resize(u, n, 0);
-        }
         let list = &mut bytemuck::cast_slice_mut::<f64, u32>(&mut c[..n])[..n];
         ([&mut a[..n], &mut b[..n]], &mut u[..n], list)
     }

@@ -397,18 +397,11 @@ fn parse_value(tok: &str) -> Option<f64> {
     tok.parse().ok()
 }
 
-/// The values [`read_asc`] returns from the file [`write_asc`] writes for `data`: each value
-/// through its text (formatted as the writer does, parsed as the reader does), NaN,
-/// infinities and the nodata value as NaN. A caller keeps what the file holds without reading it back (the report's
-/// maps of a run just written).
-pub fn values_as_written(data: &[f64]) -> Vec<f64> {
-    let mut out = data.to_vec();
-    to_values_as_written(&mut out);
-    out
-}
-
-/// [`values_as_written`] in place.
-pub fn to_values_as_written(data: &mut [f64]) {
+/// Turns `data` in place into the values [`read_asc`] returns from the file [`write_asc`]
+/// writes for it: each value through its text (formatted as the writer does, parsed as the
+/// reader does), NaN, infinities and the nodata value as NaN. A caller keeps what the file
+/// holds without reading it back (the report's maps of a run just written).
+pub fn values_as_written(data: &mut [f64]) {
     data.par_chunks_mut(4096).for_each(|d| {
         let mut s = String::with_capacity(32);
         for v in d.iter_mut() {

@@ -98,7 +98,7 @@ pub fn write_peak_files(
             // (the raster itself turned into those values: no second copy)
             let kept = keep.then(|| {
                 let mut raster = raster;
-                crate::asc::to_values_as_written(&mut raster.data);
+                crate::asc::values_as_written(&mut raster.data);
                 (res, raster)
             });
             Ok((p, kept))

@@ -79,7 +79,8 @@ fn values_as_written_are_the_values_read_back() {
     let p = d.path().join("v.asc");
     write_asc(&p, &r, &Crs::default()).unwrap();
     let (back, _) = read_asc(&p).unwrap();
-    let kept = values_as_written(&r.data);
+    let mut kept = r.data.clone();
+    values_as_written(&mut kept);
     assert_eq!(kept.len(), back.data.len());
     for (k, (a, b)) in kept.iter().zip(&back.data).enumerate() {
         assert!(
