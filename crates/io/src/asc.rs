@@ -367,8 +367,11 @@ fn push_value(s: &mut String, v: f64) {
         let _ = write!(s, "{v:e}");
         return;
     }
-    let mag = a.log10().floor() as i32; // decimal exponent
-    let decimals = (6 - mag).clamp(6, 20) as usize;
+    let decimals = decimals_of(a);
+    if let Some(r) = fixed_digits(a, decimals) {
+        push_fixed(s, v < 0.0, r, decimals);
+        return;
+    }
     let start = s.len();
     let _ = write!(s, "{v:.decimals$}");
     // trim trailing zeros (there is a '.' since decimals >= 6)
@@ -377,6 +380,71 @@ fn push_value(s: &mut String, v: f64) {
     if &s[start..] == "-0" {
         s.truncate(start);
         s.push('0');
+    }
+}
+
+/// The decimals [`push_value`] writes a non-integer magnitude `a` in `1e-12..1e15` with: 6,
+/// or more below 1 (7 significant digits).
+#[inline]
+fn decimals_of(a: f64) -> usize {
+    if a >= 1.0 {
+        // log10(a) >= 0 (log10(1) = 0 exactly): 6
+        return 6;
+    }
+    let mag = a.log10().floor() as i32; // decimal exponent
+    (6 - mag).clamp(6, 20) as usize
+}
+
+/// Powers of ten, each exact in f64 (up to 10^22).
+const POW10: [f64; 23] = [
+    1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15, 1e16, 1e17, 1e18, 1e19, 1e20, 1e21, 1e22,
+];
+
+/// `a` (positive) rounded to `decimals` decimals as the integer `r` of `r / 10^decimals`, by
+/// f64 arithmetic where that is exact: the product `t = a 10^decimals` and its rounding error
+/// `e` (a fused multiply-add) hold the exact product `t + e`, whose nearest integer is
+/// `round(t)` unless it lies near a half (then `None`, and the formatter decides: the same
+/// digits as `format!("{a:.decimals$}")`, several times faster). `None` also for `t >= 2^52`.
+#[inline]
+fn fixed_digits(a: f64, decimals: usize) -> Option<u64> {
+    let p = *POW10.get(decimals)?;
+    let t = a * p;
+    if t >= 4_503_599_627_370_496.0 {
+        return None;
+    }
+    let e = a.mul_add(p, -t);
+    let r = t.round();
+    // exact: t and r are within one half of each other, below 2^52
+    let f = t - r;
+    (f.abs() + e.abs() < 0.499).then_some(r as u64)
+}
+
+/// Appends `r / 10^decimals` (with a `-` when `neg`) with its trailing zeros removed, as
+/// `format!("{:.decimals$}")` and the trimming of [`push_value`] would.
+fn push_fixed(s: &mut String, neg: bool, r: u64, decimals: usize) {
+    let mut buf = [b'0'; 24];
+    let mut n = 0;
+    let mut q = r;
+    while q > 0 {
+        buf[n] = b'0' + (q % 10) as u8;
+        q /= 10;
+        n += 1;
+    }
+    // the digits, least significant first, padded to one digit before the point
+    let n = n.max(decimals + 1);
+    // the fraction's digits without its trailing zeros (the first nonzero from the right)
+    let cut = buf[..decimals].iter().position(|&d| d != b'0').unwrap_or(decimals);
+    if neg && r > 0 {
+        s.push('-');
+    }
+    for &d in buf[decimals..n].iter().rev() {
+        s.push(d as char);
+    }
+    if cut < decimals {
+        s.push('.');
+        for &d in buf[cut..decimals].iter().rev() {
+            s.push(d as char);
+        }
     }
 }
 
@@ -405,7 +473,11 @@ pub fn values_as_written(data: &mut [f64]) {
     data.par_chunks_mut(4096).for_each(|d| {
         let mut s = String::with_capacity(32);
         for v in d.iter_mut() {
-            if v.is_finite() {
+            if let Some(x) = fixed_value(*v) {
+                // the value of the text `push_fixed` writes: the quotient of two exact f64,
+                // correctly rounded, as the parser rounds the decimal
+                *v = x;
+            } else if v.is_finite() {
                 s.clear();
                 push_value(&mut s, *v);
                 *v = parse_value(&s).filter(|&x| x != ASC_NODATA).unwrap_or(f64::NAN);
@@ -414,6 +486,19 @@ pub fn values_as_written(data: &mut [f64]) {
             }
         }
     });
+}
+
+/// The value of the text [`push_value`] writes for `v` where it writes it by [`push_fixed`]
+/// (`None` elsewhere): `r / 10^decimals` with its sign.
+#[inline]
+fn fixed_value(v: f64) -> Option<f64> {
+    let a = v.abs();
+    if !(1e-12..1e15).contains(&a) || v == v.trunc() {
+        return None;
+    }
+    let decimals = decimals_of(a);
+    let x = fixed_digits(a, decimals)? as f64 / POW10[decimals];
+    Some(if v < 0.0 { -x } else { x })
 }
 
 /// Formats a raster as ESRI ASCII grid text (northern row first).

@@ -302,6 +302,81 @@ fn value_formatting() {
     assert!((f(small).parse::<f64>().unwrap() - small).abs() < 1e-6 * small);
 }
 
+/// The writer's integer path for fixed decimals (`fixed_digits`, `push_fixed`) gives the text
+/// of `format!("{v:.decimals$}")` trimmed, the old path, for values of every magnitude the
+/// rasters hold, near halves and powers of ten included; and `values_as_written` the value
+/// the reader parses from it.
+#[test]
+fn fixed_decimals_are_the_formatters_digits() {
+    let reference = |v: f64| {
+        let mut s = String::new();
+        if !v.is_finite() || (v == v.trunc() && v.abs() < 1e15) || !(1e-12..1e15).contains(&v.abs()) {
+            push_value(&mut s, v);
+            return s;
+        }
+        let decimals = (6 - v.abs().log10().floor() as i32).clamp(6, 20) as usize;
+        s = format!("{v:.decimals$}");
+        let t = s.trim_end_matches('0').trim_end_matches('.').len();
+        s.truncate(t);
+        if s == "-0" {
+            s = "0".into();
+        }
+        s
+    };
+    let mut state = 0x9e37_79b9_7f4a_7c15u64;
+    let mut next = move || {
+        // splitmix64
+        state = state.wrapping_add(0x9e37_79b9_7f4a_7c15);
+        let mut z = state;
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        z ^ (z >> 31)
+    };
+    let mut values = vec![
+        0.1,
+        0.5,
+        1.5,
+        0.0000005,
+        1234.5678915,
+        0.09999999999999999,
+        f64::from_bits(1e-6f64.to_bits() - 1),
+        1e-12,
+        999999999.9999995,
+    ];
+    for _ in 0..400_000 {
+        let u = (next() >> 11) as f64 / (1u64 << 53) as f64;
+        let e = (next() % 30) as i32 - 13;
+        let sign = if next() % 2 == 0 { 1.0 } else { -1.0 };
+        values.push(sign * u * 10f64.powi(e));
+        // halves of the last decimal, and their neighbours
+        let k = (next() % 10_000_000) as f64;
+        let h = (k + 0.5) / 1e6;
+        values.extend([h, f64::from_bits(h.to_bits() + 1), f64::from_bits(h.to_bits() - 1)]);
+    }
+    let (mut fast, mut plain) = (0, 0);
+    for &v in &values {
+        let mut s = String::new();
+        push_value(&mut s, v);
+        assert_eq!(s, reference(v), "{v:e}");
+        let mut w = [v];
+        super::values_as_written(&mut w);
+        let back = super::parse_value(&s).filter(|&x| x != super::ASC_NODATA).unwrap_or(f64::NAN);
+        assert!(
+            w[0].to_bits() == back.to_bits() || (w[0].is_nan() && back.is_nan()),
+            "{v:e}: {} vs {back}",
+            w[0]
+        );
+        // of the values the integer path may take (not near a half, below 2^52 when scaled)
+        let near_half = (v.abs() * 1e6).fract().abs() > 0.499 && (v.abs() * 1e6).fract().abs() < 0.501;
+        if (1e-12..4e9).contains(&v.abs()) && v != v.trunc() && !near_half {
+            plain += 1;
+            fast += usize::from(super::fixed_value(v).is_some());
+        }
+    }
+    // the integer path takes nearly all of them
+    assert!(plain > 250_000 && fast > plain * 99 / 100, "{fast} of {plain}");
+}
+
 #[test]
 fn big_grid_is_fast() {
     let d = tempfile::tempdir().unwrap();
