@@ -6,6 +6,7 @@
 
 use geo::MultiPolygon;
 use lawine_io::Raster;
+use rayon::prelude::*;
 
 /// An RGB colour.
 pub type Rgb = [u8; 3];
@@ -195,8 +196,22 @@ pub fn contour_levels(v: &[f64], ncols: usize, win: Window, levels: &[f64], fill
             fill
         }
     };
+    // bands of rows in parallel, their segments joined in row order (the same order as one pass)
+    let rows: Vec<usize> = (win.j0..win.j1).collect();
+    let parts: Vec<Vec<Vec<Segment>>> = rows.par_chunks(32).map(|js| band_levels(&at, js, win, levels)).collect();
+    let mut segs: Vec<Vec<Segment>> = vec![vec![]; levels.len()];
+    for part in parts {
+        for (s, p) in segs.iter_mut().zip(part) {
+            s.extend(p);
+        }
+    }
+    segs
+}
+
+/// The segments of `levels` in the cells of rows `js` of `win` ([`contour_levels`]).
+fn band_levels(at: &(impl Fn(usize, usize) -> f64 + Sync), js: &[usize], win: Window, levels: &[f64]) -> Vec<Vec<Segment>> {
     let mut segs = vec![vec![]; levels.len()];
-    for j in win.j0..win.j1 {
+    for &j in js {
         for i in win.i0..win.i1 {
             // corners counter-clockwise from the lower left
             let c = [(i, j), (i + 1, j), (i + 1, j + 1), (i, j + 1)];
@@ -411,36 +426,40 @@ pub fn render_map(dem: &Raster<f64>, hs: &[f64], win: Window, spec: &MapSpec, ou
         )
     };
     let clip = (left, TOP, left + mw, TOP + mh);
-    // field over hillshade
-    for py in 0..mh {
-        for px in 0..mw {
-            let u = win.i0 as f64 - 0.5 + (px as f64 + 0.5) / f;
-            let v = win.j1 as f64 + 0.5 - (py as f64 + 0.5) / f;
-            let i = (u.round().max(0.0) as usize).min(nc - 1);
-            let j = (v.round().max(0.0) as usize).min(g.nrows - 1);
-            let c = j * nc + i;
-            let shade = if dem.data[c].is_finite() {
-                bilinear(hs, nc, g.nrows, u, v)
-            } else {
-                f64::NAN
-            };
-            let base: Rgb = if shade.is_finite() {
-                let s = (105.0 + 150.0 * shade).clamp(0.0, 255.0) as u8;
-                [s, s, s]
-            } else {
-                [255, 255, 255]
-            };
-            let val = spec.values[c];
-            let out = if val.is_finite() {
-                let k = colour(val);
-                let a = 0.82;
-                [0, 1, 2].map(|q| (a * k[q] as f64 + (1.0 - a) * base[q] as f64).round() as u8)
-            } else {
-                base
-            };
-            img.set(left + px, TOP + py, out);
-        }
-    }
+    // field over hillshade, rows in parallel (the report's maps are drawn side by side too, but
+    // there are three of them for two or more threads)
+    let wu = w as usize;
+    img.px[TOP as usize * wu..(TOP + mh) as usize * wu]
+        .par_chunks_mut(wu)
+        .enumerate()
+        .for_each(|(py, row)| {
+            for px in 0..mw {
+                let u = win.i0 as f64 - 0.5 + (px as f64 + 0.5) / f;
+                let v = win.j1 as f64 + 0.5 - (py as f64 + 0.5) / f;
+                let i = (u.round().max(0.0) as usize).min(nc - 1);
+                let j = (v.round().max(0.0) as usize).min(g.nrows - 1);
+                let c = j * nc + i;
+                let shade = if dem.data[c].is_finite() {
+                    bilinear(hs, nc, g.nrows, u, v)
+                } else {
+                    f64::NAN
+                };
+                let base: Rgb = if shade.is_finite() {
+                    let s = (105.0 + 150.0 * shade).clamp(0.0, 255.0) as u8;
+                    [s, s, s]
+                } else {
+                    [255, 255, 255]
+                };
+                let val = spec.values[c];
+                row[(left + px) as usize] = if val.is_finite() {
+                    let k = colour(val);
+                    let a = 0.82;
+                    [0, 1, 2].map(|q| (a * k[q] as f64 + (1.0 - a) * base[q] as f64).round() as u8)
+                } else {
+                    base
+                };
+            }
+        });
     // elevation contours, every `dz` metres
     let zs: Vec<f64> = (win.j0..=win.j1)
         .flat_map(|j| (win.i0..=win.i1).map(move |i| (i, j)))

@@ -94,8 +94,8 @@ fn contour_of_a_cone_is_closed_around_its_top() {
 
 #[test]
 fn contours_of_several_levels_are_those_of_each_level() {
-    // a tilted, bumpy surface with a nodata hole
-    let n = 23;
+    // a tilted, bumpy surface with a nodata hole; more rows than one parallel band (32)
+    let n = 75;
     let mut v: Vec<f64> = (0..n * n)
         .map(|c| {
             let (x, y) = ((c % n) as f64, (c / n) as f64);
@@ -109,10 +109,10 @@ fn contours_of_several_levels_are_those_of_each_level() {
         j0: 0,
         j1: n - 1,
     };
-    let levels: Vec<f64> = (0..25).map(|k| 10.0 * k as f64).collect();
+    let levels: Vec<f64> = (0..100).map(|k| 10.0 * k as f64).collect();
     let all = contour_levels(&v, n, win, &levels, f64::NAN);
     assert_eq!(all.len(), levels.len());
-    assert!(all.iter().filter(|s| !s.is_empty()).count() > 15);
+    assert!(all.iter().filter(|s| !s.is_empty()).count() > 60);
     for (level, segs) in levels.iter().zip(&all) {
         let brute = {
             // every cell tried, as before the level ranges
