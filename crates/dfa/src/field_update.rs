@@ -42,7 +42,7 @@ impl Simulation {
         // (`h` is not permuted: it is interpolated again before it is read, `h_fresh`)
         let (cols, mut cold) = self.particles.split_for_scatter();
         let since = |t: Instant| t.elapsed().as_secs_f64();
-        let ((t_sort, t_cold), t_scatter) = rayon::join(
+        let ((t_sort, t_cold), t_scatter) = join_awake(
             || {
                 let t = Instant::now();
                 // half the threads: the scatter runs beside it (two threads: the serial sort)
@@ -60,7 +60,7 @@ impl Simulation {
         );
         let (particles, scratch, perm, fields) = (&mut self.particles, &mut self.scratch, &self.perm, &mut self.fields);
         // the rest of the permutation beside the finishing of the cells
-        let (t_hot, t_finish) = rayon::join(
+        let (t_hot, t_finish) = join_awake(
             || {
                 let t = Instant::now();
                 particles.permute_scatter_cols(perm, scratch);
@@ -93,4 +93,32 @@ impl Simulation {
             self.h_fresh = true;
         }
     }
+}
+
+/// `rayon::join(a, b)`, but the thread that ran `a` waits for `b` awake (running other jobs of
+/// the pool or spinning), never asleep: a wait here is short (the two sides of the field
+/// update take about as long), and waking a thread that slept costs more than the wait.
+fn join_awake<RA: Send, RB: Send>(a: impl FnOnce() -> RA + Send, b: impl FnOnce() -> RB + Send) -> (RA, RB) {
+    use std::sync::atomic::{AtomicBool, Ordering};
+    if rayon::current_num_threads() < 2 {
+        return rayon::join(a, b);
+    }
+    let done = AtomicBool::new(false);
+    rayon::join(
+        || {
+            let r = a();
+            // `b` still queued here runs by `yield_now` (it takes the local jobs first)
+            while !done.load(Ordering::Acquire) {
+                if !matches!(rayon::yield_now(), Some(rayon::Yield::Executed)) {
+                    std::hint::spin_loop();
+                }
+            }
+            r
+        },
+        || {
+            let r = b();
+            done.store(true, Ordering::Release);
+            r
+        },
+    )
 }
