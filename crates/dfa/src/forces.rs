@@ -183,7 +183,12 @@ pub(crate) fn forces_block<F: Fn(usize, MassOut)>(
     // the end-point normals: interpolated one by one, normalised all at once
     let (mut rx, mut ry, mut rz) = ([0.0; FORCE_BLOCK], [0.0; FORCE_BLOCK], [1.0; FORCE_BLOCK]);
     let mut raw = [false; FORCE_BLOCK];
-    ctx.mesh.project_samos_block(&xe, &ye, &ze, nb, ctx.p.reprojection_iterations, pe);
+    // the end points on the surface: along the normal (SamosAT), or vertically
+    if ctx.p.reproj_method_force == 0 {
+        ctx.mesh.project_vertical_block(&xe, &ye, nb, pe);
+    } else {
+        ctx.mesh.project_samos_block(&xe, &ye, &ze, nb, ctx.p.reprojection_iterations, pe);
+    }
     for q in 0..nb {
         if let Some(r) = on[q].then(|| end_normal_raw(ctx, pe.stencil(q))).flatten() {
             (rx[q], ry[q], rz[q]) = (r[0], r[1], r[2]);

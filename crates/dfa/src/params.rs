@@ -254,6 +254,14 @@ pub struct Params {
     pub centered_position: u8,
     /// iterations of the surface reprojection (`reprojectionIterations`)
     pub reprojection_iterations: usize,
+    /// how the forces put the estimated end point of the step on the surface (model.md §4.2,
+    /// `reprojMethodForce`): 2 along the normal, SamosAT style (com1DFA's default), 0
+    /// vertically (the point below or above it)
+    pub reproj_method_force: u8,
+    /// how the position update puts the new position on the surface (model.md §4.8,
+    /// `reprojMethodPosition`): 2 along the normal, SamosAT style (com1DFA's default), 0
+    /// vertically
+    pub reproj_method_position: u8,
     /// minimum velocity magnitude [m/s] (`velMagMin`)
     pub vel_mag_min: f64,
     /// minimum flow thickness in friction \[m\] (`depMin`)
@@ -405,6 +413,8 @@ impl Default for Params {
             explicit_friction: 0,
             centered_position: 1,
             reprojection_iterations: 5,
+            reproj_method_force: 2,
+            reproj_method_position: 2,
             vel_mag_min: 1.0e-6,
             dep_min: 1.0e-6,
             frict_model: FrictionModel::SamosATAuto,
@@ -589,6 +599,22 @@ impl Params {
                     key: k,
                     value: v.to_string(),
                     why: "must be 0 or 1",
+                });
+            }
+        }
+        for (k, v) in [
+            ("reproj_method_force", self.reproj_method_force),
+            ("reproj_method_position", self.reproj_method_position),
+        ] {
+            if v != 0 && v != 2 {
+                return Err(ParamError {
+                    key: k,
+                    value: v.to_string(),
+                    why: if v == 1 {
+                        "1 (com1DFA's distance-conserving projection) is not supported by lawine: use 2 (SamosAT, along the normal: com1DFA's default) or 0 (vertical)"
+                    } else {
+                        "must be 2 (SamosAT, along the normal) or 0 (vertical)"
+                    },
                 });
             }
         }

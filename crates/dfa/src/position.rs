@@ -180,8 +180,13 @@ pub(crate) fn position_block(
     debug_assert!(nb <= FORCE_BLOCK && fo.len() == nb && m.len() == nb);
     let BlockScratch { pre, proj: pr } = sc;
     move_pre_block(ctx, fo, [&*ux, &*uy, &*uz], m, [&*x, &*y, &*z], pre);
-    ctx.mesh
-        .project_samos_block(&pre.x, &pre.y, &pre.z, nb, ctx.p.reprojection_iterations, pr);
+    // the new positions on the surface: along the normal (SamosAT), or vertically
+    if ctx.p.reproj_method_position == 0 {
+        ctx.mesh.project_vertical_block(&pre.x, &pre.y, nb, pr);
+    } else {
+        ctx.mesh
+            .project_samos_block(&pre.x, &pre.y, &pre.z, nb, ctx.p.reprojection_iterations, pr);
+    }
     let mut mv: [Option<Moving>; FORCE_BLOCK] = [None; FORCE_BLOCK];
     let mut zp = [0.0; FORCE_BLOCK];
     let (mut nx, mut ny, mut nz) = ([0.0; FORCE_BLOCK], [0.0; FORCE_BLOCK], [1.0; FORCE_BLOCK]);

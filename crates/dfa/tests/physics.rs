@@ -696,3 +696,66 @@ fn a_release_needing_more_particles_than_the_bound_is_refused_before_any_is_plac
     let n = sim.particles.len() as f64;
     assert!((est - n).abs() <= 0.25 * n + 2.0, "estimate {est}, placed {n}");
 }
+
+/// The reprojection methods (`reprojMethodForce`, `reprojMethodPosition`; model.md §4.2 and
+/// §4.8): on an inclined plane without lateral pressure every velocity lies in the plane, so a
+/// point the step moves stays on it and the vertical projection (0) and the SamosAT one (2) give
+/// the same flow to rounding (the lateral pressure of sphOption 1 is horizontal: it lifts the
+/// new position off the plane, and the two projections put it back at different places); on a
+/// curved track the vertical end point of the forces changes the flow a little (the option
+/// reaches the step) and the peak fields by a few percent at most.
+#[test]
+fn reprojection_methods_agree_on_a_plane_and_differ_a_little_on_a_curve() {
+    let with = |dem: &Raster<f64>, rel: &[f64], force: u8, position: u8, pressure: PressureMethod| {
+        let p = Params {
+            t_end: 20.0,
+            reproj_method_force: force,
+            reproj_method_position: position,
+            pressure_method: pressure,
+            ..Params::default()
+        };
+        run(dem, rel.to_vec(), p)
+    };
+    let plane = topo::inclined(600.0, 200.0, 5.0, 30.0);
+    let rel = topo::disc_release(&plane, 100.0, 100.0, 25.0, 1.0);
+    // the largest difference in position of a particle (by id: the order of the arrays follows
+    // the neighbour sort)
+    let moved = |a: &SimResult, b: &SimResult| {
+        let at = |r: &SimResult| {
+            let mut v: Vec<(u32, f64, f64)> = (0..r.particles.x.len())
+                .map(|k| (r.particles.id[k], r.particles.x[k], r.particles.y[k]))
+                .collect();
+            v.sort_by_key(|t| t.0);
+            v
+        };
+        let (va, vb) = (at(a), at(b));
+        assert_eq!(va.len(), vb.len(), "as many particles");
+        va.iter()
+            .zip(&vb)
+            .map(|(p, q)| {
+                assert_eq!(p.0, q.0);
+                (p.1 - q.1).abs().max((p.2 - q.2).abs())
+            })
+            .fold(0.0, f64::max)
+    };
+    let (a, b) = (
+        with(&plane, &rel, 2, 2, PressureMethod::None),
+        with(&plane, &rel, 0, 0, PressureMethod::None),
+    );
+    let dx = moved(&a, &b);
+    let xmax = a.particles.x.iter().copied().fold(0.0, f64::max);
+    assert!(dx < 1e-6, "the plane: positions differ by {dx} m");
+    assert!(xmax > 200.0, "the flow moved down the plane: front at {xmax} m");
+    let track = topo::parabola(1500.0, 300.0, 5.0, 400.0, 1000.0, 20.0);
+    let rel = topo::disc_release(&track, 100.0, 150.0, 30.0, 1.0);
+    let sph = PressureMethod::Sph;
+    let (a, c) = (with(&track, &rel, 2, 2, sph), with(&track, &rel, 0, 2, sph));
+    let dx = moved(&a, &c);
+    assert!(
+        dx > 1e-5,
+        "the curved track: the vertical end point changes the flow ({dx} m; 0 if the option were ignored)"
+    );
+    let peak = |r: &SimResult| r.fields.pft.iter().copied().fold(0.0, f64::max);
+    let (pa, pc) = (peak(&a), peak(&c));
+    assert!((pa - pc).abs() < 0.05 * pa, "max pft {pa} against {pc} m");
+}

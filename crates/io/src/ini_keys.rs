@@ -116,6 +116,8 @@ pub(crate) fn ini_key(k: &str) -> IniKey {
         "explicitFriction" => Map("explicit_friction", i),
         "centeredPosition" => Map("centered_position", i),
         "reprojectionIterations" => Map("reprojection_iterations", i),
+        "reprojMethodForce" => Map("reproj_method_force", i),
+        "reprojMethodPosition" => Map("reproj_method_position", i),
         "velMagMin" => Map("vel_mag_min", f),
         "depMin" => Map("dep_min", f),
         "frictModel" => Map("frict_model", frict),

@@ -172,6 +172,15 @@ impl Mesh {
         self.redo(x, y, z, n, iterations, out, &ok);
     }
 
+    /// The points `(x, y)[..n]` projected vertically onto the surface (com1DFA `reprojMethod =
+    /// 0`): each keeps its x and y and gets the stencil there (`None` off the grid), into `out`
+    /// (lanes `..n`), as [`Mesh::project_samos_block`] leaves its results.
+    pub fn project_vertical_block<const B: usize>(&self, x: &[f64; B], y: &[f64; B], n: usize, out: &mut ProjectedBlock<B>) {
+        for l in 0..n.min(B) {
+            out.set(l, self.stencil(x[l], y[l]).map(|s| (x[l], y[l], s)));
+        }
+    }
+
     /// The points of the block not `ok` after the first iteration, by `project_samos`.
     #[allow(clippy::too_many_arguments)]
     #[inline(always)]
@@ -342,6 +351,44 @@ mod tests {
             moved > 50 && off > 200,
             "both fallbacks are exercised: {moved} moved, {off} off the grid"
         );
+    }
+
+    /// The vertical projection keeps each point's x and y and gives the stencil there, `None`
+    /// off the grid; the SamosAT projection of a point on the surface moves it by no more than
+    /// rounding, so both agree there, and off the surface they differ.
+    #[test]
+    fn vertical_projection_keeps_x_and_y() {
+        let m = rough(23, 17);
+        let (mut x, mut y, mut z) = ([0.0; 32], [0.0; 32], [0.0; 32]);
+        for l in 0..32 {
+            (x[l], y[l]) = (-7.0 + 4.1 * l as f64, 3.0 + 2.9 * l as f64);
+            z[l] = m.stencil(x[l], y[l]).map_or(0.0, |s| m.elevation(&s));
+        }
+        let (mut v, mut sam) = (ProjectedBlock::<32>::default(), ProjectedBlock::<32>::default());
+        m.project_vertical_block(&x, &y, 30, &mut v);
+        m.project_samos_block(&x, &y, &z, 30, 5, &mut sam);
+        let (mut on, mut off) = (0, 0);
+        for l in 0..30 {
+            match m.stencil(x[l], y[l]) {
+                Some(s) => {
+                    on += 1;
+                    assert_eq!(v.get(l), Some((x[l], y[l], s)), "point {l}");
+                    let (xs, ys, _) = sam.get(l).expect("on the surface and on the grid");
+                    assert!((xs - x[l]).abs() < 1e-9 && (ys - y[l]).abs() < 1e-9, "point {l}: {xs} {ys}");
+                }
+                None => {
+                    off += 1;
+                    assert!(v.get(l).is_none(), "point {l} off the grid");
+                }
+            }
+        }
+        assert!(on > 10 && off > 3, "{on} on, {off} off the grid");
+        // a point 5 m above the rough surface: the SamosAT projection moves it, the vertical one not
+        let l = 12;
+        z[l] += 5.0;
+        m.project_samos_block(&x, &y, &z, 30, 5, &mut sam);
+        let (xs, ys, _) = sam.get(l).unwrap();
+        assert!((xs - x[l]).abs() + (ys - y[l]).abs() > 1e-3, "moved along the normal");
     }
 
     /// A block size that is not a multiple of the vector (the portable path) gives the same.

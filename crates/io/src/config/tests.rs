@@ -57,6 +57,32 @@ fn bad_values_are_errors_naming_the_key() {
 }
 
 #[test]
+fn reprojection_methods_map_and_one_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("r_com1DFACfg.ini");
+    std::fs::write(&p, "[GENERAL]\nreprojMethodForce = 0\nreprojMethodPosition = 2\n").unwrap();
+    let c = ConfigBuilder::new().ini_file(&p).unwrap().build().unwrap();
+    assert_eq!((c.params.reproj_method_force, c.params.reproj_method_position), (0, 2));
+    assert!(c.warnings.is_empty(), "{:?}", c.warnings);
+    let d = ConfigBuilder::new().build().unwrap();
+    assert_eq!(
+        (d.params.reproj_method_force, d.params.reproj_method_position),
+        (2, 2),
+        "com1DFA's defaults"
+    );
+    std::fs::write(&p, "[GENERAL]\nreprojMethodPosition = 1\n").unwrap();
+    let e = ConfigBuilder::new().ini_file(&p).unwrap().build().unwrap_err().to_string();
+    assert!(e.contains("reproj_method_position") && e.contains("not supported"), "{e}");
+    let e = ConfigBuilder::new()
+        .set("reproj_method_force=3")
+        .unwrap()
+        .build()
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("reproj_method_force") && e.contains("vertical"), "{e}");
+}
+
+#[test]
 fn set_and_toml_merge_nested_keys() {
     let dir = tempfile::tempdir().unwrap();
     let p = dir.path().join("lawine.toml");
