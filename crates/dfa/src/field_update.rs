@@ -2,6 +2,7 @@
 //! cell and permuted, and the fields (thickness, velocity, pressure, peaks) scattered from
 //! them; the thickness at the particles interpolated back when someone reads it.
 
+use crate::awake::join_awake;
 use crate::ctx::MIN_LEN;
 use crate::results::FieldPartTimes;
 use crate::state::Simulation;
@@ -93,32 +94,4 @@ impl Simulation {
             self.h_fresh = true;
         }
     }
-}
-
-/// `rayon::join(a, b)`, but the thread that ran `a` waits for `b` awake (running other jobs of
-/// the pool or spinning), never asleep: a wait here is short (the two sides of the field
-/// update take about as long), and waking a thread that slept costs more than the wait.
-fn join_awake<RA: Send, RB: Send>(a: impl FnOnce() -> RA + Send, b: impl FnOnce() -> RB + Send) -> (RA, RB) {
-    use std::sync::atomic::{AtomicBool, Ordering};
-    if rayon::current_num_threads() < 2 {
-        return rayon::join(a, b);
-    }
-    let done = AtomicBool::new(false);
-    rayon::join(
-        || {
-            let r = a();
-            // `b` still queued here runs by `yield_now` (it takes the local jobs first)
-            while !done.load(Ordering::Acquire) {
-                if !matches!(rayon::yield_now(), Some(rayon::Yield::Executed)) {
-                    std::hint::spin_loop();
-                }
-            }
-            r
-        },
-        || {
-            let r = b();
-            done.store(true, Ordering::Release);
-            r
-        },
-    )
 }

@@ -12,7 +12,8 @@
 //! The files form layers; a file uses only files of the layers below it, and in layer 4 the
 //! files noted (no import circles):
 //!
-//! 1. `sum.rs` (deterministic sums), `grow.rs` (growth of the per-particle arrays); the data and physics modules `params.rs`,
+//! 1. `sum.rs` (deterministic sums), `grow.rs` (growth of the per-particle arrays), `awake.rs`
+//!    (waiting busily inside a step); the data and physics modules `params.rs`,
 //!    `friction.rs`, `stop.rs`, `particles.rs`, `neighbours.rs`, `fields.rs`, `init.rs`,
 //!    `dam.rs`, `pressure/sph.rs`, `pressure/grid.rs`, `pressure/pairs.rs` (the SPH sums over
 //!    the pairs of neighbours; uses `pressure/sph.rs` and `neighbours.rs`).
@@ -33,6 +34,7 @@
 //! step").
 #![warn(missing_docs)]
 
+mod awake;
 mod ctx;
 pub mod dam;
 mod entrainment;

@@ -4,6 +4,7 @@
 //! what a caller or a coupler reads and changes between steps. The top of the crate's
 //! layering: it depends on the stage files and the state, nothing depends on it.
 
+use crate::awake::with_pool_awake;
 use crate::ctx::StepSums;
 use crate::fields::Fields;
 use crate::friction::Friction;
@@ -520,34 +521,6 @@ impl Simulation {
             blow_up: self.blow_up,
         }
     }
-}
-
-/// Run `f` on this thread while one other thread of the pool waits for it
-/// busily (running any job `f` hands to the pool, so nested parallel loops
-/// still get help): without that, a worker that finds no work for a while
-/// goes to sleep, and waking it costs the next parallel stage tens of
-/// microseconds. Pure scheduling: the results do not change.
-fn with_pool_awake<R: Send>(enabled: bool, f: impl FnOnce() -> R + Send) -> R {
-    use std::sync::atomic::{AtomicBool, Ordering};
-    if !enabled || rayon::current_num_threads() < 2 || rayon::current_thread_index().is_none() {
-        return f();
-    }
-    let done = AtomicBool::new(false);
-    let (r, ()) = rayon::join(
-        || {
-            let r = f();
-            done.store(true, Ordering::Release);
-            r
-        },
-        || {
-            while !done.load(Ordering::Acquire) {
-                if !matches!(rayon::yield_now(), Some(rayon::Yield::Executed)) {
-                    std::hint::spin_loop();
-                }
-            }
-        },
-    );
-    r
 }
 
 #[cfg(test)]
