@@ -602,16 +602,24 @@ impl Params {
                 });
             }
         }
-        for (k, v) in [
-            ("reproj_method_force", self.reproj_method_force),
-            ("reproj_method_position", self.reproj_method_position),
+        for (k, v, unsupported) in [
+            (
+                "reproj_method_force",
+                self.reproj_method_force,
+                "1 (com1DFA's distance-conserving projection, `reprojMethodForce = 1`) is not supported by lawine: use 2 (SamosAT, along the normal: com1DFA's default) or 0 (vertical)",
+            ),
+            (
+                "reproj_method_position",
+                self.reproj_method_position,
+                "1 (com1DFA's distance-conserving projection, `reprojMethodPosition = 1`) is not supported by lawine: use 2 (SamosAT, along the normal: com1DFA's default) or 0 (vertical)",
+            ),
         ] {
             if v != 0 && v != 2 {
                 return Err(ParamError {
                     key: k,
                     value: v.to_string(),
                     why: if v == 1 {
-                        "1 (com1DFA's distance-conserving projection) is not supported by lawine: use 2 (SamosAT, along the normal: com1DFA's default) or 0 (vertical)"
+                        unsupported
                     } else {
                         "must be 2 (SamosAT, along the normal) or 0 (vertical)"
                     },

@@ -72,7 +72,10 @@ fn reprojection_methods_map_and_one_is_refused() {
     );
     std::fs::write(&p, "[GENERAL]\nreprojMethodPosition = 1\n").unwrap();
     let e = ConfigBuilder::new().ini_file(&p).unwrap().build().unwrap_err().to_string();
-    assert!(e.contains("reproj_method_position") && e.contains("not supported"), "{e}");
+    assert!(
+        e.contains("reproj_method_position") && e.contains("reprojMethodPosition = 1") && e.contains("not supported"),
+        "{e}"
+    );
     let e = ConfigBuilder::new()
         .set("reproj_method_force=3")
         .unwrap()
