@@ -433,11 +433,11 @@ pub fn render_map(dem: &Raster<f64>, hs: &[f64], win: Window, spec: &MapSpec, ou
         .par_chunks_mut(wu)
         .enumerate()
         .for_each(|(py, row)| {
+            let v = win.j1 as f64 + 0.5 - (py as f64 + 0.5) / f;
+            let j = (v.round().max(0.0) as usize).min(g.nrows - 1);
             for px in 0..mw {
                 let u = win.i0 as f64 - 0.5 + (px as f64 + 0.5) / f;
-                let v = win.j1 as f64 + 0.5 - (py as f64 + 0.5) / f;
                 let i = (u.round().max(0.0) as usize).min(nc - 1);
-                let j = (v.round().max(0.0) as usize).min(g.nrows - 1);
                 let c = j * nc + i;
                 let shade = if dem.data[c].is_finite() {
                     bilinear(hs, nc, g.nrows, u, v)

@@ -602,27 +602,23 @@ impl Params {
                 });
             }
         }
-        for (k, v, unsupported) in [
+        for (k, v, why) in [
             (
                 "reproj_method_force",
                 self.reproj_method_force,
-                "1 (com1DFA's distance-conserving projection, `reprojMethodForce = 1`) is not supported by lawine: use 2 (SamosAT, along the normal: com1DFA's default) or 0 (vertical)",
+                "must be 2 (SamosAT, along the normal: com1DFA's default) or 0 (vertical); com1DFA's 1 (`reprojMethodForce = 1`, distance-conserving) is not supported by lawine",
             ),
             (
                 "reproj_method_position",
                 self.reproj_method_position,
-                "1 (com1DFA's distance-conserving projection, `reprojMethodPosition = 1`) is not supported by lawine: use 2 (SamosAT, along the normal: com1DFA's default) or 0 (vertical)",
+                "must be 2 (SamosAT, along the normal: com1DFA's default) or 0 (vertical); com1DFA's 1 (`reprojMethodPosition = 1`, distance-conserving) is not supported by lawine",
             ),
         ] {
             if v != 0 && v != 2 {
                 return Err(ParamError {
                     key: k,
                     value: v.to_string(),
-                    why: if v == 1 {
-                        unsupported
-                    } else {
-                        "must be 2 (SamosAT, along the normal) or 0 (vertical)"
-                    },
+                    why,
                 });
             }
         }
