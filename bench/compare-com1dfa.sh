@@ -6,6 +6,7 @@
 #
 #   bench/compare-com1dfa.sh                  # every case of ../shared/data and the large case
 #   bench/compare-com1dfa.sh DIR [INI]        # one avalanche directory (INI: com1DFA override)
+#   bench/compare-com1dfa.sh --generated      # the seven `lawine topo` terrains, default keys
 #
 # The large case is avaAlr with a release 5 m thick instead of 1 m (`relThFromFile = False`,
 # `relTh = 5`): 42 k particles instead of 8.4 k, on the same DEM.
@@ -82,6 +83,15 @@ one() {
 }
 header='| case | particles | com1DFA wall s | com1DFAMain s | lawine wall s (best of '"$reps"') | ratio | LAWINE_BASE wall s | ratio |'
 echo "$header"; echo '|---|---|---|---|---|---|---|---|'
+if [ "${1:-}" = --generated ]; then
+  # cases no session tuned for: the generated terrains of `lawine topo` (5 m cells, 1 m release,
+  # com1DFA's and lawine's default configuration)
+  for kind in inclined parabola helix bowl flat hockey pyramid; do
+    "$LAWINE" topo "$kind" --out "$work/src-$kind" > "$work/topo.log" 2>&1 || { cat "$work/topo.log" >&2; exit 1; }
+    one "topo $kind" "$work/src-$kind" ""
+  done
+  exit 0
+fi
 if [ $# -ge 1 ]; then
   src="$(cd "$1" && pwd)"
   one "$(basename "$src")" "$src" "${2:-$(ls "$src"/reference/null/*_com1DFACfg.ini 2>/dev/null | head -n1 || true)}"
