@@ -389,6 +389,19 @@ pub fn round_length(target: f64) -> f64 {
     [5.0, 2.0, 1.0].iter().map(|m| m * p).find(|l| *l <= target).unwrap_or(p)
 }
 
+/// The field's colour channel `k` over the hillshade's `b` with opacity 0.82, rounded, for
+/// every pair (index `256 k + b`): made once, the same expression per pixel as before (a
+/// `round` per channel was a library call).
+fn colour_blend() -> &'static [u8] {
+    static BLEND: std::sync::OnceLock<Vec<u8>> = std::sync::OnceLock::new();
+    BLEND.get_or_init(|| {
+        let a = 0.82;
+        (0..256 * 256)
+            .map(|kb| (a * (kb / 256) as f64 + (1.0 - a) * (kb % 256) as f64).round() as u8)
+            .collect()
+    })
+}
+
 const MAP_MAX_W: f64 = 900.0;
 const MAP_MAX_H: f64 = 560.0;
 const TOP: i64 = 30;
@@ -426,6 +439,28 @@ pub fn render_map(dem: &Raster<f64>, hs: &[f64], win: Window, spec: &MapSpec, ou
         )
     };
     let clip = (left, TOP, left + mw, TOP + mh);
+    // the colour of each cell of the window once (a pixel row crosses each cell for `f` pixels
+    // and `f` pixel rows share a cell row: the gradient's spline was most of the drawing); the
+    // pixels' cells outside it, if rounding gives one, are coloured on the spot
+    let (wi, wj) = (win.i1 + 1 - win.i0, win.j1 + 1 - win.j0);
+    let mut cell_rgb: Vec<Rgb> = vec![[0; 3]; wi * wj];
+    cell_rgb.par_chunks_mut(wi).enumerate().for_each(|(dj, row)| {
+        let c0 = (win.j0 + dj) * nc + win.i0;
+        for (di, k) in row.iter_mut().enumerate() {
+            let val = spec.values[c0 + di];
+            if val.is_finite() {
+                *k = colour(val);
+            }
+        }
+    });
+    let colour_of = |i: usize, j: usize, val: f64| -> Rgb {
+        if (win.i0..=win.i1).contains(&i) && (win.j0..=win.j1).contains(&j) {
+            cell_rgb[(j - win.j0) * wi + (i - win.i0)]
+        } else {
+            colour(val)
+        }
+    };
+    let blend = colour_blend();
     // field over hillshade, rows in parallel (the report's maps are drawn side by side too, but
     // there are three of them for two or more threads)
     let wu = w as usize;
@@ -452,9 +487,8 @@ pub fn render_map(dem: &Raster<f64>, hs: &[f64], win: Window, spec: &MapSpec, ou
                 };
                 let val = spec.values[c];
                 row[(left + px) as usize] = if val.is_finite() {
-                    let k = colour(val);
-                    let a = 0.82;
-                    [0, 1, 2].map(|q| (a * k[q] as f64 + (1.0 - a) * base[q] as f64).round() as u8)
+                    let k = colour_of(i, j, val);
+                    [0, 1, 2].map(|q| blend[k[q] as usize * 256 + base[q] as usize])
                 } else {
                     base
                 };

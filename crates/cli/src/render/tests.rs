@@ -42,6 +42,64 @@ fn line_outlines_are_drawn_and_listed_in_the_legend() {
     assert!(with > 100 + without, "{with} dam-coloured pixels with the line, {without} without");
 }
 
+/// Each cell's pixels carry the gradient's colour of that cell's value (blended over the
+/// hillshade), in a window that does not start at the grid's origin: the colours made once
+/// per cell of the window land on the cell they belong to.
+#[test]
+fn each_cell_is_drawn_in_the_colour_of_its_value() {
+    // a horizontal DEM: the same hillshade everywhere and no elevation contours over the map
+    let g = lawine_io::GridGeom::new(60, 50, 1000.0, 2000.0, 5.0);
+    let dem = Raster::filled(g.clone(), 500.0);
+    let hs = hillshade(&dem);
+    // a flow over columns 20..40 and rows 15..35: distinct values, none elsewhere
+    let inside = |i: usize, j: usize| (20..40).contains(&i) && (15..35).contains(&j);
+    let values: Vec<f64> = (0..g.len())
+        .map(|c| {
+            let (i, j) = (c % 60, c / 60);
+            if inside(i, j) {
+                1.0 + (i - 20) as f64 * 0.37 + (j - 15) as f64 * 0.05
+            } else {
+                f64::NAN
+            }
+        })
+        .collect();
+    let win = Window::around(60, 50, |c| values[c].is_finite());
+    assert!(win.i0 > 0 && win.j0 > 0, "the window starts inside the grid");
+    let spec = MapSpec {
+        values: &values,
+        gradient: colorous::YELLOW_ORANGE_RED,
+        gradient_range: (0.1, 1.0),
+        title: "t",
+        unit: "m",
+        contour: None,
+    };
+    let img = render_map(&dem, &hs, win, &spec, &[]);
+    let f = (900.0 / win.ncols() as f64).min(560.0 / win.nrows() as f64).min(12.0);
+    let (vmax, _) = nice_scale(values.iter().copied().filter(|v| v.is_finite()).fold(0.0, f64::max));
+    // the pixel at the centre of cell (i, j)
+    let at = |i: usize, j: usize| {
+        let x = 10.0 + (i as f64 - win.i0 as f64 + 0.5) * f;
+        let y = 30.0 + (win.j1 as f64 + 0.5 - j as f64) * f;
+        img.px[y as usize * img.w + x as usize]
+    };
+    // the plane's hillshade is the same in the interior: the base under the colours is the
+    // colour of a cell without a value
+    let base = at(win.i0 + 2, 25);
+    assert!(!inside(win.i0 + 2, 25) && !inside(win.i1 - 2, 20));
+    assert_eq!(base, at(win.i1 - 2, 20), "a uniform hillshade");
+    assert_ne!(base, [255, 255, 255], "the hillshade, not the background");
+    for (i, j) in [(20, 15), (21, 15), (20, 16), (33, 28), (39, 34), (25, 30)] {
+        let t = (values[j * 60 + i] / vmax).clamp(0.0, 1.0);
+        let c = colorous::YELLOW_ORANGE_RED.eval_continuous(0.1 + 0.9 * t);
+        let want = [c.r, c.g, c.b]
+            .iter()
+            .zip(base)
+            .map(|(&k, b)| (0.82 * k as f64 + 0.18 * b as f64).round() as u8)
+            .collect::<Vec<u8>>();
+        assert_eq!(at(i, j).to_vec(), want, "cell ({i}, {j})");
+    }
+}
+
 #[test]
 fn base64_matches_rfc4648_vectors() {
     for (i, o) in [
