@@ -389,13 +389,16 @@ pub fn round_length(target: f64) -> f64 {
     [5.0, 2.0, 1.0].iter().map(|m| m * p).find(|l| *l <= target).unwrap_or(p)
 }
 
-/// The field's colour channel `k` over the hillshade's `b` with opacity 0.82, rounded, for
-/// every pair (index `256 k + b`): made once, the same expression per pixel as before (a
+/// Opacity of the field's colours over the hillshade.
+const FIELD_OPACITY: f64 = 0.82;
+
+/// The field's colour channel `k` over the hillshade's `b` with [`FIELD_OPACITY`], rounded,
+/// for every pair (index `256 k + b`): made once, the same expression per pixel as before (a
 /// `round` per channel was a library call).
 fn colour_blend() -> &'static [u8] {
     static BLEND: std::sync::OnceLock<Vec<u8>> = std::sync::OnceLock::new();
     BLEND.get_or_init(|| {
-        let a = 0.82;
+        let a = FIELD_OPACITY;
         (0..256 * 256)
             .map(|kb| (a * (kb / 256) as f64 + (1.0 - a) * (kb % 256) as f64).round() as u8)
             .collect()

@@ -74,12 +74,13 @@ fn each_cell_is_drawn_in_the_colour_of_its_value() {
         contour: None,
     };
     let img = render_map(&dem, &hs, win, &spec, &[]);
-    let f = (900.0 / win.ncols() as f64).min(560.0 / win.nrows() as f64).min(12.0);
+    // the map's scale and its top-left corner (10 px from the left, `TOP` from the top)
+    let f = (MAP_MAX_W / win.ncols() as f64).min(MAP_MAX_H / win.nrows() as f64).min(12.0);
     let (vmax, _) = nice_scale(values.iter().copied().filter(|v| v.is_finite()).fold(0.0, f64::max));
     // the pixel at the centre of cell (i, j)
     let at = |i: usize, j: usize| {
         let x = 10.0 + (i as f64 - win.i0 as f64 + 0.5) * f;
-        let y = 30.0 + (win.j1 as f64 + 0.5 - j as f64) * f;
+        let y = TOP as f64 + (win.j1 as f64 + 0.5 - j as f64) * f;
         img.px[y as usize * img.w + x as usize]
     };
     // the plane's hillshade is the same in the interior: the base under the colours is the
@@ -94,7 +95,7 @@ fn each_cell_is_drawn_in_the_colour_of_its_value() {
         let want = [c.r, c.g, c.b]
             .iter()
             .zip(base)
-            .map(|(&k, b)| (0.82 * k as f64 + 0.18 * b as f64).round() as u8)
+            .map(|(&k, b)| (FIELD_OPACITY * k as f64 + (1.0 - FIELD_OPACITY) * b as f64).round() as u8)
             .collect::<Vec<u8>>();
         assert_eq!(at(i, j).to_vec(), want, "cell ({i}, {j})");
     }
