@@ -28,8 +28,11 @@ const BAND_ROWS: usize = 2 * crate::neighbours::REACH;
 const SCATTER_PAR_MIN: usize = 8192;
 
 /// Fewest mesh rows per task when finishing (the finishing runs beside the
-/// permutation of the particles, and rayon balances the two).
-const FINISH_MIN_ROWS: usize = 48;
+/// permutation of the particles, and rayon balances the two: the thread that permuted takes
+/// the rows still left, so the pieces must be small enough to be left; with 48 rows a small
+/// flow's finishing was one piece, run alone while the other thread waited: inclined terrain
+/// 0.079 -> 0.058 s finishing with 8, performance.md round 21).
+const FINISH_MIN_ROWS: usize = 8;
 
 /// A scatter band: its particles and the cells `[a, b)` their stencils reach.
 type Band = (std::ops::Range<usize>, (usize, usize));
