@@ -45,8 +45,11 @@ type Sums<'a> = [&'a mut [f32]; 3];
 /// cost about as much as the group of eight or so they save in a band this long).
 const TRIM_MIN: usize = (2 * REACH + 1) * X_SORT_PER_CELL;
 
-/// Fewest particles for the parallel rows (fewer: one thread, the same sums).
-const PAR_MIN: usize = 2048;
+/// Fewest particles for the parallel rows (fewer: one thread, the same sums). 512, not 2 048,
+/// since the pool's threads wait awake through a step (`awake.rs`): a flow that thins out
+/// (`lawine topo inclined` ends with 504 particles) ran its pair sums on one thread while the
+/// other waited (performance.md round 21).
+const PAR_MIN: usize = 512;
 
 /// The gradient sums `s_k = sum_l m_l dW/dr(r_kl) (x_l - x_k) / r_kl` (= -rho grad h) of
 /// options 1 and 2 for every particle of one order (x, y, z components;
