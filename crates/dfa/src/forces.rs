@@ -5,6 +5,7 @@
 //! per-block kernel [`forces_block`] is shared by the two-pass stage here
 //! ([`Simulation::stage_forces`]) and the one-pass step (`one_pass.rs`).
 
+use crate::balance::two_sided;
 use crate::ctx::{blocks, normalize_block, BlockScratch, DemandSink, ForceOut, MassOut, PassForces, StepCtx, FORCE_BLOCK, FORCE_CHUNK};
 use crate::force_post::{force_post_block, PostIn};
 use crate::neighbours::SharedSlice;
@@ -12,7 +13,6 @@ use crate::particles::Particles;
 use crate::pressure::particle::{pressure_ctx, PressureCtx};
 use crate::state::{step_ctx, Simulation};
 use lawine_terrain::{ProjectedBlock, Stencil};
-use rayon::prelude::*;
 
 impl Simulation {
     /// Steps 1-6 per particle (§4.1-4.6) into [`PassForces`] `f` and `ff` (and, with mass
@@ -52,49 +52,46 @@ impl Simulation {
         // which chunks hold a particle with an entrainment demand (the exchange visits only them)
         crate::grow::resize(&mut self.ent_chunks, n.div_ceil(FORCE_CHUNK), false);
         let takers = SharedSlice::new(&mut self.ent_chunks);
-        (
-            ux.par_chunks_mut(FORCE_CHUNK),
-            uy.par_chunks_mut(FORCE_CHUNK),
-            uz.par_chunks_mut(FORCE_CHUNK),
-            h.par_chunks_mut(FORCE_CHUNK),
-            f[..n].par_chunks_mut(FORCE_CHUNK),
-            ff[..n].par_chunks_mut(FORCE_CHUNK),
-        )
-            .into_par_iter()
-            .enumerate()
-            .for_each(|(ci, (ux, uy, uz, h, f, ff))| {
-                let mut fo = [ForceOut::default(); FORCE_BLOCK];
-                let mut sc = BlockScratch::default();
-                let taker = std::cell::Cell::new(false);
-                for r in blocks(ux.len()) {
-                    let (k0, nb) = (ci * FORCE_CHUNK + r.start, r.len());
-                    let blk = ForceBlock::new(k0, [x, y, z], m, k0..k0 + nb);
-                    let mo = |q: usize, o: MassOut| {
-                        if let Some(s) = &sink {
-                            taker.set(taker.get() | (o.dm_ent > 0.0));
-                            // SAFETY: index k0 + q belongs to this chunk only
-                            unsafe { s.write(k0 + q, o) }
-                        }
-                    };
-                    let (ux, uy, uz) = (&mut ux[r.clone()], &mut uy[r.clone()], &mut uz[r.clone()]);
-                    forces_block(
-                        &ctx,
-                        pc.as_ref(),
-                        &blk,
-                        [ux, uy, uz],
-                        &mut h[r.clone()],
-                        &mut fo[..nb],
-                        exchange.then_some(&mo),
-                        &mut sc.proj,
-                    );
-                    for (q, o) in fo[..nb].iter().enumerate() {
-                        f[r.start + q] = o.f;
-                        ff[r.start + q] = o.ff;
+        let cols = [ux, uy, uz, h].map(|c| SharedSlice::new(&mut c[..n]));
+        let (fs, ffs) = (SharedSlice::new(&mut f[..n]), SharedSlice::new(&mut ff[..n]));
+        two_sided(&mut self.splits.forces, n.div_ceil(FORCE_CHUNK), |ci| {
+            let r = ci * FORCE_CHUNK..((ci + 1) * FORCE_CHUNK).min(n);
+            // SAFETY: `two_sided` runs each chunk once, and the chunks are disjoint ranges
+            let [ux, uy, uz, h] = cols.each_ref().map(|c| unsafe { c.slice(r.clone()) });
+            // SAFETY: as above
+            let (f, ff) = unsafe { (fs.slice(r.clone()), ffs.slice(r)) };
+            let mut fo = [ForceOut::default(); FORCE_BLOCK];
+            let mut sc = BlockScratch::default();
+            let taker = std::cell::Cell::new(false);
+            for r in blocks(ux.len()) {
+                let (k0, nb) = (ci * FORCE_CHUNK + r.start, r.len());
+                let blk = ForceBlock::new(k0, [x, y, z], m, k0..k0 + nb);
+                let mo = |q: usize, o: MassOut| {
+                    if let Some(s) = &sink {
+                        taker.set(taker.get() | (o.dm_ent > 0.0));
+                        // SAFETY: index k0 + q belongs to this chunk only
+                        unsafe { s.write(k0 + q, o) }
                     }
+                };
+                let (ux, uy, uz) = (&mut ux[r.clone()], &mut uy[r.clone()], &mut uz[r.clone()]);
+                forces_block(
+                    &ctx,
+                    pc.as_ref(),
+                    &blk,
+                    [ux, uy, uz],
+                    &mut h[r.clone()],
+                    &mut fo[..nb],
+                    exchange.then_some(&mo),
+                    &mut sc.proj,
+                );
+                for (q, o) in fo[..nb].iter().enumerate() {
+                    f[r.start + q] = o.f;
+                    ff[r.start + q] = o.ff;
                 }
-                // SAFETY: entry ci belongs to this chunk only
-                unsafe { takers.write(ci, taker.get()) };
-            });
+            }
+            // SAFETY: entry ci belongs to this chunk only
+            unsafe { takers.write(ci, taker.get()) };
+        });
     }
 }
 

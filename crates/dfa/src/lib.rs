@@ -35,6 +35,7 @@
 #![warn(missing_docs)]
 
 mod awake;
+mod balance;
 mod ctx;
 pub mod dam;
 mod entrainment;

@@ -11,16 +11,15 @@
 //! `pressure/stage.rs`, `position.rs`), and the step's sums too below 4 096 particles, where
 //! both sum per 256 particles (a test checks it). Both paths run the same per-block
 //! kernels, [`forces_block`] and [`position_block`], on the same chunk and block views
-//! ([`move_chunks`], [`ForceBlock::new`]); only the order of the passes and the chunk sizes
+//! ([`move_arrays`], [`ForceBlock::new`]); only the order of the passes and the chunk sizes
 //! differ.
 
 use crate::ctx::{blocks, BlockScratch, ForceOut, MassOut, StepSums, FORCE_BLOCK, FORCE_CHUNK};
 use crate::forces::{forces_block, ForceBlock};
 use crate::params::PressureMethod;
-use crate::position::{move_chunks, position_block};
+use crate::position::{move_arrays, position_block};
 use crate::pressure::particle::pressure_ctx;
 use crate::state::{step_ctx, Simulation};
-use rayon::prelude::*;
 
 impl Simulation {
     /// Whether the whole step's particle work runs in one pass ([`Simulation::stage_move`]):
@@ -54,36 +53,24 @@ impl Simulation {
         let pc = pressure_ctx!(self, [&pp.x, &pp.y, &pp.z, &pp.m]);
         let mut chunks = std::mem::take(&mut self.chunk_sums);
         let ch = FORCE_CHUNK;
-        let (m, parts) = move_chunks(&mut self.particles, &mut self.keep, ch);
-        parts
-            .enumerate()
-            .map(|(ci, mut c)| {
-                let mut s = StepSums::default();
-                let mut fo = [ForceOut::default(); FORCE_BLOCK];
-                let mut sc = BlockScratch::default();
-                let mc = &m[ci * ch..ci * ch + c.x.len()];
-                for r in blocks(c.x.len()) {
-                    let nb = r.len();
-                    {
-                        let blk = ForceBlock::new(ci * ch + r.start, [&*c.x, &*c.y, &*c.z], mc, r.clone());
-                        let [ux, uy, uz] = &mut c.u;
-                        let u = [&mut ux[r.clone()], &mut uy[r.clone()], &mut uz[r.clone()]];
-                        forces_block::<fn(usize, MassOut)>(
-                            &ctx,
-                            Some(&pc),
-                            &blk,
-                            u,
-                            &mut c.h[r.clone()],
-                            &mut fo[..nb],
-                            None,
-                            &mut sc.proj,
-                        );
-                    }
-                    position_block(&ctx, dams, &fo[..nb], &mc[r.clone()], c.block(r), &mut s, &mut sc);
+        let (m, parts) = move_arrays(&mut self.particles, &mut self.keep, ch);
+        parts.run(&mut self.splits.moves, &mut chunks, |ci, mut c| {
+            let mut s = StepSums::default();
+            let mut fo = [ForceOut::default(); FORCE_BLOCK];
+            let mut sc = BlockScratch::default();
+            let mc = &m[ci * ch..ci * ch + c.x.len()];
+            for r in blocks(c.x.len()) {
+                let nb = r.len();
+                {
+                    let blk = ForceBlock::new(ci * ch + r.start, [&*c.x, &*c.y, &*c.z], mc, r.clone());
+                    let [ux, uy, uz] = &mut c.u;
+                    let u = [&mut ux[r.clone()], &mut uy[r.clone()], &mut uz[r.clone()]];
+                    forces_block::<fn(usize, MassOut)>(&ctx, Some(&pc), &blk, u, &mut c.h[r.clone()], &mut fo[..nb], None, &mut sc.proj);
                 }
-                s
-            })
-            .collect_into_vec(&mut chunks);
+                position_block(&ctx, dams, &fo[..nb], &mc[r.clone()], c.block(r), &mut s, &mut sc);
+            }
+            s
+        });
         let tot = StepSums::total(&chunks);
         self.chunk_sums = chunks;
         tot

@@ -4,13 +4,14 @@
 //! the DEM. The per-block kernel [`position_block`] is shared by the two-pass stage here
 //! ([`Simulation::stage_position`]) and the one-pass step (`one_pass.rs`).
 
+use crate::balance::{two_sided, Split};
 use crate::ctx::{blocks, normalize_block, pos_chunk, BlockScratch, ForceOut, StepCtx, StepSums, FORCE_BLOCK};
 use crate::move_pre::move_pre_block;
+use crate::neighbours::SharedSlice;
 use crate::particles::Particles;
 use crate::pressure::particle::pressure_ctx;
 use crate::state::{step_ctx, Simulation};
 use lawine_terrain::{cross, dot, norm, normalize, Stencil};
-use rayon::prelude::*;
 use std::ops::Range;
 
 impl Simulation {
@@ -37,34 +38,31 @@ impl Simulation {
         let mut chunks = std::mem::take(&mut self.chunk_sums);
         // chunks of a size set by the particle count alone (the sums are per chunk)
         let pc = pos_chunk(n);
-        let (m, parts) = move_chunks(&mut self.particles, &mut self.keep, pc);
-        parts
-            .enumerate()
-            .map(|(ci, mut c)| {
-                let mut s = StepSums::default();
-                let mut fb = [ForceOut::default(); FORCE_BLOCK];
-                let mut sc = BlockScratch::default();
-                for r in blocks(c.x.len()) {
-                    let g = ci * pc + r.start..ci * pc + r.end;
-                    for (q, k) in g.clone().enumerate() {
-                        fb[q] = pass.at(k);
-                    }
-                    if let Some(press) = &press {
-                        // the block's forces with the pressure added (`pass.g3` is there: the
-                        // pressure runs here only with mass exchange; it is not sphOption 3, the
-                        // only one that reads the normal)
-                        let mut g3 = [0.0; FORCE_BLOCK];
-                        g3[..g.len()].copy_from_slice(&pass.g3[g.clone()]);
-                        let zero = [0.0; FORCE_BLOCK];
-                        let u = [&c.u[0][r.clone()], &c.u[1][r.clone()], &c.u[2][r.clone()]];
-                        let pos = [&c.x[r.clone()], &c.y[r.clone()], &m[g.clone()]];
-                        press.add_block(g.start, pos, [&zero; 3], u, &g3, &mut fb[..g.len()]);
-                    }
-                    position_block(&ctx, dams, &fb[..g.len()], &m[g], c.block(r), &mut s, &mut sc);
+        let (m, parts) = move_arrays(&mut self.particles, &mut self.keep, pc);
+        parts.run(&mut self.splits.position, &mut chunks, |ci, mut c| {
+            let mut s = StepSums::default();
+            let mut fb = [ForceOut::default(); FORCE_BLOCK];
+            let mut sc = BlockScratch::default();
+            for r in blocks(c.x.len()) {
+                let g = ci * pc + r.start..ci * pc + r.end;
+                for (q, k) in g.clone().enumerate() {
+                    fb[q] = pass.at(k);
                 }
-                s
-            })
-            .collect_into_vec(&mut chunks);
+                if let Some(press) = &press {
+                    // the block's forces with the pressure added (`pass.g3` is there: the
+                    // pressure runs here only with mass exchange; it is not sphOption 3, the
+                    // only one that reads the normal)
+                    let mut g3 = [0.0; FORCE_BLOCK];
+                    g3[..g.len()].copy_from_slice(&pass.g3[g.clone()]);
+                    let zero = [0.0; FORCE_BLOCK];
+                    let u = [&c.u[0][r.clone()], &c.u[1][r.clone()], &c.u[2][r.clone()]];
+                    let pos = [&c.x[r.clone()], &c.y[r.clone()], &m[g.clone()]];
+                    press.add_block(g.start, pos, [&zero; 3], u, &g3, &mut fb[..g.len()]);
+                }
+                position_block(&ctx, dams, &fb[..g.len()], &m[g], c.block(r), &mut s, &mut sc);
+            }
+            s
+        });
         let tot = StepSums::total(&chunks);
         self.chunk_sums = chunks;
         tot
@@ -81,7 +79,7 @@ impl Simulation {
 }
 
 /// The arrays of one chunk of particles that the position update changes, and `h`, which
-/// the forces write (the one-pass step runs both on the chunk); cut by [`move_chunks`].
+/// the forces write (the one-pass step runs both on the chunk); cut by [`MoveArrays::chunk`].
 pub(crate) struct MoveChunk<'a> {
     pub(crate) x: &'a mut [f64],
     pub(crate) y: &'a mut [f64],
@@ -110,24 +108,45 @@ impl MoveChunk<'_> {
     }
 }
 
-/// The particles' masses, and their other arrays with the flags `keep` cut into chunks of
-/// `size` particles, in order, for the tasks of the position update.
-pub(crate) fn move_chunks<'a>(
-    pp: &'a mut Particles,
-    keep: &'a mut [bool],
+/// The particles' arrays that the position update changes (and `h`) with the flags `keep`,
+/// whose chunks of `size` particles the passes take by index ([`MoveArrays::chunk`], on the
+/// threads of `balance.rs`).
+pub(crate) struct MoveArrays<'a> {
+    cols: [SharedSlice<f64>; 9],
+    keep: SharedSlice<bool>,
+    n: usize,
     size: usize,
-) -> (&'a [f64], impl IndexedParallelIterator<Item = MoveChunk<'a>>) {
-    let ([x, y, z, ux, uy, uz, m, h, s_xy, l_xyz], _) = pp.arrays();
-    let chunks = (
-        (x.par_chunks_mut(size), y.par_chunks_mut(size), z.par_chunks_mut(size)),
-        (ux.par_chunks_mut(size), uy.par_chunks_mut(size), uz.par_chunks_mut(size)),
-        h.par_chunks_mut(size),
-        s_xy.par_chunks_mut(size),
-        l_xyz.par_chunks_mut(size),
-        keep.par_chunks_mut(size),
-    )
-        .into_par_iter()
-        .map(|((x, y, z), (ux, uy, uz), h, sxy, lxyz, keep)| MoveChunk {
+    _borrow: std::marker::PhantomData<&'a mut [f64]>,
+}
+
+impl MoveArrays<'_> {
+    /// Number of chunks.
+    pub(crate) fn count(&self) -> usize {
+        self.n.div_ceil(self.size)
+    }
+
+    /// `body(ci, chunk)` for every chunk, on the threads of [`two_sided`] (with `split`), its
+    /// sums into `sums[ci]` (`sums` resized to the chunks).
+    pub(crate) fn run(&self, split: &mut Split, sums: &mut Vec<StepSums>, body: impl Fn(usize, MoveChunk) -> StepSums + Sync + Send) {
+        let nc = self.count();
+        sums.clear();
+        crate::grow::resize(sums, nc, StepSums::default());
+        let out = SharedSlice::new(sums);
+        two_sided(split, nc, |ci| {
+            // SAFETY: `two_sided` runs each chunk once, and entry ci of `out` is this chunk's
+            unsafe { out.write(ci, body(ci, self.chunk(ci))) };
+        });
+    }
+
+    /// Chunk `ci`: particles `ci * size ..` (the last chunk shorter).
+    ///
+    /// # Safety
+    /// No two chunks of the same index are alive at the same time.
+    unsafe fn chunk(&self, ci: usize) -> MoveChunk<'_> {
+        let r = ci * self.size..((ci + 1) * self.size).min(self.n);
+        // SAFETY: distinct chunks are disjoint ranges, and the caller holds one per index
+        let [x, y, z, ux, uy, uz, h, sxy, lxyz] = self.cols.each_ref().map(|c| unsafe { c.slice(r.clone()) });
+        MoveChunk {
             x,
             y,
             z,
@@ -135,9 +154,27 @@ pub(crate) fn move_chunks<'a>(
             h,
             sxy,
             lxyz,
-            keep,
-        });
-    (&m[..], chunks)
+            // SAFETY: as above
+            keep: unsafe { self.keep.slice(r) },
+        }
+    }
+}
+
+/// The particles' masses, and their other arrays with `keep` as [`MoveArrays`] of chunks of
+/// `size` particles.
+pub(crate) fn move_arrays<'a>(pp: &'a mut Particles, keep: &'a mut [bool], size: usize) -> (&'a [f64], MoveArrays<'a>) {
+    let ([x, y, z, ux, uy, uz, m, h, s_xy, l_xyz], _) = pp.arrays();
+    let n = x.len();
+    assert!(size > 0 && keep.len() >= n && [&y, &z, &ux, &uy, &uz, &h, &s_xy, &l_xyz].iter().all(|c| c.len() == n));
+    let cols = [x, y, z, ux, uy, uz, h, s_xy, l_xyz].map(|c| SharedSlice::new(&mut c[..]));
+    let arrays = MoveArrays {
+        cols,
+        keep: SharedSlice::new(&mut keep[..n]),
+        n,
+        size,
+        _borrow: std::marker::PhantomData,
+    };
+    (&m[..], arrays)
 }
 
 /// One block (at most [`FORCE_BLOCK`]) of particles as the position update changes them.

@@ -134,6 +134,7 @@ impl Simulation {
             keep: Vec::new(),
             ta: Vec::new(),
             chunk_sums: Vec::new(),
+            splits: crate::balance::Splits::default(),
             umax: 0.0,
             last_dt: 0.0,
             mass_taken: 0.0,

@@ -124,6 +124,10 @@ pub struct Simulation {
     pub(crate) ta: Vec<f64>,
     /// sums of the position update per chunk (reused between steps)
     pub(crate) chunk_sums: Vec<StepSums>,
+    /// on two threads, the share of each particle pass's chunks that the step's own thread
+    /// runs (the other thread the rest), set from the two sides' times of the last step
+    /// (`balance.rs`; scheduling only: the results do not depend on it)
+    pub(crate) splits: crate::balance::Splits,
     /// largest particle speed of the last step [m/s] (for the CFL time step)
     pub(crate) umax: f64,
     /// time step of the last step \[s\] (0 before the first)
