@@ -42,6 +42,9 @@ impl Split {
     }
 }
 
+/// The [`Split`] of the tasks of each phase of the SPH pair sums (`pressure/pairs.rs`).
+pub(crate) type PhaseSplits = [Split; crate::neighbours::REACH + 1];
+
 /// The [`Split`] of each particle pass of the time step.
 #[derive(Clone, Copy, Debug, Default)]
 pub(crate) struct Splits {
@@ -51,6 +54,8 @@ pub(crate) struct Splits {
     pub(crate) forces: Split,
     /// the position pass of the two-pass step (`position.rs`)
     pub(crate) position: Split,
+    /// each phase of the SPH pair sums (`pressure/pairs.rs`)
+    pub(crate) pairs: PhaseSplits,
 }
 
 /// `f(c)` for every chunk `c` of `0..n`: on a pool of two threads (called from one of them)

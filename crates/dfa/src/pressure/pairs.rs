@@ -24,8 +24,8 @@
 //! same bits on every path.
 
 use super::sph::{Kernel, SphPoints32};
+use crate::balance::{two_sided, PhaseSplits};
 use crate::neighbours::{NeighbourGrid, SharedSlice, REACH, X_SORT_PER_CELL};
-use rayon::prelude::*;
 
 /// Candidates per group: one AVX2 vector of eight f32.
 pub(crate) const LANES: usize = 8;
@@ -92,12 +92,33 @@ impl Kernel32 {
 /// component stays zero for option 1), from the single-precision copies `p` of the
 /// particles sorted by `grid`.
 pub(crate) fn gradient_sums(p: &SphPoints32, grid: &NeighbourGrid, kn: &Kernel, three_d: bool, out: [&mut [f32]; 3]) {
-    sums_by::<false>(p, grid, kn, three_d, true, out)
+    gradient_sums_split(p, grid, kn, three_d, out, &mut Default::default())
+}
+
+/// [`gradient_sums`] with the time step's split of each phase's tasks between two threads
+/// (`balance.rs`; the same sums whatever the split).
+pub(crate) fn gradient_sums_split(
+    p: &SphPoints32,
+    grid: &NeighbourGrid,
+    kn: &Kernel,
+    three_d: bool,
+    out: [&mut [f32]; 3],
+    split: &mut PhaseSplits,
+) {
+    sums_by::<false>(p, grid, kn, three_d, true, out, split)
 }
 
 /// [`gradient_sums`], with `PORTABLE` by the portable pairs on every build (tests).
 /// `wide`: by the AVX-512 pairs where the CPU has them (false: the AVX2 pairs, tests).
-fn sums_by<const PORTABLE: bool>(p: &SphPoints32, grid: &NeighbourGrid, kn: &Kernel, three_d: bool, wide: bool, out: [&mut [f32]; 3]) {
+fn sums_by<const PORTABLE: bool>(
+    p: &SphPoints32,
+    grid: &NeighbourGrid,
+    kn: &Kernel,
+    three_d: bool,
+    wide: bool,
+    out: [&mut [f32]; 3],
+    split: &mut PhaseSplits,
+) {
     let n = p.x.len();
     assert!(p.y.len() == n && p.z.len() == n && p.md.len() == n && out.iter().all(|o| o.len() == n));
     let (ni, nj) = (grid.ni, grid.nj);
@@ -158,7 +179,7 @@ fn sums_by<const PORTABLE: bool>(p: &SphPoints32, grid: &NeighbourGrid, kn: &Ker
         if n < PAR_MIN || rayon::current_num_threads() == 1 {
             (0..TASKS).for_each(|t| run(t, phase));
         } else {
-            (0..TASKS).into_par_iter().for_each(|t| run(t, phase));
+            two_sided(&mut split[phase], TASKS, |t| run(t, phase));
         }
     }
 }

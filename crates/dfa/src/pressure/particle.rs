@@ -23,6 +23,7 @@ pub(crate) fn sph_copies<'a>(
     m: &[f64],
     grid: &NeighbourGrid,
     scratch: &'a mut crate::particles::PermuteScratch,
+    split: &mut crate::balance::PhaseSplits,
 ) -> pressure::pairs::GradSums<'a> {
     use pressure::pairs::GradSums;
     use pressure::sph::SphPoints32;
@@ -33,7 +34,7 @@ pub(crate) fn sph_copies<'a>(
     let kn = pressure::sph::Kernel::new(grid.rk, p.min_r_kern);
     let [c0, c1, c2, c3, s0, s1, s2] = scratch.free_f32x7(x.len());
     let p32 = SphPoints32::fill(x, y, z, m, &kn, SphPoints32::origin(grid, z), [c0, c1, c2, c3]);
-    pressure::pairs::gradient_sums(&p32, grid, &kn, p.sph_option == 2, [&mut *s0, &mut *s1, &mut *s2]);
+    pressure::pairs::gradient_sums_split(&p32, grid, &kn, p.sph_option == 2, [&mut *s0, &mut *s1, &mut *s2], split);
     GradSums { x: s0, y: s1, z: s2 }
 }
 
@@ -45,11 +46,13 @@ pub(crate) fn sph_copies<'a>(
 /// mutably beside it).
 macro_rules! pressure_ctx {
     ($sim:ident, [$x:expr, $y:expr, $z:expr, $m:expr]) => {{
-        let grad = $crate::pressure::particle::sph_copies(&$sim.params, $x, $y, $z, $m, &$sim.grid, &mut $sim.scratch);
+        let grad =
+            $crate::pressure::particle::sph_copies(&$sim.params, $x, $y, $z, $m, &$sim.grid, &mut $sim.scratch, &mut $sim.splits.pairs);
         $crate::pressure::particle::PressureCtx::new(&$sim.params, None, grad, &$sim.mesh, &$sim.fields, &$sim.grid, $sim.rk)
     }};
     ($sim:ident, [$x:expr, $y:expr, $z:expr, $m:expr], f64) => {{
-        let grad = $crate::pressure::particle::sph_copies(&$sim.params, $x, $y, $z, $m, &$sim.grid, &mut $sim.scratch);
+        let grad =
+            $crate::pressure::particle::sph_copies(&$sim.params, $x, $y, $z, $m, &$sim.grid, &mut $sim.scratch, &mut $sim.splits.pairs);
         let all = $crate::pressure::sph::SphPoints {
             x: $x,
             y: $y,

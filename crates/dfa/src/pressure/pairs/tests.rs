@@ -61,7 +61,7 @@ fn sums_with<const PORTABLE: bool>(
     let copies = (0..n).map(|l| [p.x[l], p.y[l], p.z[l], p.md[l]]).collect();
     let mut out = [vec![f32::NAN; n], vec![f32::NAN; n], vec![f32::NAN; n]];
     let [o0, o1, o2] = &mut out;
-    sums_by::<PORTABLE>(&p, g, kn, three_d, wide, [o0, o1, o2]);
+    sums_by::<PORTABLE>(&p, g, kn, three_d, wide, [o0, o1, o2], &mut Default::default());
     (copies, out)
 }
 
