@@ -23,6 +23,12 @@ impl Default for Split {
 }
 
 impl Split {
+    /// A split with the calling thread's share `share` (tests).
+    #[cfg(test)]
+    pub(crate) fn with_share(share: f64) -> Self {
+        Split { share }
+    }
+
     /// The first chunk of the second side, of `n >= 2` chunks (each side at least one).
     pub(crate) fn at(&self, n: usize) -> usize {
         ((self.share * n as f64).round() as usize).clamp(1, n - 1)

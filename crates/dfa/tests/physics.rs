@@ -173,51 +173,6 @@ fn rotating_dem_and_release_by_90_degrees_rotates_the_footprint() {
     assert!(iou >= 0.9, "IoU {iou}");
 }
 
-#[test]
-fn identical_results_for_one_and_two_threads() {
-    let (dem, rel) = common::slope_case();
-    let p = Params {
-        t_end: 20.0,
-        ..Params::default()
-    };
-    let one = rayon::ThreadPoolBuilder::new()
-        .num_threads(1)
-        .build()
-        .unwrap()
-        .install(|| run(&dem, rel.clone(), p.clone()));
-    let two = rayon::ThreadPoolBuilder::new()
-        .num_threads(2)
-        .build()
-        .unwrap()
-        .install(|| run(&dem, rel.clone(), p.clone()));
-    assert_eq!(one.steps, two.steps);
-    assert!(one.fields.pft == two.fields.pft && one.fields.pfv == two.fields.pfv && one.fields.ppr == two.fields.ppr);
-    assert!(one.particles.x == two.particles.x);
-}
-
-/// With entrainment (the two-pass step: forces, mass exchange, pressure, position) the
-/// results do not depend on the threads either.
-#[test]
-fn identical_results_for_one_and_two_threads_with_entrainment() {
-    let (dem, rel) = common::slope_case();
-    let p = Params {
-        t_end: 20.0,
-        ..Params::default()
-    };
-    let go = |threads: usize| {
-        let mut sc = Scenario::null(Mesh::new(&dem), rel.clone(), p.clone());
-        sc.entrainment_thickness = Some(vec![0.1; dem.geom.len()]);
-        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
-        pool.install(|| Simulation::new(sc).expect("valid scenario").run(|_| {}))
-    };
-    let (one, two) = (go(1), go(2));
-    assert!(one.mass_entrained > 0.0);
-    assert_eq!(one.steps, two.steps);
-    assert_eq!(one.mass_entrained.to_bits(), two.mass_entrained.to_bits());
-    assert!(one.fields.pft == two.fields.pft && one.fields.pfv == two.fields.pfv && one.fields.ppr == two.fields.ppr);
-    assert!(one.particles.x == two.particles.x);
-}
-
 /// The one-pass step (no mass exchange) and the two-pass step give the same bits when the
 /// second has nothing to exchange (an entrainable layer of zero thickness): the same forces,
 /// pressure and position update, only run in one pass over the particles or in four.

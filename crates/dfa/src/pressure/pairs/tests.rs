@@ -1,6 +1,7 @@
 //! Tests of the pair sums (`pressure/pairs.rs`): the definition by brute force, thread counts and paths.
 
 use super::*;
+use crate::balance::Split;
 
 /// Pseudo-random points on a `w` x `h` m patch with clusters (several per cell),
 /// elevations 0-3 m, masses 50-150 kg; with `blob`, every other point in a disc of a sixth
@@ -41,7 +42,7 @@ fn sorted(n: usize, w: f64, h: f64, blob: bool, rk: f64) -> (NeighbourGrid, [Vec
 }
 
 fn sums(g: &NeighbourGrid, v: &[Vec<f64>; 4], kn: &Kernel, three_d: bool) -> (Vec<[f32; 4]>, [Vec<f32>; 3]) {
-    sums_with::<false>(g, v, kn, three_d, true)
+    sums_with::<false>(g, v, kn, three_d, true, &mut Default::default())
 }
 
 /// The copies `[x, y, z, md]` and the sums of the sorted points `v`.
@@ -52,6 +53,7 @@ fn sums_with<const PORTABLE: bool>(
     kn: &Kernel,
     three_d: bool,
     wide: bool,
+    split: &mut PhaseSplits,
 ) -> (Vec<[f32; 4]>, [Vec<f32>; 3]) {
     let n = v[0].len();
     let mut b = vec![vec![0.0f32; n]; 4];
@@ -61,7 +63,7 @@ fn sums_with<const PORTABLE: bool>(
     let copies = (0..n).map(|l| [p.x[l], p.y[l], p.z[l], p.md[l]]).collect();
     let mut out = [vec![f32::NAN; n], vec![f32::NAN; n], vec![f32::NAN; n]];
     let [o0, o1, o2] = &mut out;
-    sums_by::<PORTABLE>(&p, g, kn, three_d, wide, [o0, o1, o2], &mut Default::default());
+    sums_by::<PORTABLE>(&p, g, kn, three_d, wide, [o0, o1, o2], split);
     (copies, out)
 }
 
@@ -110,6 +112,19 @@ fn pair_sums_are_the_sums_over_all_neighbours_on_every_thread_count_and_path() {
             for c in 0..3 {
                 assert!(s1[c].iter().zip(&s3[c]).all(|(a, b)| a.to_bits() == b.to_bits()), "n {n} comp {c}");
             }
+            // two threads: each phase's tasks split at a boundary of its own (`balance.rs`),
+            // wherever it lies
+            let two = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
+            for share in [0.1, 0.5, 0.9] {
+                let mut split = [Split::with_share(share); REACH + 1];
+                let (_, s2) = two.install(|| sums_with::<false>(&g, &v, &kn, three_d, true, &mut split));
+                for c in 0..3 {
+                    assert!(
+                        s1[c].iter().zip(&s2[c]).all(|(a, b)| a.to_bits() == b.to_bits()),
+                        "n {n} comp {c} share {share}"
+                    );
+                }
+            }
             for k in 0..n {
                 let mut exact = [0.0f64; 3];
                 let mut scale = 0.0f64;
@@ -142,8 +157,8 @@ fn pair_sums_are_the_sums_over_all_neighbours_on_every_thread_count_and_path() {
                 }
             }
             // the portable path and the AVX2 path (no AVX-512): the same bits
-            let (_, pa) = three.install(|| sums_with::<true>(&g, &v, &kn, three_d, false));
-            let (_, na) = three.install(|| sums_with::<false>(&g, &v, &kn, three_d, false));
+            let (_, pa) = three.install(|| sums_with::<true>(&g, &v, &kn, three_d, false, &mut Default::default()));
+            let (_, na) = three.install(|| sums_with::<false>(&g, &v, &kn, three_d, false, &mut Default::default()));
             for c in 0..3 {
                 assert!(
                     s1[c].iter().zip(&pa[c]).all(|(a, b)| a.to_bits() == b.to_bits()),
