@@ -42,7 +42,8 @@ impl Simulation {
     /// seen where it was) and its new velocity and position, while its arrays are in the
     /// cache; the forces never leave the block (no `PassForces`). The same arithmetic as
     /// [`Simulation::stage_forces`] and [`Simulation::stage_position`] one after the other;
-    /// the sums per chunk of [`FORCE_CHUNK`] particles, added in chunk order.
+    /// the sums per chunk of [`FORCE_CHUNK`] particles, added in chunk order (the chunks on
+    /// the threads of `balance.rs`: on two, a run of chunks per thread).
     pub(crate) fn stage_move(&mut self, dt: f64) -> StepSums {
         let n = self.particles.len();
         self.keep.clear();
