@@ -64,6 +64,12 @@ pub(crate) struct Splits {
     pub(crate) pairs: PhaseSplits,
 }
 
+/// The particles of chunk `ci` of a pass over `n` particles in chunks of `size` (the last
+/// one shorter).
+pub(crate) fn chunk_range(ci: usize, size: usize, n: usize) -> std::ops::Range<usize> {
+    ci * size..((ci + 1) * size).min(n)
+}
+
 /// `f(c)` for every chunk `c` of `0..n`: on a pool of two threads (called from one of them)
 /// the chunks `..s` on this thread and `s..` on the other, `s` from `split`, which is then
 /// updated from the two sides' times; otherwise by rayon's parallel loop (one thread: in

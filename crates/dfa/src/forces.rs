@@ -5,7 +5,7 @@
 //! per-block kernel [`forces_block`] is shared by the two-pass stage here
 //! ([`Simulation::stage_forces`]) and the one-pass step (`one_pass.rs`).
 
-use crate::balance::two_sided;
+use crate::balance::{chunk_range, two_sided};
 use crate::ctx::{blocks, normalize_block, BlockScratch, DemandSink, ForceOut, MassOut, PassForces, StepCtx, FORCE_BLOCK, FORCE_CHUNK};
 use crate::force_post::{force_post_block, PostIn};
 use crate::neighbours::SharedSlice;
@@ -55,11 +55,11 @@ impl Simulation {
         let cols = [ux, uy, uz, h].map(|c| SharedSlice::new(&mut c[..n]));
         let (fs, ffs) = (SharedSlice::new(&mut f[..n]), SharedSlice::new(&mut ff[..n]));
         two_sided(&mut self.splits.forces, n.div_ceil(FORCE_CHUNK), |ci| {
-            let r = ci * FORCE_CHUNK..((ci + 1) * FORCE_CHUNK).min(n);
+            let rc = chunk_range(ci, FORCE_CHUNK, n);
             // SAFETY: `two_sided` runs each chunk once, and the chunks are disjoint ranges
-            let [ux, uy, uz, h] = cols.each_ref().map(|c| unsafe { c.slice(r.clone()) });
+            let [ux, uy, uz, h] = cols.each_ref().map(|c| unsafe { c.slice(rc.clone()) });
             // SAFETY: as above
-            let (f, ff) = unsafe { (fs.slice(r.clone()), ffs.slice(r)) };
+            let (f, ff) = unsafe { (fs.slice(rc.clone()), ffs.slice(rc)) };
             let mut fo = [ForceOut::default(); FORCE_BLOCK];
             let mut sc = BlockScratch::default();
             let taker = std::cell::Cell::new(false);

@@ -4,7 +4,7 @@
 //! the DEM. The per-block kernel [`position_block`] is shared by the two-pass stage here
 //! ([`Simulation::stage_position`]) and the one-pass step (`one_pass.rs`).
 
-use crate::balance::{two_sided, Split};
+use crate::balance::{chunk_range, two_sided, Split};
 use crate::ctx::{blocks, normalize_block, pos_chunk, BlockScratch, ForceOut, StepCtx, StepSums, FORCE_BLOCK};
 use crate::move_pre::move_pre_block;
 use crate::neighbours::SharedSlice;
@@ -143,7 +143,7 @@ impl MoveArrays<'_> {
     /// # Safety
     /// No two chunks of the same index are alive at the same time.
     unsafe fn chunk(&self, ci: usize) -> MoveChunk<'_> {
-        let r = ci * self.size..((ci + 1) * self.size).min(self.n);
+        let r = chunk_range(ci, self.size, self.n);
         // SAFETY: distinct chunks are disjoint ranges, and the caller holds one per index
         let [x, y, z, ux, uy, uz, h, sxy, lxyz] = self.cols.each_ref().map(|c| unsafe { c.slice(r.clone()) });
         MoveChunk {
