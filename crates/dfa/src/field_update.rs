@@ -36,7 +36,7 @@ impl Simulation {
                 .collect_into_vec(&mut self.ta);
         }
         let ta = travel.then_some(&self.ta[..]);
-        let (mesh, rho) = (&self.mesh, self.params.rho);
+        let (mesh, rho, avx512) = (&self.mesh, self.params.rho, self.avx512);
         self.fields.begin(mesh, &self.particles, &self.grid);
         let (grid, perm, fields, scratch) = (&mut self.grid, &mut self.perm, &mut self.fields, &mut self.scratch);
         // the sort, then the arrays the scatter does not read permuted, beside the scatter
@@ -69,7 +69,7 @@ impl Simulation {
             },
             || {
                 let t = Instant::now();
-                fields.finish_cells(mesh, rho);
+                fields.finish_cells(mesh, rho, avx512);
                 since(t)
             },
         );

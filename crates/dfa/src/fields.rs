@@ -16,6 +16,7 @@
 
 use crate::neighbours::{NeighbourGrid, SharedSlice};
 use crate::particles::{Particles, ScatterCols};
+use finish::{finish_run, CellRun, FinishCtx};
 use lawine_terrain::Mesh;
 use rayon::prelude::*;
 
@@ -272,7 +273,7 @@ impl Fields {
             &mut self.span,
         );
         self.add_rows(bx);
-        self.finish_cells(mesh, rho);
+        self.finish_cells(mesh, rho, crate::isa::avx512());
         self.particle_h(mesh, p);
     }
 
@@ -373,7 +374,7 @@ impl Fields {
     /// Third part: thickness, velocity and peaks in the cells that received
     /// mass, and the current fields cleared in those the flow left (each cell
     /// on its own, in parallel by rows of the spans); touches no particle.
-    pub fn finish_cells(&mut self, mesh: &Mesh, rho: f64) {
+    pub fn finish_cells(&mut self, mesh: &Mesh, rho: f64, avx512: bool) {
         let nc = self.ncols;
         let area = &mesh.area;
         let acc = SharedSlice::new(&mut self.acc);
@@ -384,7 +385,11 @@ impl Fields {
         let pfv = SharedSlice::new(&mut self.pfv);
         let ppr = SharedSlice::new(&mut self.ppr);
         let pta = SharedSlice::new(&mut self.pta);
-        let ta_used = self.ta_used;
+        let ctx = FinishCtx {
+            avx512: avx512 && crate::isa::avx512_available(),
+            rho,
+            ta_used: self.ta_used,
+        };
         let (span, prev) = (&self.span, &self.prev_span);
         // the rows of both spans (a row's columns: the hull of its two spans)
         let rows = match (self.rows, self.prev_rows) {
@@ -394,59 +399,26 @@ impl Fields {
         };
         let row = |j: usize| {
             let (lo, hi) = (span[j].0.min(prev[j].0) as usize, span[j].1.max(prev[j].1) as usize);
-            for c in j * nc + lo..j * nc + hi.max(lo) {
-                // SAFETY: every cell lies in one row and one column span: one reader and
-                // writer per index
-                let [m, mx, my, mz] = unsafe { acc.get(c) };
-                if m == 0.0 {
-                    // no mass now: clear the fields of a flow that left (mass came with weights > 0,
-                    // so the momentum sums are zero too)
-                    // SAFETY: as above
-                    unsafe {
-                        if fm.get(c) != 0.0 {
-                            fm.write(c, 0.0);
-                            cur.write(c, [0.0; 4]);
-                        }
-                    }
-                    continue;
-                }
-                // SAFETY: as above; the accumulators are zeroed for the next accumulation
-                // (`ta` is zero where unused)
-                unsafe { acc.write(c, [0.0; 4]) };
-                let tac = if ta_used {
-                    // SAFETY: as for `acc`
-                    unsafe {
-                        let t = ta.get(c);
-                        ta.write(c, 0.0);
-                        t
-                    }
-                } else {
-                    0.0
-                };
-                let ft = m / (area[c] * rho);
-                let vx = mx / m;
-                let vy = my / m;
-                let vz = mz / m;
-                let vm = (vx * vx + vy * vy + vz * vz).sqrt();
-                let pr = rho * vm * vm;
-                // SAFETY: as above
-                unsafe {
-                    fm.write(c, m);
-                    cur.write(c, [vx, vy, vz, ft]);
-                    if ft > pft.get(c) {
-                        pft.write(c, ft);
-                    }
-                    if vm > pfv.get(c) {
-                        pfv.write(c, vm);
-                    }
-                    if pr > ppr.get(c) {
-                        ppr.write(c, pr);
-                    }
-                    if ta_used && tac > pta.get(c) {
-                        pta.write(c, tac);
-                    }
-                }
+            if hi <= lo {
+                return;
             }
+            let cells = j * nc + lo..j * nc + hi;
+            // SAFETY: every cell lies in one row and one column span: the rows' runs are
+            // disjoint, and nothing else touches these arrays meanwhile
+            let mut run = unsafe {
+                CellRun {
+                    area: &area[cells.clone()],
+                    acc: acc.slice(cells.clone()),
+                    ta: ta.slice(cells.clone()),
+                    fm: fm.slice(cells.clone()),
+                    cur: cur.slice(cells.clone()),
+                    pft: pft.slice(cells.clone()),
+                    pfv: pfv.slice(cells.clone()),
+                    ppr: ppr.slice(cells.clone()),
+                    pta: pta.slice(cells),
+                }
+            };
+            finish_run(&ctx, &mut run);
         };
         rows.into_par_iter().with_min_len(FINISH_MIN_ROWS).for_each(row);
     }
@@ -598,3 +570,5 @@ mod tests {
 
 #[cfg(test)]
 mod scatter_tests;
+
+mod finish;

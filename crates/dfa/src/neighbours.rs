@@ -64,13 +64,6 @@ impl<T: Copy> SharedSlice<T> {
         assert!(r.start <= r.end && r.end <= self.len);
         unsafe { std::slice::from_raw_parts_mut(self.ptr.add(r.start), r.end - r.start) }
     }
-    /// # Safety
-    /// As for [`SharedSlice::write`].
-    #[inline]
-    pub(crate) unsafe fn get(&self, i: usize) -> T {
-        assert!(i < self.len);
-        unsafe { *self.ptr.add(i) }
-    }
 }
 
 /// Round half up: `floor(x / cell + 0.5)` (as `x * (1 / cell)`); `floor` is one instruction
