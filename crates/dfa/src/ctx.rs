@@ -120,26 +120,14 @@ impl MassOut {
 
 /// What the two-pass step keeps per particle from its forces pass to its position pass, as
 /// arrays ([`crate::forces`] writes them; `entrainment.rs`, `pressure/stage.rs` and
-/// `position.rs` read and change them): the forces `f` and friction factors `ff` of
-/// [`ForceOut`], and with mass exchange the normal accelerations `g3` of [`MassOut`] (the
+/// `position.rs` read and change them): the [`ForceOut`] of every particle (the forces and the
+/// friction factor, written by the forces kernel in place), and with mass exchange the normal accelerations `g3` of [`MassOut`] (the
 /// pressure, which reads them, runs after the exchange). The mass exchange demands wait in
 /// the permutation's free buffers instead ([`DemandSink`]). Empty in the one-pass step.
 #[derive(Default)]
 pub(crate) struct PassForces {
-    pub(crate) f: Vec<[f64; 3]>,
-    pub(crate) ff: Vec<f64>,
+    pub(crate) fo: Vec<ForceOut>,
     pub(crate) g3: Vec<f64>,
-}
-
-impl PassForces {
-    /// The forces of particle `k`.
-    #[inline]
-    pub(crate) fn at(&self, k: usize) -> ForceOut {
-        ForceOut {
-            f: self.f[k],
-            ff: self.ff[k],
-        }
-    }
 }
 
 /// Where the forces pass writes each particle's [`MassOut`], from several threads at distinct

@@ -33,7 +33,7 @@ impl Simulation {
         let (rho, dep_min, vel_min) = (self.params.rho, self.params.dep_min, self.params.vel_mag_min);
         let n = self.particles.len();
         let ([d_ent, d_det], cell, list) = self.scratch.free_f64x2_u32x2(n);
-        let PassForces { f, ff, .. } = &mut self.pass;
+        let PassForces { fo, .. } = &mut self.pass;
         if let Some(em) = self.ent_mass.as_mut() {
             let area = &self.mesh.area;
             // the particles that demand, in particle order (in a free buffer of the permutation):
@@ -98,7 +98,7 @@ impl Simulation {
                     for c in 0..3 {
                         u[c] *= m / (m + dm);
                         // gravity acts on the grown mass
-                        f[k][c] *= (m + dm) / m;
+                        fo[k].f[c] *= (m + dm) / m;
                     }
                     // optional energy spent breaking and compacting the entrained snow
                     if ent_shear > 0.0 || ent_def > 0.0 {
@@ -126,9 +126,9 @@ impl Simulation {
                     // the rest keeps its velocity; forces scale with its mass
                     if mn > 0.0 {
                         for c in 0..3 {
-                            f[k][c] *= mn / m;
+                            fo[k].f[c] *= mn / m;
                         }
-                        ff[k] *= mn / m;
+                        fo[k].ff *= mn / m;
                     }
                     pp.m[k] = mn;
                     det += dm;

@@ -15,7 +15,7 @@ use crate::state::{step_ctx, Simulation};
 use lawine_terrain::{ProjectedBlock, Stencil};
 
 impl Simulation {
-    /// Steps 1-6 per particle (§4.1-4.6) into [`PassForces`] `f` and `ff` (and, with mass
+    /// Steps 1-6 per particle (§4.1-4.6) into [`PassForces`] `fo`, in place (and, with mass
     /// exchange, the demands into the permutation's free buffers and `g3`: [`DemandSink`]);
     /// the velocity after the artificial viscosity replaces the particle's (no other particle
     /// reads it before the position update). With `with_pressure` also step 7, the lateral
@@ -25,9 +25,8 @@ impl Simulation {
         let n = self.particles.len();
         let exchange = self.ent_mass.is_some() || self.res_cells.is_some();
         // every particle's entries are written below (`forces_block`): no clearing pass
-        let PassForces { f, ff, g3 } = &mut self.pass;
-        crate::grow::resize(f, n, [0.0; 3]);
-        crate::grow::resize(ff, n, 0.0);
+        let PassForces { fo, g3 } = &mut self.pass;
+        crate::grow::resize(fo, n, ForceOut::default());
         if exchange {
             crate::grow::resize(g3, n, 0.0);
         }
@@ -53,14 +52,13 @@ impl Simulation {
         crate::grow::resize(&mut self.ent_chunks, n.div_ceil(FORCE_CHUNK), false);
         let takers = SharedSlice::new(&mut self.ent_chunks);
         let cols = [ux, uy, uz, h].map(|c| SharedSlice::new(&mut c[..n]));
-        let (fs, ffs) = (SharedSlice::new(&mut f[..n]), SharedSlice::new(&mut ff[..n]));
+        let fos = SharedSlice::new(&mut fo[..n]);
         two_sided(&mut self.splits.forces, n.div_ceil(FORCE_CHUNK), |ci| {
             let rc = chunk_range(ci, FORCE_CHUNK, n);
             // SAFETY: `two_sided` runs each chunk once, and the chunks are disjoint ranges
             let [ux, uy, uz, h] = cols.each_ref().map(|c| unsafe { c.slice(rc.clone()) });
             // SAFETY: as above
-            let (f, ff) = unsafe { (fs.slice(rc.clone()), ffs.slice(rc)) };
-            let mut fo = [ForceOut::default(); FORCE_BLOCK];
+            let fo = unsafe { fos.slice(rc) };
             let mut sc = BlockScratch::default();
             let taker = std::cell::Cell::new(false);
             for r in blocks(ux.len()) {
@@ -80,14 +78,10 @@ impl Simulation {
                     &blk,
                     [ux, uy, uz],
                     &mut h[r.clone()],
-                    &mut fo[..nb],
+                    &mut fo[r.clone()],
                     exchange.then_some(&mo),
                     &mut sc.proj,
                 );
-                for (q, o) in fo[..nb].iter().enumerate() {
-                    f[r.start + q] = o.f;
-                    ff[r.start + q] = o.ff;
-                }
             }
             // SAFETY: entry ci belongs to this chunk only
             unsafe { takers.write(ci, taker.get()) };

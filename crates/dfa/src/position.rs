@@ -5,7 +5,7 @@
 //! ([`Simulation::stage_position`]) and the one-pass step (`one_pass.rs`).
 
 use crate::balance::{chunk_range, two_sided, Split};
-use crate::ctx::{blocks, normalize_block, pos_chunk, BlockScratch, ForceOut, StepCtx, StepSums, FORCE_BLOCK};
+use crate::ctx::{blocks, normalize_block, pos_chunk, BlockScratch, ForceOut, PassForces, StepCtx, StepSums, FORCE_BLOCK};
 use crate::move_pre::move_pre_block;
 use crate::neighbours::SharedSlice;
 use crate::particles::Particles;
@@ -31,7 +31,11 @@ impl Simulation {
         // the pressure here passes no normal (below): never sphOption 3, the one that reads it
         assert!(!(with_pressure && self.pressure_reads_moving()), "sphOption 3 in the position pass");
         let press = with_pressure.then(|| pressure_ctx!(self, [&pp.x, &pp.y, &pp.z, &pp.m]));
-        let (dams, pass) = (&self.dams, &self.pass);
+        let dams = &self.dams;
+        let PassForces { fo, g3 } = &mut self.pass;
+        let g3s = &g3[..];
+        // the pressure adds to the forces in place, each chunk to its own
+        let fos = SharedSlice::new(&mut fo[..]);
         let n = self.particles.len();
         self.keep.clear();
         crate::grow::resize(&mut self.keep, n, true);
@@ -41,25 +45,24 @@ impl Simulation {
         let (m, parts) = move_arrays(&mut self.particles, &mut self.keep, pc);
         parts.run(&mut self.splits.position, &mut chunks, |ci, mut c| {
             let mut s = StepSums::default();
-            let mut fb = [ForceOut::default(); FORCE_BLOCK];
             let mut sc = BlockScratch::default();
+            // SAFETY: `run` gives every chunk once, and the chunks are disjoint ranges
+            let fo = unsafe { fos.slice(ci * pc..ci * pc + c.x.len()) };
             for r in blocks(c.x.len()) {
                 let g = ci * pc + r.start..ci * pc + r.end;
-                for (q, k) in g.clone().enumerate() {
-                    fb[q] = pass.at(k);
-                }
+                let fb = &mut fo[r.clone()];
                 if let Some(press) = &press {
                     // the block's forces with the pressure added (`pass.g3` is there: the
                     // pressure runs here only with mass exchange; it is not sphOption 3, the
                     // only one that reads the normal)
                     let mut g3 = [0.0; FORCE_BLOCK];
-                    g3[..g.len()].copy_from_slice(&pass.g3[g.clone()]);
+                    g3[..g.len()].copy_from_slice(&g3s[g.clone()]);
                     let zero = [0.0; FORCE_BLOCK];
                     let u = [&c.u[0][r.clone()], &c.u[1][r.clone()], &c.u[2][r.clone()]];
                     let pos = [&c.x[r.clone()], &c.y[r.clone()], &m[g.clone()]];
-                    press.add_block(g.start, pos, [&zero; 3], u, &g3, &mut fb[..g.len()]);
+                    press.add_block(g.start, pos, [&zero; 3], u, &g3, fb);
                 }
-                position_block(&ctx, dams, &fb[..g.len()], &m[g], c.block(r), &mut s, &mut sc);
+                position_block(&ctx, dams, fb, &m[g], c.block(r), &mut s, &mut sc);
             }
             s
         });
