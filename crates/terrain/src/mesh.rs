@@ -40,14 +40,34 @@ impl Stencil {
     /// [`Stencil::scalar`] of four interleaved fields at once (one record of
     /// four per cell: four vector loads instead of sixteen scalar ones; each
     /// component is the same expression as `scalar`, so the same bits).
+    /// With AVX one product and sum per record in vectors of four, also where a caller reads
+    /// only some components (LLVM computed two of them from eight scalar products).
     #[inline(always)]
     pub fn interp4(&self, ncols: usize, v: &[[f64; 4]]) -> [f64; 4] {
         let (lo, hi) = self.rows(ncols, v);
-        let mut r = [0.0; 4];
-        for c in 0..4 {
-            r[c] = lo[0][c] * self.w[0] + lo[1][c] * self.w[1] + hi[0][c] * self.w[2] + hi[1][c] * self.w[3];
+        #[cfg(all(target_arch = "x86_64", target_feature = "avx"))]
+        {
+            use std::arch::x86_64::*;
+            // SAFETY: the build has AVX (cfg above); each pointer is a whole `[f64; 4]`
+            unsafe {
+                let t = |r: &[f64; 4], w: f64| _mm256_mul_pd(_mm256_loadu_pd(r.as_ptr()), _mm256_set1_pd(w));
+                let s = _mm256_add_pd(
+                    _mm256_add_pd(_mm256_add_pd(t(&lo[0], self.w[0]), t(&lo[1], self.w[1])), t(&hi[0], self.w[2])),
+                    t(&hi[1], self.w[3]),
+                );
+                let mut r = [0.0; 4];
+                _mm256_storeu_pd(r.as_mut_ptr(), s);
+                r
+            }
         }
-        r
+        #[cfg(not(all(target_arch = "x86_64", target_feature = "avx")))]
+        {
+            let mut r = [0.0; 4];
+            for c in 0..4 {
+                r[c] = lo[0][c] * self.w[0] + lo[1][c] * self.w[1] + hi[0][c] * self.w[2] + hi[1][c] * self.w[3];
+            }
+            r
+        }
     }
     /// `scalar` of a field that is 1 everywhere: `1 * w` is `w` exactly, so this
     /// is bit-identical to interpolating the ones.
