@@ -11,7 +11,7 @@ use crate::neighbours::SharedSlice;
 use crate::particles::Particles;
 use crate::pressure::particle::pressure_ctx;
 use crate::state::{step_ctx, Simulation};
-use lawine_terrain::{cross, dot, norm, normalize, Stencil};
+use lawine_terrain::{cross, dot, norm, normalize};
 use std::ops::Range;
 
 impl Simulation {
@@ -227,18 +227,15 @@ pub(crate) fn position_block(
         ctx.mesh
             .project_samos_block(&pre.x, &pre.y, &pre.z, nb, ctx.p.reprojection_iterations, pr);
     }
-    let mut mv: [Option<Moving>; FORCE_BLOCK] = [None; FORCE_BLOCK];
+    // which particles move on (alive, projected onto the grid, on valid cells): a mask, the
+    // `Moving` of each built only where dams need it (below)
+    let mut on = [false; FORCE_BLOCK];
     let mut zp = [0.0; FORCE_BLOCK];
     let (mut nx, mut ny, mut nz) = ([0.0; FORCE_BLOCK], [0.0; FORCE_BLOCK], [1.0; FORCE_BLOCK]);
     for q in 0..nb {
-        let un = [pre.un[0][q], pre.un[1][q], pre.un[2][q]];
-        mv[q] = pre.live[q]
-            .then(|| pr.get(q))
-            .flatten()
-            .map(|(xn, yn, sn)| Moving { xn, yn, sn, un })
-            .filter(|mv| ctx.mesh.valid_stencil_at(&mv.sn));
-        if let Some(mv) = &mv[q] {
-            (zp[q], [nx[q], ny[q], nz[q]]) = ctx.mesh.elevation_normal_raw(&mv.sn);
+        if let Some(sn) = pr.stencil(q).filter(|sn| pre.live[q] && ctx.mesh.valid_stencil_at(sn)) {
+            on[q] = true;
+            (zp[q], [nx[q], ny[q], nz[q]]) = ctx.mesh.elevation_normal_raw(&sn);
         }
     }
     normalize_block(&mut nx, &mut ny, &mut nz);
@@ -260,7 +257,7 @@ pub(crate) fn position_block(
             us[l] = (ut[0][l] * ut[0][l] + ut[1][l] * ut[1][l] + ut[2][l] * ut[2][l]).sqrt();
         }
         for q in 0..nb {
-            if mv[q].is_none() {
+            if !on[q] {
                 keep[q] = false;
                 s.removed = true;
                 s.lost += m[q];
@@ -280,9 +277,12 @@ pub(crate) fn position_block(
     }
     for q in 0..nb {
         let (nn, utq) = ([nx[q], ny[q], nz[q]], [ut[0][q], ut[1][q], ut[2][q]]);
-        let moved = mv[q]
-            .as_ref()
-            .and_then(|mv| move_post(ctx, dams, mv, zp[q], nn, utq, umag[q], x[q], y[q], z[q]));
+        let mv = on[q].then(|| pr.get(q)).flatten().map(|(xn, yn, _)| Moving {
+            xn,
+            yn,
+            un: [pre.un[0][q], pre.un[1][q], pre.un[2][q]],
+        });
+        let moved = mv.and_then(|mv| move_post(ctx, dams, &mv, zp[q], nn, utq, umag[q], x[q], y[q], z[q]));
         let Some(mv) = moved else {
             keep[q] = false;
             s.removed = true;
@@ -319,7 +319,6 @@ pub(crate) struct Moved {
 pub(crate) struct Moving {
     pub(crate) xn: f64,
     pub(crate) yn: f64,
-    pub(crate) sn: Stencil,
     pub(crate) un: [f64; 3],
 }
 
@@ -343,7 +342,7 @@ pub(crate) fn move_post(
     z: f64,
 ) -> Option<Moved> {
     let (p, mesh, fields) = (ctx.p, ctx.mesh, ctx.fields);
-    let Moving { mut xn, mut yn, un, .. } = *mv;
+    let Moving { mut xn, mut yn, un } = *mv;
     let (mut zp, mut nn, mut ut) = (zp, nn, ut);
     debug_assert!(umag == norm(un) && ut == tangential_keep_magnitude(un, nn, p.vel_mag_min));
     // travelled distances of the step (before a dam moves the particle, as com1DFA)
