@@ -426,6 +426,44 @@ mod tests {
     }
 
     #[test]
+    fn interleaved_interpolation_is_the_scalar_one_component_by_component() {
+        // records of four unrelated fields (magnitudes far apart, signs mixed), a NaN in one
+        let mut dem = plane(9, 8, 5.0, -0.5, 0.25);
+        for (k, v) in dem.data.iter_mut().enumerate() {
+            *v += (k as f64 * 0.37).sin();
+        }
+        let m = Mesh::new(&dem);
+        let n = m.ncols * m.nrows;
+        let comp = |c: usize| -> Vec<f64> {
+            (0..n)
+                .map(|k| match c {
+                    0 => 1e3 * (k as f64 * 0.11).cos(),
+                    1 => -1e-4 * k as f64,
+                    2 => (k as f64 * 0.7).sin() * 3.0,
+                    _ if k == 20 => f64::NAN,
+                    _ => 1e8 + k as f64 * 0.5,
+                })
+                .collect()
+        };
+        let f: Vec<Vec<f64>> = (0..4).map(comp).collect();
+        let rec: Vec<[f64; 4]> = (0..n).map(|k| [f[0][k], f[1][k], f[2][k], f[3][k]]).collect();
+        let mut seen = 0;
+        for q in 0..400 {
+            let (x, y) = ((q % 20) as f64 * 1.99 + 0.013, (q / 20) as f64 * 1.74 + 0.007);
+            let Some(s) = m.stencil(x, y) else { continue };
+            let r = s.interp4(m.ncols, &rec);
+            for c in 0..4 {
+                assert_eq!(r[c].to_bits(), s.scalar(m.ncols, &f[c]).to_bits(), "component {c} at ({x}, {y})");
+            }
+            // the normal's two components from the mesh's own records, as `normal_raw` reads them
+            let [_, nx, ny, _] = s.interp4(m.ncols, &m.zn);
+            assert_eq!([nx.to_bits(), ny.to_bits()], [s.scalar(m.ncols, &m.nx).to_bits(), s.scalar(m.ncols, &m.ny).to_bits()]);
+            seen += 1;
+        }
+        assert!(seen > 100);
+    }
+
+    #[test]
     fn samos_projection_lands_on_plane() {
         let m = Mesh::new(&plane(20, 20, 5.0, -0.6, 0.0));
         let (x, y, _s) = m.project_samos(40.0, 40.0, 100.0 - 0.6 * 40.0 + 3.0, 5).unwrap();
