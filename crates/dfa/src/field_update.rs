@@ -55,7 +55,7 @@ impl Simulation {
             },
             || {
                 let t = Instant::now();
-                fields.accumulate(mesh, cols, ta);
+                fields.accumulate(mesh, cols, ta, avx512);
                 since(t)
             },
         );

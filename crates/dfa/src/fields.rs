@@ -319,7 +319,9 @@ impl Fields {
     /// saw) by bands, in parallel where they are disjoint; any order of the
     /// particles gives a correct sum (bands that could share a cell fall back to
     /// one serial scatter), and the order alone fixes the sums.
-    pub fn accumulate(&mut self, mesh: &Mesh, p: ScatterCols, travel_angle: Option<&[f64]>) {
+    /// `avx512`: the bands' scatter by [`scatter_block`] where the processor has AVX-512 (the
+    /// same sums).
+    pub fn accumulate(&mut self, mesh: &Mesh, p: ScatterCols, travel_angle: Option<&[f64]>, avx512: bool) {
         let bands = std::mem::take(&mut self.band_buf);
         self.ta_used = travel_angle.is_some();
         if !parallel_bands(&bands) {
@@ -335,13 +337,27 @@ impl Fields {
             let acc = SharedSlice::new(&mut self.acc);
             let ta = SharedSlice::new(&mut self.ta);
             let with_ta = travel_angle.is_some();
+            #[cfg(target_arch = "x86_64")]
+            let wide = avx512 && !with_ta && crate::isa::avx512_available();
+            #[cfg(not(target_arch = "x86_64"))]
+            let wide = avx512 && false;
             for par in 0..2 {
                 let job = |(b, bx): (&Band, &mut CellBox)| {
                     let (parts, (off, end)) = (b.0.clone(), b.1);
                     // SAFETY: the bands of one parity own disjoint cell ranges (checked above),
                     // and nothing else touches `acc` / `ta` while they scatter
                     let (a, tv) = unsafe { (acc.slice(off..end), if with_ta { ta.slice(off..end) } else { &mut [][..] }) };
-                    *bx = scatter::<false>(mesh, pr, parts, off, a, tv, travel_angle, &mut []);
+                    *bx = if wide {
+                        #[cfg(target_arch = "x86_64")]
+                        // SAFETY: `wide` only where the CPU has AVX-512
+                        unsafe {
+                            scatter_block::scatter_range(mesh, pr, parts, off, a)
+                        }
+                        #[cfg(not(target_arch = "x86_64"))]
+                        unreachable!("AVX-512 on x86-64 only")
+                    } else {
+                        scatter::<false>(mesh, pr, parts, off, a, tv, travel_angle, &mut [])
+                    };
                 };
                 if serial {
                     // the same bands in the same order, on this thread: the same sums
@@ -595,3 +611,5 @@ mod tests {
 mod scatter_tests;
 
 mod finish;
+#[cfg(target_arch = "x86_64")]
+mod scatter_block;

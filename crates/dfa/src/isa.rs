@@ -7,8 +7,9 @@
 //! operations lane by lane (Rust fuses no multiply-add and reorders no float operation), so
 //! the results are the same bits either way (a test runs a simulation both ways).
 //! `LAWINE_NO_AVX512=1` in the environment keeps the AVX2 copies (for side-by-side timing).
-//! The SPH pair sums (`pressure/pairs.rs`) and the finishing of the cells (`fields/finish.rs`)
-//! have their own hand-written AVX-512 paths, compiled for the same features and chosen by the
+//! The SPH pair sums (`pressure/pairs.rs`), the field scatter's stencils
+//! (`fields/scatter_block.rs`) and the finishing of the cells (`fields/finish.rs`) have their
+//! own hand-written AVX-512 paths, compiled for the same features and chosen by the
 //! same [`avx512_available`].
 //! The bottom of the crate's layering: depends on nothing in it.
 

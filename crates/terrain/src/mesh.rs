@@ -457,7 +457,10 @@ mod tests {
             }
             // the normal's two components from the mesh's own records, as `normal_raw` reads them
             let [_, nx, ny, _] = s.interp4(m.ncols, &m.zn);
-            assert_eq!([nx.to_bits(), ny.to_bits()], [s.scalar(m.ncols, &m.nx).to_bits(), s.scalar(m.ncols, &m.ny).to_bits()]);
+            assert_eq!(
+                [nx.to_bits(), ny.to_bits()],
+                [s.scalar(m.ncols, &m.nx).to_bits(), s.scalar(m.ncols, &m.ny).to_bits()]
+            );
             seen += 1;
         }
         assert!(seen > 100);

@@ -154,7 +154,7 @@ fn drive(mesh: &Mesh, rk: f64, steps: &[Step], with_ta: bool, serial_update: boo
             Path::Fallback
         } else {
             f.begin(mesh, &p, &g);
-            f.accumulate(mesh, p.scatter_cols(), ta);
+            f.accumulate(mesh, p.scatter_cols(), ta, crate::isa::avx512());
             let path = path_taken(&f, n);
             f.finish_cells(mesh, RHO, crate::isa::avx512());
             f.particle_h(mesh, &mut p);

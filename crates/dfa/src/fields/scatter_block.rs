@@ -1,0 +1,190 @@
+//! The bilinear scatter of a band of particles ([`super::scatter`]) with AVX-512, eight
+//! particles per vector for their stencils: the grid coordinates, the cells, the four weights
+//! and the four masses `m w_q` of eight particles at once, then per particle its four cells'
+//! sums (one vector product of `m w_q` and `(1, ux, uy, uz)` per cell, as the scalar path).
+//! Every value is the same IEEE operation in the same order as `Mesh::stencil` and the scalar
+//! scatter (truncation for the floor of a coordinate >= 0, exact conversions back), and each
+//! cell takes its particles in their order: the same bits (test
+//! `the_vector_scatter_is_the_scalar_one_bit_for_bit`). Without travel angles and row spans
+//! only (the solver's banded scatter); the other scatters stay scalar.
+
+use super::CellBox;
+use crate::particles::ScatterCols;
+use lawine_terrain::Mesh;
+use std::arch::x86_64::*;
+
+/// [`super::scatter`] of particles `range` into `acc` (the cells from `off` on), without
+/// travel angles or row spans, returning the box of the cells reached.
+///
+/// # Safety
+/// The CPU runs AVX-512 F, DQ, VL, BW and CD ([`crate::isa::avx512_available`]).
+#[target_feature(enable = "avx512f,avx512dq,avx512vl,avx512bw,avx512cd")]
+pub(super) unsafe fn scatter_range(
+    mesh: &Mesh,
+    p: ScatterCols,
+    range: std::ops::Range<usize>,
+    off: usize,
+    acc: &mut [[f64; 4]],
+) -> CellBox {
+    assert!(range.end <= p.x.len() && range.end <= p.y.len() && range.end <= p.m.len());
+    let nc = mesh.ncols;
+    let (lxm, lym) = ((mesh.ncols as i64 as f64) - 1.0, (mesh.nrows as i64 as f64) - 1.0);
+    let inv = _mm512_set1_pd(mesh.inv_csz);
+    let (zero, one) = (_mm512_setzero_pd(), _mm512_set1_pd(1.0));
+    let (vxm, vym) = (_mm512_set1_pd(lxm), _mm512_set1_pd(lym));
+    let ncv = _mm512_set1_epi64(nc as i64);
+    // the box over the lanes with a stencil
+    let (mut imin, mut imax) = (_mm512_set1_epi64(i64::MAX), _mm512_set1_epi64(i64::MIN));
+    let (mut jmin, mut jmax) = (imin, imax);
+    let mut k = range.start;
+    while k + 8 <= range.end {
+        // SAFETY (the loads below): k + 8 <= range.end <= the columns' lengths (asserted above)
+        let lx = _mm512_mul_pd(_mm512_loadu_pd(p.x.as_ptr().add(k)), inv);
+        let ly = _mm512_mul_pd(_mm512_loadu_pd(p.y.as_ptr().add(k)), inv);
+        // `Mesh::stencil`: 0 <= l < n - 1 in both (ordered compares: NaN has none)
+        let on = _mm512_cmp_pd_mask::<_CMP_GE_OQ>(lx, zero)
+            & _mm512_cmp_pd_mask::<_CMP_GE_OQ>(ly, zero)
+            & _mm512_cmp_pd_mask::<_CMP_LT_OQ>(lx, vxm)
+            & _mm512_cmp_pd_mask::<_CMP_LT_OQ>(ly, vym);
+        let (ti, tj) = (_mm512_cvttpd_epi64(lx), _mm512_cvttpd_epi64(ly));
+        let dx = _mm512_sub_pd(lx, _mm512_cvtepi64_pd(ti));
+        let dy = _mm512_sub_pd(ly, _mm512_cvtepi64_pd(tj));
+        let (ex, ey) = (_mm512_sub_pd(one, dx), _mm512_sub_pd(one, dy));
+        let m = _mm512_loadu_pd(p.m.as_ptr().add(k));
+        let w = [
+            _mm512_mul_pd(ex, ey),
+            _mm512_mul_pd(dx, ey),
+            _mm512_mul_pd(ex, dy),
+            _mm512_mul_pd(dx, dy),
+        ];
+        let mut mw = [[0.0f64; 8]; 4];
+        for q in 0..4 {
+            _mm512_storeu_pd(mw[q].as_mut_ptr(), _mm512_mul_pd(m, w[q]));
+        }
+        let mut cell = [0i64; 8];
+        _mm512_storeu_epi64(cell.as_mut_ptr(), _mm512_add_epi64(_mm512_mullo_epi64(tj, ncv), ti));
+        imin = _mm512_mask_min_epi64(imin, on, imin, ti);
+        imax = _mm512_mask_max_epi64(imax, on, imax, ti);
+        jmin = _mm512_mask_min_epi64(jmin, on, jmin, tj);
+        jmax = _mm512_mask_max_epi64(jmax, on, jmax, tj);
+        for l in 0..8 {
+            if on & (1 << l) != 0 {
+                let b = cell[l] as usize - off;
+                add_cells(
+                    acc,
+                    b,
+                    nc,
+                    [mw[0][l], mw[1][l], mw[2][l], mw[3][l]],
+                    [p.ux[k + l], p.uy[k + l], p.uz[k + l]],
+                );
+            }
+        }
+        k += 8;
+    }
+    let (i0, i1) = (_mm512_reduce_min_epi64(imin), _mm512_reduce_max_epi64(imax));
+    let (j0, j1) = (_mm512_reduce_min_epi64(jmin), _mm512_reduce_max_epi64(jmax));
+    let mut bx = if i0 <= i1 {
+        CellBox {
+            i0: i0 as usize,
+            i1: i1 as usize + 2,
+            j0: j0 as usize,
+            j1: j1 as usize + 2,
+        }
+    } else {
+        CellBox::EMPTY
+    };
+    // the last particles one by one
+    let rest = super::scatter::<false>(mesh, p, k..range.end, off, acc, &mut [], None, &mut []);
+    if rest.i0 < rest.i1 {
+        bx = CellBox {
+            i0: bx.i0.min(rest.i0),
+            i1: bx.i1.max(rest.i1),
+            j0: bx.j0.min(rest.j0),
+            j1: bx.j1.max(rest.j1),
+        };
+    }
+    bx
+}
+
+/// Add `mw_q (1, u)` to the four cells of the stencil whose first cell is `acc[b]` (the
+/// cells `b`, `b + 1`, `b + nc`, `b + nc + 1`, in the order of the weights).
+#[target_feature(enable = "avx512f,avx512dq,avx512vl,avx512bw,avx512cd")]
+#[inline]
+unsafe fn add_cells(acc: &mut [[f64; 4]], b: usize, nc: usize, mw: [f64; 4], [ux, uy, uz]: [f64; 3]) {
+    // the two rows of the stencil as slices of two cells (three bounds checks, not four)
+    let (lo, hi) = acc.split_at_mut(b + nc);
+    let (lo, hi) = (&mut lo[b..b + 2], &mut hi[..2]);
+    let [a0, a1] = lo else { unreachable!() };
+    let [a2, a3] = hi else { unreachable!() };
+    let u = _mm256_setr_pd(1.0, ux, uy, uz);
+    for (q, a) in [a0, a1, a2, a3].into_iter().enumerate() {
+        let pa = a.as_mut_ptr();
+        // SAFETY: `pa` is a whole `[f64; 4]`
+        unsafe {
+            let v = _mm256_mul_pd(_mm256_set1_pd(mw[q]), u);
+            _mm256_storeu_pd(pa, _mm256_add_pd(_mm256_loadu_pd(pa), v));
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use lawine_terrain::topo;
+
+    #[test]
+    fn the_vector_scatter_is_the_scalar_one_bit_for_bit() {
+        if !crate::isa::avx512_available() {
+            println!("skipped: this processor has no AVX-512 (the vector scatter is not used here)");
+            return;
+        }
+        let mesh = Mesh::new(&topo::flat(200.0, 150.0, 5.0));
+        let (w, h) = (mesh.ncols as f64 * mesh.csz, mesh.nrows as f64 * mesh.csz);
+        // particles over the whole grid and past its edges (no stencil there), runs of the
+        // same cell, a NaN position; an LCG: the same on every machine
+        let mut s = 0x2545_f491_4f6c_dd1d_u64;
+        let mut f = move || {
+            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (s >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let n = 301;
+        let (mut x, mut y) = (vec![0.0; n], vec![0.0; n]);
+        for k in 0..n {
+            (x[k], y[k]) = if k % 7 == 3 && k > 0 {
+                (x[k - 1] + 0.01, y[k - 1])
+            } else {
+                (f() * (w + 20.0) - 10.0, f() * (h + 20.0) - 10.0)
+            };
+        }
+        x[40] = f64::NAN;
+        y[41] = f64::INFINITY;
+        let m: Vec<f64> = (0..n).map(|_| 1e3 * f() + 1.0).collect();
+        let u: Vec<Vec<f64>> = (0..3).map(|_| (0..n).map(|_| 40.0 * f() - 20.0).collect()).collect();
+        let p = ScatterCols {
+            x: &x,
+            y: &y,
+            m: &m,
+            ux: &u[0],
+            uy: &u[1],
+            uz: &u[2],
+        };
+        let cells = mesh.ncols * mesh.nrows;
+        for (a, b) in [(0, 0), (0, 1), (3, 10), (0, 8), (5, 21), (0, n), (17, n)] {
+            let (mut scalar, mut vector) = (vec![[0.0; 4]; cells], vec![[0.0; 4]; cells]);
+            let bs = super::super::scatter::<false>(&mesh, p, a..b, 0, &mut scalar, &mut [], None, &mut []);
+            // SAFETY: checked above that the CPU has AVX-512
+            let bv = unsafe { scatter_range(&mesh, p, a..b, 0, &mut vector) };
+            assert_eq!(bs, bv, "box of {a}..{b}");
+            for c in 0..cells {
+                let bits = |r: &[f64; 4]| r.map(f64::to_bits);
+                assert_eq!(bits(&scalar[c]), bits(&vector[c]), "cell {c} of {a}..{b}");
+            }
+            if b - a > 100 {
+                assert!(
+                    scalar.iter().filter(|r| r[0] != 0.0).count() > 200,
+                    "the particles reach many cells"
+                );
+            }
+        }
+    }
+}
