@@ -319,8 +319,8 @@ impl Fields {
     /// saw) by bands, in parallel where they are disjoint; any order of the
     /// particles gives a correct sum (bands that could share a cell fall back to
     /// one serial scatter), and the order alone fixes the sums.
-    /// `avx512`: the bands' scatter by [`scatter_block`] where the processor has AVX-512 (the
-    /// same sums).
+    /// `avx512`: the bands' scatter by the AVX-512 kernel (`fields/scatter_block.rs`) where
+    /// the processor has it (the same sums).
     pub fn accumulate(&mut self, mesh: &Mesh, p: ScatterCols, travel_angle: Option<&[f64]>, avx512: bool) {
         let bands = std::mem::take(&mut self.band_buf);
         self.ta_used = travel_angle.is_some();
