@@ -66,6 +66,56 @@ impl<T: Copy> SharedSlice<T> {
     }
 }
 
+/// `v[c] = v[0] + ... + v[c]` in place (the counting sort's cell ends). With AVX-512 sixteen
+/// counts per vector (a window of tens of thousands of cells, mostly empty, was a chain of one
+/// addition per cell); integers: the same sums either way.
+fn inclusive_scan(v: &mut [u32]) {
+    let mut c0 = 0;
+    let mut run = 0u32;
+    #[cfg(target_arch = "x86_64")]
+    if crate::isa::avx512_available() {
+        // SAFETY: the CPU runs AVX-512 (checked above)
+        (c0, run) = unsafe { scan_avx512::blocks(v) };
+    }
+    for s in &mut v[c0..] {
+        run = run.wrapping_add(*s);
+        *s = run;
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+mod scan_avx512 {
+    use std::arch::x86_64::*;
+
+    /// [`super::inclusive_scan`] of the whole blocks of sixteen; returns the first count left
+    /// and the sum so far.
+    ///
+    /// # Safety
+    /// The CPU runs AVX-512 F, DQ, VL, BW and CD.
+    #[target_feature(enable = "avx512f,avx512dq,avx512vl,avx512bw,avx512cd")]
+    pub(super) unsafe fn blocks(v: &mut [u32]) -> (usize, u32) {
+        let zero = _mm512_setzero_si512();
+        let last = _mm512_set1_epi32(15);
+        let mut carry = zero;
+        let mut c0 = 0;
+        while c0 + 16 <= v.len() {
+            // SAFETY: c0 + 16 <= v.len()
+            let p = unsafe { v.as_mut_ptr().add(c0) } as *mut __m512i;
+            let mut x = unsafe { _mm512_loadu_si512(p) };
+            // lanes shifted up by 1, 2, 4, 8 (zeros in from below) and added: the block's prefix
+            x = _mm512_add_epi32(x, _mm512_alignr_epi32::<15>(x, zero));
+            x = _mm512_add_epi32(x, _mm512_alignr_epi32::<14>(x, zero));
+            x = _mm512_add_epi32(x, _mm512_alignr_epi32::<12>(x, zero));
+            x = _mm512_add_epi32(x, _mm512_alignr_epi32::<8>(x, zero));
+            x = _mm512_add_epi32(x, carry);
+            unsafe { _mm512_storeu_si512(p, x) };
+            carry = _mm512_permutexvar_epi32(last, x);
+            c0 += 16;
+        }
+        (c0, _mm_cvtsi128_si32(_mm512_castsi512_si128(carry)) as u32)
+    }
+}
+
 /// Round half up: `floor(x / cell + 0.5)` (as `x * (1 / cell)`); `floor` is one instruction
 /// on the x86-64-v3 build (no libm call), the saturating cast gives 0 for NaN.
 #[inline]
@@ -342,11 +392,7 @@ impl NeighbourGrid {
             self.start[c] += 1;
         }
         // inclusive scan: start[c] = end of cell c
-        let mut run = 0u32;
-        for s in &mut self.start[..nc] {
-            run += *s;
-            *s = run;
-        }
+        inclusive_scan(&mut self.start[..nc]);
         // from the last particle down: each takes the last free slot of its cell, which
         // leaves start[c] at the start of cell c; the end of the last cell is n
         for (k, &c) in self.keys.iter().enumerate().rev() {

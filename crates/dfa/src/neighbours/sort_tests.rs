@@ -419,3 +419,36 @@ fn pairs_just_within_the_radius_across_boundaries_are_near() {
         check_near(&g, &perm, &x, &y, queries(&x, &y, rk, 0..x.len()), &format!("rk {rk}"));
     }
 }
+
+#[test]
+fn the_inclusive_scan_is_the_running_sum() {
+    // lengths around the vector's sixteen, counts from 0 to large (wrapping as the scalar sum)
+    let mut s = 0x9e37_79b9_u32;
+    for n in [0usize, 1, 15, 16, 17, 31, 32, 33, 100, 1000] {
+        let v: Vec<u32> = (0..n)
+            .map(|k| {
+                s ^= s << 13;
+                s ^= s >> 17;
+                s ^= s << 5;
+                if k % 3 == 0 {
+                    0
+                } else if k == 7 {
+                    u32::MAX - 3
+                } else {
+                    s % 50
+                }
+            })
+            .collect();
+        let mut run = 0u32;
+        let want: Vec<u32> = v
+            .iter()
+            .map(|&c| {
+                run = run.wrapping_add(c);
+                run
+            })
+            .collect();
+        let mut got = v.clone();
+        inclusive_scan(&mut got);
+        assert_eq!(got, want, "length {n}");
+    }
+}
