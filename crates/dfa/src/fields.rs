@@ -28,11 +28,23 @@ const BAND_ROWS: usize = 2 * crate::neighbours::REACH;
 /// them faster than two can be started).
 const SCATTER_PAR_MIN: usize = 8192;
 
-/// Fewest mesh rows per task when finishing (the finishing runs beside the
-/// permutation of the particles, and rayon balances the two: the thread that permuted takes
-/// the rows still left, so the pieces must be small enough to be left; with 48 rows a small
-/// flow's finishing was one piece, run alone while the other thread waited: inclined terrain
-/// 0.079 -> 0.058 s finishing with 8, performance.md round 21).
+/// Whether the scatter's bands and the finishing of the cells stay on one thread: on two
+/// threads. The solver runs the scatter beside the sort and the finishing beside the
+/// permutation, each on the pool's other thread, so one core keeps the accumulators in its
+/// cache from the scatter through the finishing to the next scatter; shared between the cores,
+/// each step moved their lines from one core to the other (avaHelixChannel ent two threads:
+/// scatter 0.196 -> 0.167 s, field update 0.328 -> 0.317; `lawine topo inclined` field update
+/// 0.175 -> 0.141; performance.md round 22). With more threads the bands and rows are shared.
+fn on_one_core() -> bool {
+    rayon::current_num_threads() <= 2
+}
+
+/// Fewest mesh rows per task when finishing on more than two threads (the finishing runs
+/// beside the permutation of the particles, and rayon balances the two: the thread that
+/// permuted takes the rows still left, so the pieces must be small enough to be left; with 48
+/// rows a small flow's finishing was one piece, run alone while the other thread waited:
+/// inclined terrain 0.079 -> 0.058 s finishing with 8 on two threads, performance.md round 21,
+/// before the finishing stayed on one core there, [`on_one_core`]).
 const FINISH_MIN_ROWS: usize = 8;
 
 /// A scatter band: its particles and the cells `[a, b)` their stencils reach.
@@ -330,7 +342,7 @@ impl Fields {
             self.add_rows(bx);
         } else {
             let pr = p;
-            let serial = p.len() < SCATTER_PAR_MIN;
+            let serial = p.len() < SCATTER_PAR_MIN || on_one_core();
             let mut boxes = std::mem::take(&mut self.band_box);
             boxes.clear();
             boxes.resize(bands.len(), CellBox::EMPTY);
@@ -459,7 +471,11 @@ impl Fields {
             };
             finish_run(&ctx, &mut run);
         };
-        rows.into_par_iter().with_min_len(FINISH_MIN_ROWS).for_each(row);
+        if on_one_core() {
+            rows.for_each(row);
+        } else {
+            rows.into_par_iter().with_min_len(FINISH_MIN_ROWS).for_each(row);
+        }
     }
 
     /// The cells that hold mass now (after [`Fields::finish_cells`]), row by row.
