@@ -75,7 +75,7 @@ fn inclusive_scan(v: &mut [u32]) {
     #[cfg(target_arch = "x86_64")]
     if crate::isa::avx512_available() {
         // SAFETY: the CPU runs AVX-512 (checked above)
-        (c0, run) = unsafe { scan_avx512::blocks(v) };
+        (c0, run) = unsafe { sort_avx512::blocks(v) };
     }
     for s in &mut v[c0..] {
         run = run.wrapping_add(*s);
@@ -84,7 +84,7 @@ fn inclusive_scan(v: &mut [u32]) {
 }
 
 #[cfg(target_arch = "x86_64")]
-mod scan_avx512 {
+mod sort_avx512 {
     use std::arch::x86_64::*;
 
     /// [`super::inclusive_scan`] of the whole blocks of sixteen; returns the first count left
@@ -113,6 +113,51 @@ mod scan_avx512 {
             c0 += 16;
         }
         (c0, _mm_cvtsi128_si32(_mm512_castsi512_si128(carry)) as u32)
+    }
+
+    /// The window pass of the serial sort for the whole blocks of eight particles: each one's
+    /// cell coordinates [`super::cell_of`] (the same product and sum, floor, and the saturating
+    /// conversion: NaN to 0, beyond `i64` to its bounds) as `u32` bits into `ki` and `kj`, and
+    /// their bounds `[imin, imax, jmin, jmax]`; returns the first particle left and the bounds.
+    ///
+    /// # Safety
+    /// The CPU runs AVX-512 F, DQ, VL, BW and CD.
+    #[target_feature(enable = "avx512f,avx512dq,avx512vl,avx512bw,avx512cd")]
+    pub(super) unsafe fn cells(ic: f64, x: &[f64], y: &[f64], ki: &mut [u32], kj: &mut [u32]) -> (usize, [i64; 4]) {
+        let n = x.len().min(y.len()).min(ki.len()).min(kj.len());
+        let (icv, half) = (_mm512_set1_pd(ic), _mm512_set1_pd(0.5));
+        let big = _mm512_set1_pd(9_223_372_036_854_775_808.0); // 2^63
+        let max = _mm512_set1_epi64(i64::MAX);
+        let cell = |v: __m512d| {
+            let f = _mm512_roundscale_pd::<{ _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC }>(_mm512_add_pd(_mm512_mul_pd(v, icv), half));
+            // truncation of an integral value; 2^63 and above saturate to i64::MAX, NaN to 0
+            // (below -2^63 the conversion's own result, i64::MIN, is the saturated one)
+            let t = _mm512_cvttpd_epi64(f);
+            let t = _mm512_mask_mov_epi64(t, _mm512_cmp_pd_mask::<_CMP_GE_OQ>(f, big), max);
+            _mm512_maskz_mov_epi64(_mm512_cmp_pd_mask::<_CMP_ORD_Q>(f, f), t)
+        };
+        let (mut imin, mut imax) = (_mm512_set1_epi64(i64::MAX), _mm512_set1_epi64(i64::MIN));
+        let (mut jmin, mut jmax) = (imin, imax);
+        let mut k = 0;
+        while k + 8 <= n {
+            // SAFETY: k + 8 <= n, within every slice
+            let (i, j) = unsafe { (cell(_mm512_loadu_pd(x.as_ptr().add(k))), cell(_mm512_loadu_pd(y.as_ptr().add(k)))) };
+            (imin, imax) = (_mm512_min_epi64(imin, i), _mm512_max_epi64(imax, i));
+            (jmin, jmax) = (_mm512_min_epi64(jmin, j), _mm512_max_epi64(jmax, j));
+            // SAFETY: as above (eight u32 each)
+            unsafe {
+                _mm256_storeu_si256(ki.as_mut_ptr().add(k) as *mut __m256i, _mm512_cvtepi64_epi32(i));
+                _mm256_storeu_si256(kj.as_mut_ptr().add(k) as *mut __m256i, _mm512_cvtepi64_epi32(j));
+            }
+            k += 8;
+        }
+        let b = [
+            _mm512_reduce_min_epi64(imin),
+            _mm512_reduce_max_epi64(imax),
+            _mm512_reduce_min_epi64(jmin),
+            _mm512_reduce_max_epi64(jmax),
+        ];
+        (k, b)
     }
 }
 
@@ -371,7 +416,14 @@ impl NeighbourGrid {
         crate::grow::resize(&mut self.keys, n, 0);
         crate::grow::resize(perm, n, 0);
         let (mut imin, mut imax, mut jmin, mut jmax) = (i64::MAX, i64::MIN, i64::MAX, i64::MIN);
-        for (((ki, kj), &xk), &yk) in self.keys.iter_mut().zip(perm.iter_mut()).zip(x).zip(y) {
+        let mut k0 = 0;
+        #[cfg(target_arch = "x86_64")]
+        if crate::isa::avx512_available() {
+            // SAFETY: the CPU runs AVX-512 (checked above)
+            (k0, [imin, imax, jmin, jmax]) = unsafe { sort_avx512::cells(ic, x, y, &mut self.keys, perm) };
+        }
+        let (keys, perm_rest) = (&mut self.keys[k0..], &mut perm[k0..]);
+        for (((ki, kj), &xk), &yk) in keys.iter_mut().zip(perm_rest.iter_mut()).zip(&x[k0..]).zip(&y[k0..]) {
             let (i, j) = (cell_of(ic, xk), cell_of(ic, yk));
             (imin, imax, jmin, jmax) = (imin.min(i), imax.max(i), jmin.min(j), jmax.max(j));
             (*ki, *kj) = (i as u32, j as u32);

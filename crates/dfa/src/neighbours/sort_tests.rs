@@ -249,19 +249,29 @@ fn inputs() -> Vec<(&'static str, f64, Vec<f64>, Vec<f64>)> {
         let y: Vec<f64> = (0..n).map(|_| cy + 60.0 * r.f() - 30.0).collect();
         v.push((name, 5.0, x, y));
     }
-    // saturated cell indices: one cell at each end of i64
+    // saturated cell indices: one cell at each end of i64 (17 points: two vectors of eight in
+    // the AVX-512 window pass and a rest)
+    let cycle = |v: &[f64]| v.iter().copied().cycle().take(17).collect::<Vec<f64>>();
     v.push((
         "saturated high",
         5.0,
-        vec![1e300, 3e300, f64::MAX, f64::INFINITY, 2e300],
-        vec![1e300; 5],
+        cycle(&[1e300, 3e300, f64::MAX, f64::INFINITY, 2e300, 9.3e18 * 5.0]),
+        vec![1e300; 17],
     ));
     v.push((
         "saturated low",
         5.0,
-        vec![-1e300, -3e300, f64::MIN, f64::NEG_INFINITY, -2e300],
-        vec![-1e300; 5],
+        cycle(&[-1e300, -3e300, f64::MIN, f64::NEG_INFINITY, -2e300, -9.3e18 * 5.0]),
+        vec![-1e300; 17],
     ));
+    // NaN coordinates (cell 0 by the saturating conversion) among points near the origin
+    let mut x: Vec<f64> = (0..21).map(|k| k as f64 * 3.1 - 30.0).collect();
+    let mut y: Vec<f64> = (0..21).map(|k| 20.0 - k as f64 * 1.7).collect();
+    for k in [2, 9, 16] {
+        x[k] = f64::NAN;
+    }
+    y[11] = f64::NAN;
+    v.push(("NaN coordinates", 5.0, x, y));
     // isolated clusters far apart (a large, mostly empty window)
     let centres = [(-1500.0, -1000.0), (1500.0, 1000.0), (1500.0, -1000.0), (0.0, 0.0)];
     let (mut x, mut y) = (vec![], vec![]);
