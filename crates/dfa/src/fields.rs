@@ -66,6 +66,19 @@ impl CellBox {
         j0: usize::MAX,
         j1: 0,
     };
+
+    /// The box of this one's cells and those of `[i0, i1, j0, j1]` (`None`: no cells).
+    fn union(self, o: Option<[usize; 4]>) -> CellBox {
+        match o {
+            None => self,
+            Some([i0, i1, j0, j1]) => CellBox {
+                i0: self.i0.min(i0),
+                i1: self.i1.max(i1),
+                j0: self.j0.min(j0),
+                j1: self.j1.max(j1),
+            },
+        }
+    }
 }
 
 /// Columns `[lo, hi)` of one mesh row (empty: `lo >= hi`).
@@ -361,9 +374,11 @@ impl Fields {
                     let (a, tv) = unsafe { (acc.slice(off..end), if with_ta { ta.slice(off..end) } else { &mut [][..] }) };
                     *bx = if wide {
                         #[cfg(target_arch = "x86_64")]
-                        // SAFETY: `wide` only where the CPU has AVX-512
-                        unsafe {
-                            scatter_block::scatter_range(mesh, pr, parts, off, a)
+                        {
+                            // SAFETY: `wide` only where the CPU has AVX-512
+                            let (done, vb) = unsafe { scatter_block::scatter_range(mesh, pr, parts.clone(), off, a) };
+                            // the band's last particles one by one
+                            scatter::<false>(mesh, pr, done..parts.end, off, a, tv, None, &mut []).union(vb)
                         }
                         #[cfg(not(target_arch = "x86_64"))]
                         unreachable!("AVX-512 on x86-64 only")

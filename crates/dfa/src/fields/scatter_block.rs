@@ -5,16 +5,17 @@
 //! Every value is the same IEEE operation in the same order as `Mesh::stencil` and the scalar
 //! scatter (truncation for the floor of a coordinate >= 0, exact conversions back), and each
 //! cell takes its particles in their order: the same bits (test
-//! `the_vector_scatter_is_the_scalar_one_bit_for_bit`). Without travel angles and row spans
-//! only (the solver's banded scatter); the other scatters stay scalar.
+//! `the_vector_scatter_is_the_scalar_one_bit_for_bit` in `scatter_tests.rs`). Without travel
+//! angles and row spans only (the solver's banded scatter); the other scatters, and the last
+//! particles of a band, stay scalar.
 
-use super::CellBox;
 use crate::particles::ScatterCols;
 use lawine_terrain::Mesh;
 use std::arch::x86_64::*;
 
-/// [`super::scatter`] of particles `range` into `acc` (the cells from `off` on), without
-/// travel angles or row spans, returning the box of the cells reached.
+/// The scatter of particles `range` into `acc` (the cells from `off` on), without travel
+/// angles or row spans, in whole blocks of eight: returns the first particle left (for the
+/// scalar scatter) and the box `[i0, i1, j0, j1]` of the cells reached (`None`: none).
 ///
 /// # Safety
 /// The CPU runs AVX-512 F, DQ, VL, BW and CD ([`crate::isa::avx512_available`]).
@@ -25,7 +26,7 @@ pub(super) unsafe fn scatter_range(
     range: std::ops::Range<usize>,
     off: usize,
     acc: &mut [[f64; 4]],
-) -> CellBox {
+) -> (usize, Option<[usize; 4]>) {
     assert!(range.end <= p.x.len() && range.end <= p.y.len() && range.end <= p.m.len());
     let nc = mesh.ncols;
     let (lxm, lym) = ((mesh.ncols as i64 as f64) - 1.0, (mesh.nrows as i64 as f64) - 1.0);
@@ -83,27 +84,7 @@ pub(super) unsafe fn scatter_range(
     }
     let (i0, i1) = (_mm512_reduce_min_epi64(imin), _mm512_reduce_max_epi64(imax));
     let (j0, j1) = (_mm512_reduce_min_epi64(jmin), _mm512_reduce_max_epi64(jmax));
-    let mut bx = if i0 <= i1 {
-        CellBox {
-            i0: i0 as usize,
-            i1: i1 as usize + 2,
-            j0: j0 as usize,
-            j1: j1 as usize + 2,
-        }
-    } else {
-        CellBox::EMPTY
-    };
-    // the last particles one by one
-    let rest = super::scatter::<false>(mesh, p, k..range.end, off, acc, &mut [], None, &mut []);
-    if rest.i0 < rest.i1 {
-        bx = CellBox {
-            i0: bx.i0.min(rest.i0),
-            i1: bx.i1.max(rest.i1),
-            j0: bx.j0.min(rest.j0),
-            j1: bx.j1.max(rest.j1),
-        };
-    }
-    bx
+    (k, (i0 <= i1).then(|| [i0 as usize, i1 as usize + 2, j0 as usize, j1 as usize + 2]))
 }
 
 /// Add `mw_q (1, u)` to the four cells of the stencil whose first cell is `acc[b]` (the
@@ -123,68 +104,6 @@ unsafe fn add_cells(acc: &mut [[f64; 4]], b: usize, nc: usize, mw: [f64; 4], [ux
         unsafe {
             let v = _mm256_mul_pd(_mm256_set1_pd(mw[q]), u);
             _mm256_storeu_pd(pa, _mm256_add_pd(_mm256_loadu_pd(pa), v));
-        }
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use lawine_terrain::topo;
-
-    #[test]
-    fn the_vector_scatter_is_the_scalar_one_bit_for_bit() {
-        if !crate::isa::avx512_available() {
-            println!("skipped: this processor has no AVX-512 (the vector scatter is not used here)");
-            return;
-        }
-        let mesh = Mesh::new(&topo::flat(200.0, 150.0, 5.0));
-        let (w, h) = (mesh.ncols as f64 * mesh.csz, mesh.nrows as f64 * mesh.csz);
-        // particles over the whole grid and past its edges (no stencil there), runs of the
-        // same cell, a NaN position; an LCG: the same on every machine
-        let mut s = 0x2545_f491_4f6c_dd1d_u64;
-        let mut f = move || {
-            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            (s >> 11) as f64 / (1u64 << 53) as f64
-        };
-        let n = 301;
-        let (mut x, mut y) = (vec![0.0; n], vec![0.0; n]);
-        for k in 0..n {
-            (x[k], y[k]) = if k % 7 == 3 && k > 0 {
-                (x[k - 1] + 0.01, y[k - 1])
-            } else {
-                (f() * (w + 20.0) - 10.0, f() * (h + 20.0) - 10.0)
-            };
-        }
-        x[40] = f64::NAN;
-        y[41] = f64::INFINITY;
-        let m: Vec<f64> = (0..n).map(|_| 1e3 * f() + 1.0).collect();
-        let u: Vec<Vec<f64>> = (0..3).map(|_| (0..n).map(|_| 40.0 * f() - 20.0).collect()).collect();
-        let p = ScatterCols {
-            x: &x,
-            y: &y,
-            m: &m,
-            ux: &u[0],
-            uy: &u[1],
-            uz: &u[2],
-        };
-        let cells = mesh.ncols * mesh.nrows;
-        for (a, b) in [(0, 0), (0, 1), (3, 10), (0, 8), (5, 21), (0, n), (17, n)] {
-            let (mut scalar, mut vector) = (vec![[0.0; 4]; cells], vec![[0.0; 4]; cells]);
-            let bs = super::super::scatter::<false>(&mesh, p, a..b, 0, &mut scalar, &mut [], None, &mut []);
-            // SAFETY: checked above that the CPU has AVX-512
-            let bv = unsafe { scatter_range(&mesh, p, a..b, 0, &mut vector) };
-            assert_eq!(bs, bv, "box of {a}..{b}");
-            for c in 0..cells {
-                let bits = |r: &[f64; 4]| r.map(f64::to_bits);
-                assert_eq!(bits(&scalar[c]), bits(&vector[c]), "cell {c} of {a}..{b}");
-            }
-            if b - a > 100 {
-                assert!(
-                    scalar.iter().filter(|r| r[0] != 0.0).count() > 200,
-                    "the particles reach many cells"
-                );
-            }
         }
     }
 }

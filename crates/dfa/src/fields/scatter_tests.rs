@@ -538,3 +538,66 @@ fn cells_left_two_steps_ago_hold_nothing() {
         assert!(empty.fm.iter().all(|&m| m == 0.0) && empty.covered.is_empty());
     }
 }
+
+#[test]
+#[cfg(target_arch = "x86_64")]
+fn the_vector_scatter_is_the_scalar_one_bit_for_bit() {
+    if !crate::isa::avx512_available() {
+        println!("skipped: this processor has no AVX-512 (the vector scatter is not used here)");
+        return;
+    }
+    let mesh = Mesh::new(&topo::flat(200.0, 150.0, 5.0));
+    let (w, h) = (mesh.ncols as f64 * mesh.csz, mesh.nrows as f64 * mesh.csz);
+    // particles over the whole grid and past its edges (no stencil there), runs of the
+    // same cell, a NaN position; an LCG: the same on every machine
+    let mut s = 0x2545_f491_4f6c_dd1d_u64;
+    let mut f = move || {
+        s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        (s >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let n = 301;
+    let (mut x, mut y) = (vec![0.0; n], vec![0.0; n]);
+    for k in 0..n {
+        (x[k], y[k]) = if k % 7 == 3 && k > 0 {
+            (x[k - 1] + 0.01, y[k - 1])
+        } else {
+            (f() * (w + 20.0) - 10.0, f() * (h + 20.0) - 10.0)
+        };
+    }
+    x[40] = f64::NAN;
+    y[41] = f64::INFINITY;
+    let m: Vec<f64> = (0..n).map(|_| 1e3 * f() + 1.0).collect();
+    let u: Vec<Vec<f64>> = (0..3).map(|_| (0..n).map(|_| 40.0 * f() - 20.0).collect()).collect();
+    let p = ScatterCols {
+        x: &x,
+        y: &y,
+        m: &m,
+        ux: &u[0],
+        uy: &u[1],
+        uz: &u[2],
+    };
+    let cells = mesh.ncols * mesh.nrows;
+    for (a, b) in [(0, 0), (0, 1), (3, 10), (0, 8), (5, 21), (0, n), (17, n)] {
+        let (mut scalar, mut vector) = (vec![[0.0; 4]; cells], vec![[0.0; 4]; cells]);
+        let bs = scatter::<false>(&mesh, p, a..b, 0, &mut scalar, &mut [], None, &mut []);
+        // SAFETY: checked above that the CPU has AVX-512
+        let (done, vb) = unsafe { super::scatter_block::scatter_range(&mesh, p, a..b, 0, &mut vector) };
+        assert!(
+            done <= b && (b - done) < 8 && (done - a) % 8 == 0,
+            "whole blocks of {a}..{b}: {done}"
+        );
+        let rest = scatter::<false>(&mesh, p, done..b, 0, &mut vector, &mut [], None, &mut []);
+        let bv = rest.union(vb);
+        assert_eq!(bs, bv, "box of {a}..{b}");
+        for c in 0..cells {
+            let bits = |r: &[f64; 4]| r.map(f64::to_bits);
+            assert_eq!(bits(&scalar[c]), bits(&vector[c]), "cell {c} of {a}..{b}");
+        }
+        if b - a > 100 {
+            assert!(
+                scalar.iter().filter(|r| r[0] != 0.0).count() > 200,
+                "the particles reach many cells"
+            );
+        }
+    }
+}
