@@ -44,26 +44,39 @@ const LANES: usize = 8;
 /// chunk added one after the other from 0 (a fold); the full chunks [`LANES`] at a time, one
 /// term of each in turn, so that their chains of additions overlap instead of waiting on each
 /// other (each chunk's sum the same additions in the same order: the same bits; a group of
-/// fewer than [`LANES`] fills its other lanes with its first chunk again, not used).
+/// fewer than [`LANES`] in 1, 2 or 4 lanes, [`group`]).
 fn chunk_sums(n: usize, f: &impl Fn(usize) -> f64, c0: usize, out: &mut [f64]) {
     let full = (n / CH).saturating_sub(c0).min(out.len());
     let (whole, rest) = out.split_at_mut(full);
     for (g, o) in whole.chunks_mut(LANES).enumerate() {
         let first = c0 + g * LANES;
-        let base: [usize; LANES] = std::array::from_fn(|l| (first + l.min(o.len() - 1)) * CH);
-        let mut s = [0.0f64; LANES];
-        for i in 0..CH {
-            for l in 0..LANES {
-                s[l] += f(base[l] + i);
-            }
+        // a short group in fewer lanes (a small run's two or three chunks took eight)
+        match o.len() {
+            1 => group::<1>(f, first, o),
+            2 => group::<2>(f, first, o),
+            3 | 4 => group::<4>(f, first, o),
+            _ => group::<LANES>(f, first, o),
         }
-        o.copy_from_slice(&s[..o.len()]);
     }
     // the last chunk, shorter
     for (l, v) in rest.iter_mut().enumerate() {
         let c = c0 + full + l;
         *v = (c * CH..((c + 1) * CH).min(n)).fold(0.0, |s, k| s + f(k));
     }
+}
+
+/// The sums of the `o.len() <= N` full chunks from chunk `first` into `o`, `N` lanes side by
+/// side ([`chunk_sums`]; lanes past `o.len()` repeat its last chunk, not used).
+#[inline(always)]
+fn group<const N: usize>(f: &impl Fn(usize) -> f64, first: usize, o: &mut [f64]) {
+    let base: [usize; N] = std::array::from_fn(|l| (first + l.min(o.len() - 1)) * CH);
+    let mut s = [0.0f64; N];
+    for i in 0..CH {
+        for l in 0..N {
+            s[l] += f(base[l] + i);
+        }
+    }
+    o.copy_from_slice(&s[..o.len()]);
 }
 
 /// Chunk sums formed in parallel at a time by [`sum_fixed_by`].
@@ -87,6 +100,9 @@ mod tests {
         for n in [
             0,
             1,
+            4096 + 1,
+            4096 * 2 + 7,
+            4096 * 3,
             4096 * 5 + 3,
             4096 * 11,
             4096 * 16,
