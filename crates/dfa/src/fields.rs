@@ -29,14 +29,24 @@ const BAND_ROWS: usize = 2 * crate::neighbours::REACH;
 const SCATTER_PAR_MIN: usize = 8192;
 
 /// Whether the scatter's bands and the finishing of the cells stay on one thread: on two
-/// threads. The solver runs the scatter beside the sort and the finishing beside the
-/// permutation, each on the pool's other thread, so one core keeps the accumulators in its
-/// cache from the scatter through the finishing to the next scatter; shared between the cores,
-/// each step moved their lines from one core to the other (avaHelixChannel ent two threads:
-/// scatter 0.196 -> 0.167 s, field update 0.328 -> 0.317; `lawine topo inclined` field update
-/// 0.175 -> 0.141; performance.md round 22). With more threads the bands and rows are shared.
+/// threads whose cores do not share one last-level cache (`llc.rs`; unknown counts as not).
+/// The solver runs the scatter beside the sort and the finishing beside the permutation,
+/// each on the pool's other thread, so one core keeps the accumulators in its cache from the
+/// scatter through the finishing to the next scatter. On two cores of two core complexes,
+/// shared work moved their lines from one complex to the other in every step
+/// (avaHelixChannel ent two threads: scatter 0.196 -> 0.167 s, field update 0.328 -> 0.317;
+/// `lawine topo inclined` field update 0.175 -> 0.141); on two cores under one L3 the shared
+/// finishing is faster (field update 1.121 -> 0.971 s and 0.200 -> 0.175; performance.md
+/// round 22). With more threads the bands and rows are shared. `LAWINE_FIELDS_ON_ONE_CORE`
+/// in the environment decides instead (`0`: shared, anything else: on one core), for
+/// side-by-side timing. The schedule only: the same bits either way.
 fn on_one_core() -> bool {
+    static APART: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
     rayon::current_num_threads() <= 2
+        && *APART.get_or_init(|| match std::env::var_os("LAWINE_FIELDS_ON_ONE_CORE") {
+            Some(v) => v != "0",
+            None => crate::llc::shared() != Some(true),
+        })
 }
 
 /// Fewest mesh rows per task when finishing on more than two threads (the finishing runs

@@ -13,10 +13,11 @@
 //! files noted (no import circles):
 //!
 //! 1. `sum.rs` (deterministic sums), `grow.rs` (growth of the per-particle arrays), `awake.rs`
-//!    (waiting busily inside a step); the data and physics modules `params.rs`,
-//!    `friction.rs`, `stop.rs`, `particles.rs`, `neighbours.rs`, `fields.rs`, `init.rs`,
-//!    `dam.rs`, `pressure/sph.rs`, `pressure/grid.rs`, `pressure/pairs.rs` (the SPH sums over
-//!    the pairs of neighbours; uses `pressure/sph.rs` and `neighbours.rs`).
+//!    (waiting busily inside a step), `llc.rs` (whether the cores share a last-level cache);
+//!    the data and physics modules `params.rs`, `friction.rs`, `stop.rs`, `particles.rs`,
+//!    `neighbours.rs`, `fields.rs` (uses `llc.rs`), `init.rs`, `dam.rs`, `pressure/sph.rs`,
+//!    `pressure/grid.rs`, `pressure/pairs.rs` (the SPH sums over the pairs of neighbours; uses
+//!    `pressure/sph.rs` and `neighbours.rs`).
 //! 2. `scenario.rs` (what goes in), `results.rs` (what comes out), `ctx.rs` (what the
 //!    per-particle stages of a step share), `pressure/particle.rs` (the pressure force of
 //!    one particle and of a block).
@@ -47,6 +48,7 @@ pub mod friction;
 mod grow;
 pub mod init;
 pub mod isa;
+mod llc;
 mod move_pre;
 pub mod neighbours;
 mod one_pass;
