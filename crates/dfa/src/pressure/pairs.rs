@@ -390,7 +390,7 @@ mod portable {
 /// multiply-adds), so it gives the same bits.
 #[cfg(all(target_arch = "x86_64", target_feature = "avx2"))]
 mod avx2 {
-    use super::{lane_sums, Bands, Kernel32, SphPoints32, Sums, LANES, OWN};
+    use super::{Bands, Kernel32, SphPoints32, Sums, LANES, OWN};
     use std::arch::x86_64::*;
 
     /// Lane masks: row `c` has the lanes `< c` on (`c` = 0 ..= 8).
@@ -494,7 +494,6 @@ mod avx2 {
         let (ax, ay, az) = (acc[0].as_mut_ptr(), acc[1].as_mut_ptr(), acc[2].as_mut_ptr());
         // `acc` covers particles `base..base + len`, inside the copies
         let len = acc[0].len();
-        let mut out = [[0.0f32; OWN]; 3];
         // SAFETY: AVX2 is enabled for this build (cfg above). The caller checked that every
         // band lies inside the copies and inside `base..base + len` (all three sums of that
         // length, `base + len` at most the particles); full groups read and write `o..o + 8`
@@ -559,12 +558,36 @@ mod avx2 {
                     group(o, Some(mask), mem, (o - r.start) / LANES % 2);
                 }
             }
-            for c in 0..3 {
-                _mm256_storeu_ps(out[c].as_mut_ptr(), s[c][0]);
-                _mm256_storeu_ps(out[c][LANES..].as_mut_ptr(), s[c][1]);
-            }
+            lane_sums8x2(s)
         }
-        lane_sums(&out)
+    }
+
+    /// [`super::lane_sums`] of the three sums' sixteen lanes (lanes 0-7 and 8-15 in two
+    /// vectors) in registers: each half of each vector converted to four f64, lane `l` and lane
+    /// `l + 8` added (`w0..w3`, `w4..w7`), then the same tree, ((w0 + w1) + (w2 + w3)) + ((w4 +
+    /// w5) + (w6 + w7)), by a horizontal add of the pairs, the pairs of pairs and a last
+    /// addition (IEEE addition commutes: the same bits as the scalar tree).
+    #[inline(always)]
+    fn lane_sums8x2(s: [[__m256; 2]; 3]) -> [f64; 3] {
+        // SAFETY: AVX2 is enabled for this build (cfg above); register operations only
+        unsafe {
+            s.map(|[a, b]| {
+                let lo = _mm256_add_pd(
+                    _mm256_cvtps_pd(_mm256_castps256_ps128(a)),
+                    _mm256_cvtps_pd(_mm256_castps256_ps128(b)),
+                );
+                let hi = _mm256_add_pd(
+                    _mm256_cvtps_pd(_mm256_extractf128_ps::<1>(a)),
+                    _mm256_cvtps_pd(_mm256_extractf128_ps::<1>(b)),
+                );
+                // (w0 + w1, w4 + w5, w2 + w3, w6 + w7)
+                let x = _mm256_hadd_pd(lo, hi);
+                // ((w0 + w1) + (w2 + w3), (w4 + w5) + (w6 + w7), ..)
+                let y = _mm256_add_pd(x, _mm256_permute2f128_pd::<1>(x, x));
+                let y = _mm256_castpd256_pd128(y);
+                _mm_cvtsd_f64(_mm_add_sd(y, _mm_unpackhi_pd(y, y)))
+            })
+        }
     }
 }
 
