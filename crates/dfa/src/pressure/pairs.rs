@@ -390,7 +390,7 @@ mod portable {
 /// multiply-adds), so it gives the same bits.
 #[cfg(all(target_arch = "x86_64", target_feature = "avx2"))]
 mod avx2 {
-    use super::{Bands, Kernel32, SphPoints32, Sums, LANES, OWN};
+    use super::{Bands, Kernel32, SphPoints32, Sums, LANES};
     use std::arch::x86_64::*;
 
     /// Lane masks: row `c` has the lanes `< c` on (`c` = 0 ..= 8).
