@@ -19,6 +19,7 @@ use crate::particles::{Particles, ScatterCols};
 use finish::{finish_run, CellRun, FinishCtx};
 use lawine_terrain::Mesh;
 use rayon::prelude::*;
+use stencil_sums::add_stencil;
 
 /// Neighbour-grid rows per scatter band: two kernel radii (with `r_k = csz` a band
 /// touches 4 mesh rows, so bands two apart are disjoint).
@@ -181,13 +182,7 @@ fn scatter<const ROWS: bool>(
                 *sp = (sp.0.min(i0), sp.1.max(i1));
             }
         }
-        // the two rows of the stencil as slices of two cells (three bounds checks, not four)
-        let b = c[0] - off;
-        let (lo, hi) = acc.split_at_mut(b + nc);
-        let (lo, hi) = (&mut lo[b..b + 2], &mut hi[..2]);
-        let [a0, a1] = lo else { unreachable!() };
-        let [a2, a3] = hi else { unreachable!() };
-        add_cells([a0, a1, a2, a3], m, &s.w, [ux, uy, uz]);
+        add_stencil(acc, c[0] - off, nc, s.w.map(|w| m * w), [ux, uy, uz]);
         if let Some(tk) = travel_angle {
             // nearest cell
             let q = (0..4).max_by(|&a, &b| s.w[a].total_cmp(&s.w[b])).unwrap_or(0);
@@ -196,35 +191,6 @@ fn scatter<const ROWS: bool>(
         }
     }
     bx
-}
-
-/// Add `m w_q (1, u)` to cell `q` of the four (`w`: the stencil's weights), each component
-/// `(m w_q) u_c` as the one-by-one expression. With AVX: one product of `m w_q` and the
-/// vector `(1, ux, uy, uz)` per cell (`(m w_q) 1` is `m w_q` exactly: the same bits), where
-/// LLVM assembled each cell's four sums from scalar products.
-#[inline(always)]
-fn add_cells(a: [&mut [f64; 4]; 4], m: f64, w: &[f64; 4], [ux, uy, uz]: [f64; 3]) {
-    #[cfg(all(target_arch = "x86_64", target_feature = "avx"))]
-    {
-        use std::arch::x86_64::*;
-        // SAFETY: the build has AVX (cfg above); each pointer is a whole `[f64; 4]`
-        unsafe {
-            let u = _mm256_setr_pd(1.0, ux, uy, uz);
-            for (q, a) in a.into_iter().enumerate() {
-                let p = a.as_mut_ptr();
-                let v = _mm256_mul_pd(_mm256_set1_pd(m * w[q]), u);
-                _mm256_storeu_pd(p, _mm256_add_pd(_mm256_loadu_pd(p), v));
-            }
-        }
-    }
-    #[cfg(not(all(target_arch = "x86_64", target_feature = "avx")))]
-    for (q, a) in a.into_iter().enumerate() {
-        let mw = m * w[q];
-        a[0] += mw;
-        a[1] += mw * ux;
-        a[2] += mw * uy;
-        a[3] += mw * uz;
-    }
 }
 
 /// Whether the scatter bands can run in parallel by parity ([`Fields::accumulate`]): at
@@ -462,7 +428,7 @@ impl Fields {
         let ppr = SharedSlice::new(&mut self.ppr);
         let pta = SharedSlice::new(&mut self.pta);
         let ctx = FinishCtx {
-            avx512: avx512 && crate::isa::avx512_available(),
+            avx512,
             rho,
             ta_used: self.ta_used,
         };
@@ -654,3 +620,4 @@ mod scatter_tests;
 mod finish;
 #[cfg(target_arch = "x86_64")]
 mod scatter_block;
+mod stencil_sums;

@@ -9,6 +9,7 @@
 //! angles and row spans only (the solver's banded scatter); the other scatters, and the last
 //! particles of a band, stay scalar.
 
+use super::stencil_sums::add_stencil;
 use crate::particles::ScatterCols;
 use lawine_terrain::Mesh;
 use std::arch::x86_64::*;
@@ -71,7 +72,7 @@ pub(super) unsafe fn scatter_range(
         for l in 0..8 {
             if on & (1 << l) != 0 {
                 let b = cell[l] as usize - off;
-                add_cells(
+                add_stencil(
                     acc,
                     b,
                     nc,
@@ -85,25 +86,4 @@ pub(super) unsafe fn scatter_range(
     let (i0, i1) = (_mm512_reduce_min_epi64(imin), _mm512_reduce_max_epi64(imax));
     let (j0, j1) = (_mm512_reduce_min_epi64(jmin), _mm512_reduce_max_epi64(jmax));
     (k, (i0 <= i1).then(|| [i0 as usize, i1 as usize + 2, j0 as usize, j1 as usize + 2]))
-}
-
-/// Add `mw_q (1, u)` to the four cells of the stencil whose first cell is `acc[b]` (the
-/// cells `b`, `b + 1`, `b + nc`, `b + nc + 1`, in the order of the weights).
-#[target_feature(enable = "avx512f,avx512dq,avx512vl,avx512bw,avx512cd")]
-#[inline]
-unsafe fn add_cells(acc: &mut [[f64; 4]], b: usize, nc: usize, mw: [f64; 4], [ux, uy, uz]: [f64; 3]) {
-    // the two rows of the stencil as slices of two cells (three bounds checks, not four)
-    let (lo, hi) = acc.split_at_mut(b + nc);
-    let (lo, hi) = (&mut lo[b..b + 2], &mut hi[..2]);
-    let [a0, a1] = lo else { unreachable!() };
-    let [a2, a3] = hi else { unreachable!() };
-    let u = _mm256_setr_pd(1.0, ux, uy, uz);
-    for (q, a) in [a0, a1, a2, a3].into_iter().enumerate() {
-        let pa = a.as_mut_ptr();
-        // SAFETY: `pa` is a whole `[f64; 4]`
-        unsafe {
-            let v = _mm256_mul_pd(_mm256_set1_pd(mw[q]), u);
-            _mm256_storeu_pd(pa, _mm256_add_pd(_mm256_loadu_pd(pa), v));
-        }
-    }
 }
