@@ -542,11 +542,19 @@ mod avx2 {
                 }
             };
             for r in bands {
-                let n8 = r.len() - r.len() % LANES;
+                // the full groups two by two, into lanes 0-7 and 8-15 (`h` a constant in each
+                // call: the own sums stay in registers), then the odd one
                 let mut o = r.start;
-                while o < r.start + n8 {
-                    group(o, None, None, (o - r.start) / LANES % 2);
+                while o + 2 * LANES <= r.end {
+                    group(o, None, None, 0);
+                    group(o + LANES, None, None, 1);
+                    o += 2 * LANES;
+                }
+                let mut h = 0;
+                if o + LANES <= r.end {
+                    group(o, None, None, 0);
                     o += LANES;
+                    h = 1;
                 }
                 if o < r.end {
                     // the last 1-7 candidates: the other lanes add 0; they are read and written
@@ -555,7 +563,11 @@ mod avx2 {
                     // `TAIL` holds 8 i32
                     let mask = _mm256_loadu_si256(TAIL[r.end - o].as_ptr() as *const __m256i);
                     let mem = (o + LANES > base + len).then_some(mask);
-                    group(o, Some(mask), mem, (o - r.start) / LANES % 2);
+                    if h == 0 {
+                        group(o, Some(mask), mem, 0);
+                    } else {
+                        group(o, Some(mask), mem, 1);
+                    }
                 }
             }
             lane_sums8x2(s)
