@@ -218,9 +218,15 @@ fn row<const THREE_D: bool, const PORTABLE: bool, const WIDE: bool>(
     // the trimmed bands' ends in the sorted rows, each non-decreasing along the row: the
     // own row's end, the starts and ends in the rows above
     let (mut e, mut lo, mut hi) = (0usize, [0usize; REACH], [0usize; REACH]);
+    let mut next: Option<usize> = None;
     while a < end {
-        // the cell of particle `a`: the last one that starts at or before it
-        let i = cells.partition_point(|&c| c as usize <= a) - 1;
+        // the cell of particle `a`: the last one that starts at or before it; the cell after
+        // the last one where that is occupied (a dense row), else by bisection
+        let i = match next {
+            Some(c) if cells[c + 1] as usize > a => c,
+            _ => cells.partition_point(|&c| c as usize <= a) - 1,
+        };
+        next = Some(i + 1);
         let b = cells[i + 1] as usize;
         let (first, last) = (i.saturating_sub(REACH), (i + REACH).min(ni - 1));
         // the bands of the rows above: cells first ..= last
