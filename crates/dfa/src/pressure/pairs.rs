@@ -90,8 +90,9 @@ impl Kernel32 {
 /// The gradient sums `s_k` ([`GradSums`]) of every particle (options 1 and 2; `three_d`: option 2, the
 /// distances in 3-D) into `out` (x, y, z components, each as long as the particles; the z
 /// component stays zero for option 1), from the single-precision copies `p` of the
-/// particles sorted by `grid`.
-pub(crate) fn gradient_sums(p: &SphPoints32, grid: &NeighbourGrid, kn: &Kernel, three_d: bool, out: [&mut [f32]; 3]) {
+/// particles sorted by `grid`. Public for the benchmark (`cargo bench -p lawine-dfa --bench
+/// stages -- pair_sums`); the solver calls it through the pressure stage.
+pub fn gradient_sums(p: &SphPoints32, grid: &NeighbourGrid, kn: &Kernel, three_d: bool, out: [&mut [f32]; 3]) {
     gradient_sums_split(p, grid, kn, three_d, out, &mut Default::default())
 }
 
