@@ -13,6 +13,9 @@
 # Environment: LAWINE (the binary, default target/release/lawine, built first), LAWINE_BASE (a
 # second binary timed beside it in the same run, e.g. an older build: its ratio is printed too),
 # REPS (lawine repetitions, best reported, default 3), TABLE (also append the rows, markdown).
+# LAWINE is also timed on one thread (`--threads 1`, best of REPS): its speed-up on two threads
+# in the same minutes shows when the host's second vCPU was slow (these shared VMs' speed moves;
+# docs/performance.md round 24), which lowers the ratio without any change in lawine.
 # Each avalanche directory is copied to a temporary folder (both tools write Outputs/ there).
 set -euo pipefail
 here="$(cd "$(dirname "$0")/.." && pwd)"
@@ -36,13 +39,13 @@ com1DFA.com1DFAMain(cfgMain, cfgInfo=ini if ini else '')
 print('COM1DFA_WALL %.3f' % (time.time() - t0))
 PY
 now() { date +%s.%N; }
-# best wall time of `reps` runs of binary $1 on directory $2 with ini $3
+# best wall time of `reps` runs of binary $1 on directory $2 with ini $3 (threads $4: default all)
 best_of() {
-  local bin="$1" dir="$2" ini="$3" best="" t0 t1 t
+  local bin="$1" dir="$2" ini="$3" threads="${4:-}" best="" t0 t1 t
   for _ in $(seq "$reps"); do
     rm -rf "$dir/Outputs"
     t0=$(now)
-    "$bin" run "$dir" -q ${ini:+--ini "$ini"} > /dev/null 2>&1
+    "$bin" run "$dir" -q ${ini:+--ini "$ini"} ${threads:+--threads "$threads"} > /dev/null 2>&1
     t1=$(now)
     t=$(echo "$t1 - $t0" | bc -l)
     if [ -z "$best" ] || [ "$(echo "$t < $best" | bc -l)" = 1 ]; then best=$t; fi
@@ -66,9 +69,10 @@ one() {
   else
     echo "$name: com1DFA failed; last lines of its log:" >&2; tail -n 20 "$d/com1dfa.log" >&2
   fi
-  local t_law t_base="" np
+  local t_law t_one t_base="" np
   t_law=$(best_of "$LAWINE" "$d/lawine" "$ini")
   np=$(particles "$d/lawine")
+  t_one=$(best_of "$LAWINE" "$d/lawine" "$ini" 1)
   if [ -n "${LAWINE_BASE:-}" ]; then t_base=$(best_of "$LAWINE_BASE" "$d/lawine" "$ini"); fi
   local ratio="-" rbase="-"
   if [ -n "$t_com" ]; then
@@ -76,13 +80,13 @@ one() {
     if [ -n "$t_base" ]; then rbase=$(printf '%.1fx' "$(echo "$t_com / $t_base" | bc -l)"); fi
   fi
   local row
-  row=$(printf '| %s | %s | %s | %s | %.3f | %s | %s | %s |' "$name" "$np" "$(printf '%.1f' "${t_com:-0}")" "$t_loop" \
-    "$t_law" "$ratio" "${t_base:+$(printf '%.3f' "$t_base")}" "$rbase")
+  row=$(printf '| %s | %s | %s | %s | %.3f | %s | %.3f | %.2fx | %s | %s |' "$name" "$np" "$(printf '%.1f' "${t_com:-0}")" "$t_loop" \
+    "$t_law" "$ratio" "$t_one" "$(echo "$t_one / $t_law" | bc -l)" "${t_base:+$(printf '%.3f' "$t_base")}" "$rbase")
   echo "$row"
   if [ -n "${TABLE:-}" ]; then echo "$row" >> "$TABLE"; fi
 }
-header='| case | particles | com1DFA wall s | com1DFAMain s | lawine wall s (best of '"$reps"') | ratio | LAWINE_BASE wall s | ratio |'
-echo "$header"; echo '|---|---|---|---|---|---|---|---|'
+header='| case | particles | com1DFA wall s | com1DFAMain s | lawine wall s (best of '"$reps"') | ratio | lawine one thread s | speed-up | LAWINE_BASE wall s | ratio |'
+echo "$header"; echo '|---|---|---|---|---|---|---|---|---|---|'
 if [ "${1:-}" = --generated ]; then
   # cases no session tuned for: the generated terrains of `lawine topo` (5 m cells, 1 m release,
   # com1DFA's and lawine's default configuration)
