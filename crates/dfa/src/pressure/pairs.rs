@@ -26,20 +26,7 @@
 use super::sph::{Kernel, SphPoints32};
 use crate::balance::{two_sided, PhaseSplits};
 use crate::neighbours::{NeighbourGrid, SharedSlice, REACH, X_SORT_PER_CELL};
-
-/// Candidates per group: one AVX2 vector of eight f32.
-pub(crate) const LANES: usize = 8;
-
-/// Lanes of a particle's own partial sums: candidate `q` of a band adds into lane `q mod 16`
-/// (two groups of eight, one AVX-512 vector), so that consecutive groups do not wait for each
-/// other's sums.
-const OWN: usize = 2 * LANES;
-
-/// The candidate bands of one particle: the rest of its row's band, then one band per row above.
-type Bands = [std::ops::Range<usize>; REACH + 1];
-
-/// The x, y, z sums of the rows one job writes.
-type Sums<'a> = [&'a mut [f32]; 3];
+use lanes::{Bands, Kernel32, Sums};
 
 /// Longest band of candidates taken whole, not trimmed to `r_k` in x (the three ends found
 /// cost about as much as the group of eight or so they save in a band this long).
@@ -67,24 +54,6 @@ pub struct GradSums<'a> {
 impl GradSums<'_> {
     /// No sums (the pressure of this run reads none).
     pub const NONE: GradSums<'static> = GradSums { x: &[], y: &[], z: &[] };
-}
-
-/// Kernel constants in single precision.
-#[derive(Clone, Copy)]
-pub(crate) struct Kernel32 {
-    rk: f32,
-    rk2: f32,
-    rmin: f32,
-}
-
-impl Kernel32 {
-    pub(crate) fn of(kn: &Kernel) -> Self {
-        Kernel32 {
-            rk: kn.rk as f32,
-            rk2: (kn.rk * kn.rk) as f32,
-            rmin: kn.rmin() as f32,
-        }
-    }
 }
 
 /// The gradient sums `s_k` ([`GradSums`]) of every particle (options 1 and 2; `three_d`: option 2, the
@@ -153,9 +122,9 @@ fn sums_by<const PORTABLE: bool>(
         match (three_d, wide) {
             // SAFETY: `wide` only where the CPU has AVX-512 (`avx512::available`)
             #[cfg(target_arch = "x86_64")]
-            (true, true) => unsafe { avx512::row::<true>(j, p, grid, &k32, lo, &mut acc) },
+            (true, true) => unsafe { row_avx512::<true>(j, p, grid, &k32, lo, &mut acc) },
             #[cfg(target_arch = "x86_64")]
-            (false, true) => unsafe { avx512::row::<false>(j, p, grid, &k32, lo, &mut acc) },
+            (false, true) => unsafe { row_avx512::<false>(j, p, grid, &k32, lo, &mut acc) },
             #[cfg(not(target_arch = "x86_64"))]
             (_, true) => unreachable!("AVX-512 on x86-64 only"),
             (true, false) => row::<true, PORTABLE, false>(j, p, grid, &k32, lo, &mut acc),
@@ -190,7 +159,7 @@ fn sums_by<const PORTABLE: bool>(
 const TASKS: usize = 32;
 
 /// The pairs of the particles of row `j`; `acc` holds the sums of rows `j ..= j + REACH`
-/// (particles `base..`). `WIDE`: by the AVX-512 pairs (only inside [`avx512::row`]).
+/// (particles `base..`). `WIDE`: by the AVX-512 pairs (only inside [`row_avx512`]).
 #[inline(always)]
 fn row<const THREE_D: bool, const PORTABLE: bool, const WIDE: bool>(
     j: usize,
@@ -306,18 +275,6 @@ fn first_of<const RIGHT: bool, const PORTABLE: bool>(x: &[f32], from: usize, to:
     l
 }
 
-/// The sixteen lanes of the partial sums added in f64 in a fixed order: lane `l` and lane
-/// `l + 8` first, then the eight sums by the tree ((w0 + w1) + (w2 + w3)) + ((w4 + w5) + (w6 +
-/// w7)).
-#[inline]
-fn lane_sums(acc: &[[f32; OWN]; 3]) -> [f64; 3] {
-    let lanes = |a: [f32; OWN]| {
-        let w: [f64; LANES] = std::array::from_fn(|l| f64::from(a[l]) + f64::from(a[l + LANES]));
-        ((w[0] + w[1]) + (w[2] + w[3])) + ((w[4] + w[5]) + (w[6] + w[7]))
-    };
-    [lanes(acc[0]), lanes(acc[1]), lanes(acc[2])]
-}
-
 /// The pairs of particle `k` with the candidates of `bands` (after `k` in the sorted
 /// order, inside `base..base + acc[0].len()`): returns `k`'s own part of its sum and
 /// subtracts the candidates' parts from their sums in `acc`.
@@ -347,405 +304,24 @@ fn pair_sums<const THREE_D: bool, const PORTABLE: bool, const WIDE: bool>(
     portable::pair_sums::<THREE_D>(p, k, bands, kn, base, acc)
 }
 
-/// The pairs lane by lane (IEEE sub, mul, fused multiply-add, div, sqrt, max: the same bits
-/// as the AVX2 path on every CPU).
-mod portable {
-    use super::{lane_sums, Bands, Kernel32, SphPoints32, Sums, OWN};
-
-    #[inline(always)]
-    pub(super) fn pair_sums<const THREE_D: bool>(
-        p: &SphPoints32,
-        k: usize,
-        bands: Bands,
-        kn: &Kernel32,
-        base: usize,
-        acc: &mut Sums,
-    ) -> [f64; 3] {
-        let (pk, mdk) = ([p.x[k], p.y[k], p.z[k]], p.md[k]);
-        let mut s = [[0.0f32; OWN]; 3];
-        for r in bands {
-            let mut q = 0;
-            for l in r {
-                let dx = p.x[l] - pk[0];
-                let dy = p.y[l] - pk[1];
-                let dz = if THREE_D { p.z[l] - pk[2] } else { 0.0 };
-                // fused multiply-adds, as the AVX2 path (`mul_add` rounds once, in hardware or not)
-                let d2 = dx.mul_add(dx, dy.mul_add(dy, dz * dz));
-                let d = d2.sqrt().max(kn.rmin);
-                let hr = kn.rk - d;
-                let w = if d2 < kn.rk2 { hr * hr / d } else { 0.0 };
-                // `md` holds m * dfac
-                let (t, t2) = (p.md[l] * w, mdk * w);
-                s[0][q] = t.mul_add(dx, s[0][q]);
-                s[1][q] = t.mul_add(dy, s[1][q]);
-                let a = l - base;
-                acc[0][a] = (-t2).mul_add(dx, acc[0][a]);
-                acc[1][a] = (-t2).mul_add(dy, acc[1][a]);
-                if THREE_D {
-                    s[2][q] = t.mul_add(dz, s[2][q]);
-                    acc[2][a] = (-t2).mul_add(dz, acc[2][a]);
-                }
-                // lane of the candidate in its sixteen from the band's start
-                q = (q + 1) % OWN;
-            }
-        }
-        lane_sums(&s)
-    }
-}
-
-/// AVX2 version of [`portable`]: the same operations lane by lane (the same fused
-/// multiply-adds), so it gives the same bits.
-#[cfg(all(target_arch = "x86_64", target_feature = "avx2"))]
-mod avx2 {
-    use super::{Bands, Kernel32, SphPoints32, Sums, LANES};
-    use std::arch::x86_64::*;
-
-    /// Lane masks: row `c` has the lanes `< c` on (`c` = 0 ..= 8).
-    const TAIL: [[i32; LANES]; LANES + 1] = {
-        let mut t = [[0i32; LANES]; LANES + 1];
-        let mut r = 0;
-        while r <= LANES {
-            let mut l = 0;
-            while l < r {
-                t[r][l] = -1;
-                l += 1;
-            }
-            r += 1;
-        }
-        t
-    };
-
-    /// Eight f32 from `ptr` (the lanes of `mask` only, the others 0).
-    ///
-    /// # Safety
-    /// Every lane read (all eight without a mask) lies inside one live allocation.
-    #[inline(always)]
-    unsafe fn load8(ptr: *const f32, mask: Option<__m256i>) -> __m256 {
-        // SAFETY: by the caller's contract; unaligned (masked) loads
-        unsafe {
-            match mask {
-                None => _mm256_loadu_ps(ptr),
-                Some(m) => _mm256_maskload_ps(ptr, m),
-            }
-        }
-    }
-
-    /// Eight f32 to `ptr` (the lanes of `mask` only).
-    ///
-    /// # Safety
-    /// As for [`load8`], and no other reference to those lanes is live.
-    #[inline(always)]
-    unsafe fn store8(ptr: *mut f32, mask: Option<__m256i>, v: __m256) {
-        // SAFETY: by the caller's contract; unaligned (masked) stores
-        unsafe {
-            match mask {
-                None => _mm256_storeu_ps(ptr, v),
-                Some(m) => _mm256_maskstore_ps(ptr, m, v),
-            }
-        }
-    }
-
-    /// [`super::first_of`], eight candidates at a time (the same comparisons; the caller
-    /// checked `to <= x.len()`).
-    #[inline(always)]
-    pub(super) fn first_of<const RIGHT: bool>(x: &[f32], from: usize, to: usize, xk: f32, rk2: f32) -> usize {
-        let mut l = from;
-        // SAFETY: AVX2 is enabled for this build; full loads read `l..l + 8` inside `..to`,
-        // the last one only the lanes below `to` (mask)
-        unsafe {
-            let (vk, vr, zero) = (_mm256_set1_ps(xk), _mm256_set1_ps(rk2), _mm256_setzero_ps());
-            let stops = |v: __m256| {
-                let dx = _mm256_sub_ps(v, vk);
-                let far = _mm256_cmp_ps::<_CMP_GE_OQ>(_mm256_mul_ps(dx, dx), vr);
-                let m = if RIGHT {
-                    _mm256_and_ps(far, _mm256_cmp_ps::<_CMP_GT_OQ>(dx, zero))
-                } else {
-                    _mm256_and_ps(far, _mm256_cmp_ps::<_CMP_LT_OQ>(dx, zero))
-                };
-                let bits = _mm256_movemask_ps(m) as u32;
-                if RIGHT {
-                    bits
-                } else {
-                    !bits & 0xff
-                }
-            };
-            while l + LANES <= to {
-                let bits = stops(_mm256_loadu_ps(x.as_ptr().add(l)));
-                if bits != 0 {
-                    return l + bits.trailing_zeros() as usize;
-                }
-                l += LANES;
-            }
-            if l < to {
-                let mask = _mm256_loadu_si256(TAIL[to - l].as_ptr() as *const __m256i);
-                let bits = stops(_mm256_maskload_ps(x.as_ptr().add(l), mask)) & ((1u32 << (to - l)) - 1);
-                if bits != 0 {
-                    return l + bits.trailing_zeros() as usize;
-                }
-                return to;
-            }
-        }
-        l
-    }
-
-    #[inline(always)]
-    pub(super) fn pair_sums<const THREE_D: bool>(
-        p: &SphPoints32,
-        k: usize,
-        bands: Bands,
-        kn: &Kernel32,
-        base: usize,
-        acc: &mut Sums,
-    ) -> [f64; 3] {
-        let (px, py, pz, pm) = (p.x.as_ptr(), p.y.as_ptr(), p.z.as_ptr(), p.md.as_ptr());
-        let (ax, ay, az) = (acc[0].as_mut_ptr(), acc[1].as_mut_ptr(), acc[2].as_mut_ptr());
-        // `acc` covers particles `base..base + len`, inside the copies
-        let len = acc[0].len();
-        // SAFETY: AVX2 is enabled for this build (cfg above). The caller checked that every
-        // band lies inside the copies and inside `base..base + len` (all three sums of that
-        // length, `base + len` at most the particles); full groups read and write `o..o + 8`
-        // inside a band, the last group of a band `o..o + 8` where that lies in `base..base +
-        // len`, else only the lanes inside the band (mask)
-        unsafe {
-            let pk = [_mm256_set1_ps(p.x[k]), _mm256_set1_ps(p.y[k]), _mm256_set1_ps(p.z[k])];
-            let mdk = _mm256_set1_ps(p.md[k]);
-            let (rk, rk2, rmin) = (_mm256_set1_ps(kn.rk), _mm256_set1_ps(kn.rk2), _mm256_set1_ps(kn.rmin));
-            // the own sums' lanes 0-7 and 8-15: a band's groups of eight in turn
-            let mut s = [[_mm256_setzero_ps(); 2]; 3];
-            // `mask`: the lanes of the group inside its band; `mem`: the lanes read and written
-            // (`None`: all eight, which lie in the particles and in `acc`; the lanes outside
-            // the band add an exact zero to their sums, which leaves them as they are); `h`: the
-            // half of the own sums it adds to (its group's parity in the band)
-            let mut group = |o: usize, mask: Option<__m256i>, mem: Option<__m256i>, h: usize| {
-                let dx = _mm256_sub_ps(load8(px.add(o), mem), pk[0]);
-                let dy = _mm256_sub_ps(load8(py.add(o), mem), pk[1]);
-                let dz = if THREE_D {
-                    _mm256_sub_ps(load8(pz.add(o), mem), pk[2])
-                } else {
-                    _mm256_setzero_ps()
-                };
-                let fm = load8(pm.add(o), mem);
-                // fused multiply-adds (IEEE, one rounding each: the same bits as `f32::mul_add`)
-                let d2 = _mm256_fmadd_ps(dx, dx, _mm256_fmadd_ps(dy, dy, _mm256_mul_ps(dz, dz)));
-                // max(sqrt(d2), rmin): sqrt(d2) is never NaN for finite positions
-                let d = _mm256_max_ps(_mm256_sqrt_ps(d2), rmin);
-                let hr = _mm256_sub_ps(rk, d);
-                let w = _mm256_div_ps(_mm256_mul_ps(hr, hr), d);
-                let mut inside = _mm256_cmp_ps::<_CMP_LT_OQ>(d2, rk2);
-                if let Some(m) = mask {
-                    inside = _mm256_and_ps(inside, _mm256_castsi256_ps(m));
-                }
-                let w = _mm256_and_ps(w, inside);
-                // `md` holds m * dfac
-                let (t, t2) = (_mm256_mul_ps(fm, w), _mm256_mul_ps(mdk, w));
-                s[0][h] = _mm256_fmadd_ps(t, dx, s[0][h]);
-                s[1][h] = _mm256_fmadd_ps(t, dy, s[1][h]);
-                let a = o - base;
-                store8(ax.add(a), mem, _mm256_fnmadd_ps(t2, dx, load8(ax.add(a), mem)));
-                store8(ay.add(a), mem, _mm256_fnmadd_ps(t2, dy, load8(ay.add(a), mem)));
-                if THREE_D {
-                    s[2][h] = _mm256_fmadd_ps(t, dz, s[2][h]);
-                    store8(az.add(a), mem, _mm256_fnmadd_ps(t2, dz, load8(az.add(a), mem)));
-                }
-            };
-            for r in bands {
-                // the full groups two by two, into lanes 0-7 and 8-15 (`h` a constant in each
-                // call: the own sums stay in registers), then the odd one
-                let mut o = r.start;
-                while o + 2 * LANES <= r.end {
-                    group(o, None, None, 0);
-                    group(o + LANES, None, None, 1);
-                    o += 2 * LANES;
-                }
-                let mut h = 0;
-                if o + LANES <= r.end {
-                    group(o, None, None, 0);
-                    o += LANES;
-                    h = 1;
-                }
-                if o < r.end {
-                    // the last 1-7 candidates: the other lanes add 0; they are read and written
-                    // whole where all eight lie in `acc` (masked stores are slow on some CPUs),
-                    // else by masked loads and stores (masked-off lanes touch nothing); a row of
-                    // `TAIL` holds 8 i32
-                    let mask = _mm256_loadu_si256(TAIL[r.end - o].as_ptr() as *const __m256i);
-                    let mem = (o + LANES > base + len).then_some(mask);
-                    if h == 0 {
-                        group(o, Some(mask), mem, 0);
-                    } else {
-                        group(o, Some(mask), mem, 1);
-                    }
-                }
-            }
-            lane_sums8x2(s)
-        }
-    }
-
-    /// [`super::lane_sums`] of the three sums' sixteen lanes (lanes 0-7 and 8-15 in two
-    /// vectors) in registers: each half of each vector converted to four f64, lane `l` and lane
-    /// `l + 8` added (`w0..w3`, `w4..w7`), then the same tree, ((w0 + w1) + (w2 + w3)) + ((w4 +
-    /// w5) + (w6 + w7)), by a horizontal add of the pairs, the pairs of pairs and a last
-    /// addition (IEEE addition commutes: the same bits as the scalar tree).
-    #[inline(always)]
-    fn lane_sums8x2(s: [[__m256; 2]; 3]) -> [f64; 3] {
-        // SAFETY: AVX2 is enabled for this build (cfg above); register operations only
-        unsafe {
-            s.map(|[a, b]| {
-                let lo = _mm256_add_pd(
-                    _mm256_cvtps_pd(_mm256_castps256_ps128(a)),
-                    _mm256_cvtps_pd(_mm256_castps256_ps128(b)),
-                );
-                let hi = _mm256_add_pd(
-                    _mm256_cvtps_pd(_mm256_extractf128_ps::<1>(a)),
-                    _mm256_cvtps_pd(_mm256_extractf128_ps::<1>(b)),
-                );
-                // (w0 + w1, w4 + w5, w2 + w3, w6 + w7)
-                let x = _mm256_hadd_pd(lo, hi);
-                // ((w0 + w1) + (w2 + w3), (w4 + w5) + (w6 + w7), ..)
-                let y = _mm256_add_pd(x, _mm256_permute2f128_pd::<1>(x, x));
-                let y = _mm256_castpd256_pd128(y);
-                _mm_cvtsd_f64(_mm_add_sd(y, _mm_unpackhi_pd(y, y)))
-            })
-        }
-    }
-}
-
-/// The pairs with AVX-512F vectors of sixteen f32 (two groups of eight at once), selected
-/// at run time: the same operations as [`portable`] lane by lane (the lanes outside a band
-/// masked off: they neither read nor write), so the same bits.
+/// [`row`] compiled for AVX-512, its pairs by `avx512::pair_sums`.
+///
+/// # Safety
+/// The CPU runs AVX-512 F, DQ, VL, BW and CD (`avx512::available`).
 #[cfg(target_arch = "x86_64")]
-mod avx512 {
-    use super::{Bands, Kernel32, NeighbourGrid, SphPoints32, Sums, OWN};
-    use std::arch::x86_64::*;
-
-    /// Whether this CPU runs AVX-512 F, DQ, VL, BW and CD, the features these functions are
-    /// compiled for (the block kernels' set, `crate::isa`: LLVM then also vectorises the rows'
-    /// bookkeeping with them; F alone was 1 % slower).
-    pub(super) fn available() -> bool {
-        crate::isa::avx512_available()
-    }
-
-    /// [`super::row`] compiled for AVX-512, its pairs by [`pair_sums`].
-    ///
-    /// # Safety
-    /// The CPU runs AVX-512 F, DQ, VL, BW and CD ([`available`]).
-    #[target_feature(enable = "avx512f,avx512dq,avx512vl,avx512bw,avx512cd")]
-    pub(super) unsafe fn row<const THREE_D: bool>(
-        j: usize,
-        p: &SphPoints32,
-        grid: &NeighbourGrid,
-        kn: &Kernel32,
-        base: usize,
-        acc: &mut Sums,
-    ) {
-        super::row::<THREE_D, false, true>(j, p, grid, kn, base, acc)
-    }
-
-    /// [`super::portable::pair_sums`] sixteen candidates (two groups of eight) per vector, into
-    /// the particle's sixteen own lanes by one fused multiply-add (the AVX2 path adds its groups
-    /// of eight into the two halves in turn: the same lanes, the same order).
-    ///
-    /// # Safety
-    /// The CPU runs AVX-512 ([`available`]); the bands lie inside the copies and inside `base..base +
-    /// acc[0].len()` (the caller, `super::pair_sums`, checked it).
-    #[target_feature(enable = "avx512f,avx512dq,avx512vl,avx512bw,avx512cd")]
-    #[inline]
-    pub(super) unsafe fn pair_sums<const THREE_D: bool>(
-        p: &SphPoints32,
-        k: usize,
-        bands: Bands,
-        kn: &Kernel32,
-        base: usize,
-        acc: &mut Sums,
-    ) -> [f64; 3] {
-        let (px, py, pz, pm) = (p.x.as_ptr(), p.y.as_ptr(), p.z.as_ptr(), p.md.as_ptr());
-        let (ax, ay, az) = (acc[0].as_mut_ptr(), acc[1].as_mut_ptr(), acc[2].as_mut_ptr());
-        // SAFETY: AVX-512 by the caller's contract; a full vector reads and writes `o..o + 16`
-        // inside a band (inside the copies and `acc`), the last one of a band only the lanes
-        // inside it (masked loads and stores touch no other lane, and cannot fault there)
-        unsafe {
-            let pk = [_mm512_set1_ps(p.x[k]), _mm512_set1_ps(p.y[k]), _mm512_set1_ps(p.z[k])];
-            let mdk = _mm512_set1_ps(p.md[k]);
-            let (rk, rk2, rmin) = (_mm512_set1_ps(kn.rk), _mm512_set1_ps(kn.rk2), _mm512_set1_ps(kn.rmin));
-            let mut s = [_mm512_setzero_ps(); 3];
-            // `m`: the lanes inside the band (all sixteen: `FULL`)
-            const FULL: __mmask16 = 0xffff;
-            let mut group = |o: usize, m: __mmask16| {
-                let ld = |ptr: *const f32| {
-                    if m == FULL {
-                        _mm512_loadu_ps(ptr)
-                    } else {
-                        _mm512_maskz_loadu_ps(m, ptr)
-                    }
-                };
-                let dx = _mm512_sub_ps(ld(px.add(o)), pk[0]);
-                let dy = _mm512_sub_ps(ld(py.add(o)), pk[1]);
-                let dz = if THREE_D {
-                    _mm512_sub_ps(ld(pz.add(o)), pk[2])
-                } else {
-                    _mm512_setzero_ps()
-                };
-                let fm = ld(pm.add(o));
-                let d2 = _mm512_fmadd_ps(dx, dx, _mm512_fmadd_ps(dy, dy, _mm512_mul_ps(dz, dz)));
-                let d = _mm512_max_ps(_mm512_sqrt_ps(d2), rmin);
-                let hr = _mm512_sub_ps(rk, d);
-                // w = hr hr / d within r_k, +0 elsewhere (as the and-mask of the AVX2 path)
-                let inside = _mm512_mask_cmp_ps_mask::<_CMP_LT_OQ>(m, d2, rk2);
-                let w = _mm512_maskz_div_ps(inside, _mm512_mul_ps(hr, hr), d);
-                let (t, t2) = (_mm512_mul_ps(fm, w), _mm512_mul_ps(mdk, w));
-                let a = o - base;
-                let upd = |s: &mut __m512, d: __m512, ac: *mut f32| {
-                    // the lanes outside the band add t = +0 times d: as the AVX2 path's
-                    *s = _mm512_fmadd_ps(t, d, *s);
-                    if m == FULL {
-                        _mm512_storeu_ps(ac, _mm512_fnmadd_ps(t2, d, _mm512_loadu_ps(ac)));
-                    } else {
-                        _mm512_mask_storeu_ps(ac, m, _mm512_fnmadd_ps(t2, d, _mm512_maskz_loadu_ps(m, ac)));
-                    }
-                };
-                let [s0, s1, s2] = &mut s;
-                upd(s0, dx, ax.add(a));
-                upd(s1, dy, ay.add(a));
-                if THREE_D {
-                    upd(s2, dz, az.add(a));
-                }
-            };
-            for r in bands {
-                let mut o = r.start;
-                while o + OWN <= r.end {
-                    group(o, FULL);
-                    o += OWN;
-                }
-                if o < r.end {
-                    group(o, ((1u32 << (r.end - o)) - 1) as __mmask16);
-                }
-            }
-            lane_sums16(s)
-        }
-    }
-
-    /// [`super::lane_sums`] of the three sums' sixteen lanes in vector registers: each half
-    /// converted to eight f64 and the halves added (lane `l` and lane `l + 8`), then the same
-    /// tree of additions, ((w0 + w1) + (w2 + w3)) + ((w4 + w5) + (w6 + w7)), by adding the
-    /// vector to its own lanes swapped in pairs, then in pairs of pairs, then halves (lane 0
-    /// ends with the tree's sum; IEEE addition commutes, so the same bits as the scalar tree).
-    ///
-    /// # Safety
-    /// The CPU runs AVX-512 ([`available`]).
-    #[target_feature(enable = "avx512f,avx512dq,avx512vl,avx512bw,avx512cd")]
-    #[inline]
-    unsafe fn lane_sums16(s: [__m512; 3]) -> [f64; 3] {
-        s.map(|v| {
-            let lo = _mm512_castps512_ps256(v);
-            let hi = _mm256_castpd_ps(_mm512_extractf64x4_pd::<1>(_mm512_castps_pd(v)));
-            let a = _mm512_add_pd(_mm512_cvtps_pd(lo), _mm512_cvtps_pd(hi));
-            let b = _mm512_add_pd(a, _mm512_permute_pd::<0x55>(a));
-            let c = _mm512_add_pd(b, _mm512_permutex_pd::<0x4e>(b));
-            let d = _mm512_add_pd(c, _mm512_shuffle_f64x2::<0x4e>(c, c));
-            _mm512_cvtsd_f64(d)
-        })
-    }
+#[target_feature(enable = "avx512f,avx512dq,avx512vl,avx512bw,avx512cd")]
+unsafe fn row_avx512<const THREE_D: bool>(j: usize, p: &SphPoints32, grid: &NeighbourGrid, kn: &Kernel32, base: usize, acc: &mut Sums) {
+    row::<THREE_D, false, true>(j, p, grid, kn, base, acc)
 }
+
+// the groups' lanes and the kernel's constants (used by every path); the pairs lane by lane,
+// in AVX2 vectors, in AVX-512 vectors (chosen at run time): one file each, the same bits
+#[cfg(all(target_arch = "x86_64", target_feature = "avx2"))]
+mod avx2;
+#[cfg(target_arch = "x86_64")]
+mod avx512;
+mod lanes;
+mod portable;
 
 #[cfg(test)]
 mod tests;
