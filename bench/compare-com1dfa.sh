@@ -14,8 +14,9 @@
 # second binary timed beside it in the same run, e.g. an older build: its ratio is printed too),
 # REPS (lawine repetitions, best reported, default 3), TABLE (also append the rows, markdown).
 # LAWINE is also timed on one thread (`--threads 1`, best of REPS): its speed-up on two threads
-# in the same minutes shows when the host's second vCPU was slow (these shared VMs' speed moves;
-# docs/performance.md round 24), which lowers the ratio without any change in lawine.
+# right after shows when the host's speed moved between the runs (these shared VMs' speed moves
+# by up to 2x from minute to minute; docs/performance.md round 24): a speed-up well below ~1.8x
+# flags a row whose ratio measures the host, not lawine.
 # Each avalanche directory is copied to a temporary folder (both tools write Outputs/ there).
 set -euo pipefail
 here="$(cd "$(dirname "$0")/.." && pwd)"
