@@ -93,6 +93,9 @@ pub(super) fn first_of<const RIGHT: bool>(x: &[f32], from: usize, to: usize, xk:
     l
 }
 
+/// [`super::portable::pair_sums`] eight candidates per vector, a band's full groups two by two
+/// into the own sums' lanes 0-7 and 8-15 (the half a constant in each call, so that the own
+/// sums stay in registers): the same lanes, the same order, the same bits.
 #[inline(always)]
 pub(super) fn pair_sums<const THREE_D: bool>(
     p: &SphPoints32,
@@ -106,7 +109,7 @@ pub(super) fn pair_sums<const THREE_D: bool>(
     let (ax, ay, az) = (acc[0].as_mut_ptr(), acc[1].as_mut_ptr(), acc[2].as_mut_ptr());
     // `acc` covers particles `base..base + len`, inside the copies
     let len = acc[0].len();
-    // SAFETY: AVX2 is enabled for this build (cfg above). The caller checked that every
+    // SAFETY: AVX2 is enabled for this build (the cfg of `mod avx2` in pairs.rs). The caller checked that every
     // band lies inside the copies and inside `base..base + len` (all three sums of that
     // length, `base + len` at most the particles); full groups read and write `o..o + 8`
     // inside a band, the last group of a band `o..o + 8` where that lies in `base..base +
@@ -193,7 +196,7 @@ pub(super) fn pair_sums<const THREE_D: bool>(
 /// addition (IEEE addition commutes: the same bits as the scalar tree).
 #[inline(always)]
 fn lane_sums8x2(s: [[__m256; 2]; 3]) -> [f64; 3] {
-    // SAFETY: AVX2 is enabled for this build (cfg above); register operations only
+    // SAFETY: AVX2 is enabled for this build (the cfg of `mod avx2` in pairs.rs); register operations only
     unsafe {
         s.map(|[a, b]| {
             let lo = _mm256_add_pd(

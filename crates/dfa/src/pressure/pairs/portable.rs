@@ -4,6 +4,7 @@
 use super::lanes::{lane_sums, Bands, Kernel32, Sums, OWN};
 use crate::pressure::sph::SphPoints32;
 
+/// `super::pair_sums` candidate by candidate, candidate `q` of a band into own lane `q mod 16`.
 #[inline(always)]
 pub(super) fn pair_sums<const THREE_D: bool>(
     p: &SphPoints32,
