@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # The in-process stage times of binaries, alternating, for hosts whose speed changes from
-# minute to minute: per binary the median wall time and the median of each stage of the runs'
+# minute to minute: per binary the median wall time and the median (and minimum) of each stage of the runs'
 # summaries (`stage_times_s`, field update parts included). Not part of CI.
 #
 #   bench/stage-times.sh DIR ROUNDS THREADS BIN [BIN ...]     # INI=... for a com1DFA ini
@@ -44,4 +44,5 @@ for i, b in enumerate(sys.argv[2:], 1):
     walls = [float(r[1]) for r in rs]
     print('%s: wall median %.3f s (min %.3f);' % (b, st.median(walls), min(walls)),
           ' '.join('%s %.3f' % (k, st.median(v)) for k, v in stages.items() if st.median(v) >= 0.0005))
+    print('%s: stage minima' % b, ' '.join('%s %.3f' % (k, min(v)) for k, v in stages.items() if st.median(v) >= 0.0005))
 PY

@@ -358,6 +358,15 @@ impl Fields {
                         }
                         #[cfg(not(target_arch = "x86_64"))]
                         unreachable!("AVX-512 on x86-64 only")
+                    } else if !with_ta && cfg!(all(target_arch = "x86_64", target_feature = "avx2")) {
+                        #[cfg(all(target_arch = "x86_64", target_feature = "avx2"))]
+                        {
+                            let (done, vb) = scatter_block::scatter_range4(mesh, pr, parts.clone(), off, a);
+                            // the band's last particles one by one
+                            scatter::<false>(mesh, pr, done..parts.end, off, a, tv, None, &mut []).union(vb)
+                        }
+                        #[cfg(not(all(target_arch = "x86_64", target_feature = "avx2")))]
+                        unreachable!("AVX2 builds only")
                     } else {
                         scatter::<false>(mesh, pr, parts, off, a, tv, travel_angle, &mut [])
                     };

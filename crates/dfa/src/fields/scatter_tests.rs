@@ -539,11 +539,29 @@ fn cells_left_two_steps_ago_hold_nothing() {
     }
 }
 
+/// A vector scatter kernel: particles `a..b` in whole blocks into `acc`; the first particle
+/// left and the box of the cells reached.
+#[cfg(target_arch = "x86_64")]
+type Kernel = fn(&Mesh, ScatterCols, std::ops::Range<usize>, &mut [[f64; 4]]) -> (usize, Option<[usize; 4]>);
+
 #[test]
 #[cfg(target_arch = "x86_64")]
 fn the_vector_scatter_is_the_scalar_one_bit_for_bit() {
-    if !crate::isa::avx512_available() {
-        println!("skipped: this processor has no AVX-512 (the vector scatter is not used here)");
+    let mut kernels: Vec<(&str, usize, Kernel)> = vec![];
+    #[cfg(target_feature = "avx2")]
+    kernels.push(("AVX2", 4, |mesh, p, r, acc| {
+        super::scatter_block::scatter_range4(mesh, p, r, 0, acc)
+    }));
+    if crate::isa::avx512_available() {
+        // SAFETY: the CPU has AVX-512 (checked above)
+        kernels.push(("AVX-512", 8, |mesh, p, r, acc| unsafe {
+            super::scatter_block::scatter_range(mesh, p, r, 0, acc)
+        }));
+    } else {
+        println!("skipped the AVX-512 kernel: this processor has no AVX-512");
+    }
+    if kernels.is_empty() {
+        println!("skipped: this build has no vector scatter kernel");
         return;
     }
     let mesh = Mesh::new(&topo::flat(200.0, 150.0, 5.0));
@@ -577,27 +595,28 @@ fn the_vector_scatter_is_the_scalar_one_bit_for_bit() {
         uz: &u[2],
     };
     let cells = mesh.ncols * mesh.nrows;
-    for (a, b) in [(0, 0), (0, 1), (3, 10), (0, 8), (5, 21), (0, n), (17, n)] {
-        let (mut scalar, mut vector) = (vec![[0.0; 4]; cells], vec![[0.0; 4]; cells]);
-        let bs = scatter::<false>(&mesh, p, a..b, 0, &mut scalar, &mut [], None, &mut []);
-        // SAFETY: checked above that the CPU has AVX-512
-        let (done, vb) = unsafe { super::scatter_block::scatter_range(&mesh, p, a..b, 0, &mut vector) };
-        assert!(
-            done <= b && (b - done) < 8 && (done - a) % 8 == 0,
-            "whole blocks of {a}..{b}: {done}"
-        );
-        let rest = scatter::<false>(&mesh, p, done..b, 0, &mut vector, &mut [], None, &mut []);
-        let bv = rest.union(vb);
-        assert_eq!(bs, bv, "box of {a}..{b}");
-        for c in 0..cells {
-            let bits = |r: &[f64; 4]| r.map(f64::to_bits);
-            assert_eq!(bits(&scalar[c]), bits(&vector[c]), "cell {c} of {a}..{b}");
-        }
-        if b - a > 100 {
+    for &(name, lanes, kernel) in &kernels {
+        for (a, b) in [(0, 0), (0, 1), (3, 10), (0, 8), (5, 21), (0, n), (17, n)] {
+            let (mut scalar, mut vector) = (vec![[0.0; 4]; cells], vec![[0.0; 4]; cells]);
+            let bs = scatter::<false>(&mesh, p, a..b, 0, &mut scalar, &mut [], None, &mut []);
+            let (done, vb) = kernel(&mesh, p, a..b, &mut vector);
             assert!(
-                scalar.iter().filter(|r| r[0] != 0.0).count() > 200,
-                "the particles reach many cells"
+                done <= b && (b - done) < lanes && (done - a) % lanes == 0,
+                "{name}: whole blocks of {a}..{b}: {done}"
             );
+            let rest = scatter::<false>(&mesh, p, done..b, 0, &mut vector, &mut [], None, &mut []);
+            let bv = rest.union(vb);
+            assert_eq!(bs, bv, "{name}: box of {a}..{b}");
+            for c in 0..cells {
+                let bits = |r: &[f64; 4]| r.map(f64::to_bits);
+                assert_eq!(bits(&scalar[c]), bits(&vector[c]), "{name}: cell {c} of {a}..{b}");
+            }
+            if b - a > 100 {
+                assert!(
+                    scalar.iter().filter(|r| r[0] != 0.0).count() > 200,
+                    "the particles reach many cells"
+                );
+            }
         }
     }
 }
