@@ -141,9 +141,12 @@ pub(crate) fn forces_block<F: Fn(usize, MassOut)>(
     // the unit normals at the particles: interpolated one by one, normalised all at once (the
     // same bits as `Mesh::normal`, and as the position update's normals at the same stencil)
     let (mut nx, mut ny, mut nz) = ([0.0; FORCE_BLOCK], [0.0; FORCE_BLOCK], [0.0; FORCE_BLOCK]);
+    // the particles' stencils (`Mesh::stencil`), four per vector, into the end points' scratch
+    // (free until their projection below)
+    ctx.mesh.stencils(x, y, &mut pe.s);
     for q in 0..nb {
         // (`if let`, not a closure: the AVX-512 copy inlines no closure of a plain function)
-        let v = if let Some(s) = ctx.mesh.stencil(x[q], y[q]) {
+        let v = if let Some(s) = pe.s.get(q) {
             [nx[q], ny[q], nz[q]] = ctx.mesh.normal_raw(&s);
             Some(ctx.fields.velocity_thickness(&s))
         } else {

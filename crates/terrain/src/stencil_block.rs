@@ -1,11 +1,10 @@
 //! Bilinear stencils of a block of points, lane by lane ([`StencilBlock`], which the block
-//! projection fills: `projection.rs`), and the AVX2 helpers that compute and store four of
-//! them at once with the same operations lane by lane as [`crate::Mesh::stencil`] (the same bits;
-//! the projection's tests compare them).
+//! projection fills: `projection.rs`, and [`Mesh::stencils`]), and the AVX2 helpers that
+//! compute and store four of them at once with the same operations lane by lane as
+//! [`crate::Mesh::stencil`] (the same bits; the projection's tests and this file's compare
+//! them), also used by the solver's scatter.
 
-#[cfg(all(target_arch = "x86_64", target_feature = "avx2"))]
-use crate::mesh::Mesh;
-use crate::mesh::Stencil;
+use crate::mesh::{Mesh, Stencil};
 
 /// Stencils of a block of points, lane by lane (structure of arrays, so that the vector
 /// path stores whole vectors): lane `l` is `Stencil { i0, j0, w }` where `inside[l]`, `None`
@@ -58,28 +57,60 @@ impl<const B: usize> StencilBlock<B> {
     }
 }
 
-/// The stencils of four points per vector, shared with the block projection.
+impl Mesh {
+    /// The stencils of the points `(x[l], y[l])` into lanes `0..x.len()` of `out` (at most `B`
+    /// points), each [`Mesh::stencil`] of its point (the same bits), four per vector where the
+    /// build has AVX2.
+    #[inline]
+    pub fn stencils<const B: usize>(&self, x: &[f64], y: &[f64], out: &mut StencilBlock<B>) {
+        let n = x.len();
+        assert!(n <= B && y.len() == n, "stencils of {n} points into a block of {B}");
+        #[allow(unused_mut)]
+        let mut l = 0;
+        #[cfg(all(target_arch = "x86_64", target_feature = "avx2"))]
+        if avx2::fits(self) {
+            use std::arch::x86_64::_mm256_loadu_pd;
+            while l + avx2::LANES <= n {
+                // SAFETY: AVX2 is enabled for this build; the loads read lanes l..l + 4 <= n of
+                // `x` and `y`, the stores lanes l..l + 4 <= B of `out`
+                unsafe {
+                    let (xv, yv) = (_mm256_loadu_pd(x.as_ptr().add(l)), _mm256_loadu_pd(y.as_ptr().add(l)));
+                    let (inside, ti, tj, w) = avx2::stencil4(self, xv, yv);
+                    avx2::store4(out, l, inside, ti, tj, w);
+                }
+                l += avx2::LANES;
+            }
+        }
+        for q in l..n {
+            out.set(q, self.stencil(x[q], y[q]));
+        }
+    }
+}
+
+/// The stencils of four points per vector, shared by the block projection, [`Mesh::stencils`]
+/// and the solver's scatter (`lawine-dfa`'s `fields/scatter_block.rs`).
 #[cfg(all(target_arch = "x86_64", target_feature = "avx2"))]
-pub(crate) mod avx2 {
+pub mod avx2 {
     use super::{Mesh, StencilBlock};
     use std::arch::x86_64::*;
 
     /// Points per vector.
-    pub(crate) const LANES: usize = 4;
+    pub const LANES: usize = 4;
 
     /// The cell indices `j0 * ncols + i0` can be computed in `i32`.
-    pub(crate) fn fits(m: &Mesh) -> bool {
+    pub fn fits(m: &Mesh) -> bool {
         m.ncols.checked_mul(m.nrows).is_some_and(|v| v <= i32::MAX as usize)
     }
 
     /// The stencils of four points as `Mesh::stencil` computes them, or of the origin where a
     /// point lies off the grid (as `Mesh::stencil_or_origin`): the inside mask, the cell
-    /// column and row, the weights. Needs a grid of at least 2 x 2 cells that [`fits`].
+    /// column and row, the weights. Needs a grid that [`fits`] (and of at least 2 x 2 cells
+    /// to read the mesh at the origin's stencil).
     ///
     /// # Safety
     /// AVX2 is enabled.
     #[inline(always)]
-    pub(crate) unsafe fn stencil4(m: &Mesh, x: __m256d, y: __m256d) -> (__m256d, __m128i, __m128i, [__m256d; 4]) {
+    pub unsafe fn stencil4(m: &Mesh, x: __m256d, y: __m256d) -> (__m256d, __m128i, __m128i, [__m256d; 4]) {
         // SAFETY: AVX2 is enabled for this build (the caller's contract)
         unsafe {
             let inv = _mm256_set1_pd(m.inv_csz);
@@ -135,5 +166,55 @@ pub(crate) mod avx2 {
                 out.inside[l0 + q] = bits & (1 << q) != 0;
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::{topo, Mesh};
+
+    /// `Mesh::stencils` is `Mesh::stencil` lane by lane, bit for bit: points inside, on the
+    /// last valid column and row, just outside each edge, far off, NaN and infinite; blocks of
+    /// every length up to eight (the vector part and its rest).
+    #[test]
+    fn the_block_stencils_are_the_meshs_lane_by_lane() {
+        let mesh = Mesh::new(&topo::flat(60.0, 40.0, 5.0));
+        let (w, h) = ((mesh.ncols - 1) as f64 * mesh.csz, (mesh.nrows - 1) as f64 * mesh.csz);
+        let mut s = 0x853c_49e6_748f_ea9b_u64;
+        let mut r = move || {
+            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (s >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mut pts: Vec<(f64, f64)> = (0..40).map(|_| (r() * (w + 10.0) - 5.0, r() * (h + 10.0) - 5.0)).collect();
+        let eps = 1e-9;
+        pts.extend([
+            (0.0, 0.0),
+            (w - eps, h - eps),
+            (w, 1.0),
+            (1.0, h),
+            (-eps, 1.0),
+            (1.0, -eps),
+            (1e12, 1.0),
+            (f64::NAN, 1.0),
+            (1.0, f64::INFINITY),
+            (f64::NEG_INFINITY, f64::NAN),
+            (12.5, 7.5),
+            (-0.0, 3.0),
+        ]);
+        let mut inside = 0;
+        for len in 0..=8 {
+            for start in (0..pts.len().saturating_sub(len)).step_by(3) {
+                let (x, y): (Vec<f64>, Vec<f64>) = pts[start..start + len].iter().copied().unzip();
+                let mut out = super::StencilBlock::<8>::default();
+                mesh.stencils(&x, &y, &mut out);
+                for l in 0..len {
+                    let (got, want) = (out.get(l), mesh.stencil(x[l], y[l]));
+                    let key = |s: Option<crate::Stencil>| s.map(|s| (s.i0, s.j0, s.w.map(f64::to_bits)));
+                    assert_eq!(key(got), key(want), "point ({}, {}), lane {l} of {len}", x[l], y[l]);
+                    inside += want.is_some() as usize;
+                }
+            }
+        }
+        assert!(inside > 300, "most points lie on the grid: {inside}");
     }
 }

@@ -89,9 +89,9 @@ pub(super) unsafe fn scatter_range(
     (k, (i0 <= i1).then(|| [i0 as usize, i1 as usize + 2, j0 as usize, j1 as usize + 2]))
 }
 
-/// [`scatter_range`] four particles per vector with AVX2 (the grid coordinates' truncation
-/// and the cells in 32-bit lanes: a mesh has fewer than 2^31 cells, asserted), for blocks of
-/// four.
+/// [`scatter_range`] four particles per vector with AVX2: their stencils by the terrain's
+/// `stencil4` (the same operations as `Mesh::stencil` lane by lane; truncation and cells in
+/// 32-bit lanes: a mesh has fewer than 2^31 cells, asserted), for blocks of four.
 #[cfg(target_feature = "avx2")]
 pub(super) fn scatter_range4(
     mesh: &Mesh,
@@ -100,17 +100,14 @@ pub(super) fn scatter_range4(
     off: usize,
     acc: &mut [[f64; 4]],
 ) -> (usize, Option<[usize; 4]>) {
+    use lawine_terrain::stencil_block::avx2::{fits, stencil4};
     assert!(range.end <= p.x.len() && range.end <= p.y.len() && range.end <= p.m.len());
-    assert!(mesh.ncols * mesh.nrows < i32::MAX as usize, "a mesh of 2^31 cells or more");
+    assert!(fits(mesh), "a mesh of 2^31 cells or more");
     let nc = mesh.ncols;
-    let (lxm, lym) = ((mesh.ncols as i64 as f64) - 1.0, (mesh.nrows as i64 as f64) - 1.0);
     let mut k = range.start;
     // SAFETY: AVX2 is a compile-time feature here; the loads read k..k + 4 <= range.end, within
     // the columns (asserted above)
     unsafe {
-        let inv = _mm256_set1_pd(mesh.inv_csz);
-        let (zero, one) = (_mm256_setzero_pd(), _mm256_set1_pd(1.0));
-        let (vxm, vym) = (_mm256_set1_pd(lxm), _mm256_set1_pd(lym));
         let ncv = _mm_set1_epi32(nc as i32);
         // the low halves of the four 64-bit lanes: a mask of 64-bit lanes as 32-bit lanes
         let halves = _mm256_setr_epi32(0, 2, 4, 6, 0, 2, 4, 6);
@@ -118,26 +115,10 @@ pub(super) fn scatter_range4(
         let (mut imin, mut imax) = (_mm_set1_epi32(i32::MAX), _mm_set1_epi32(i32::MIN));
         let (mut jmin, mut jmax) = (imin, imax);
         while k + 4 <= range.end {
-            let lx = _mm256_mul_pd(_mm256_loadu_pd(p.x.as_ptr().add(k)), inv);
-            let ly = _mm256_mul_pd(_mm256_loadu_pd(p.y.as_ptr().add(k)), inv);
-            // `Mesh::stencil`: 0 <= l < n - 1 in both (ordered compares: NaN has none)
-            let onv = _mm256_and_pd(
-                _mm256_and_pd(_mm256_cmp_pd::<_CMP_GE_OQ>(lx, zero), _mm256_cmp_pd::<_CMP_GE_OQ>(ly, zero)),
-                _mm256_and_pd(_mm256_cmp_pd::<_CMP_LT_OQ>(lx, vxm), _mm256_cmp_pd::<_CMP_LT_OQ>(ly, vym)),
-            );
+            let (xv, yv) = (_mm256_loadu_pd(p.x.as_ptr().add(k)), _mm256_loadu_pd(p.y.as_ptr().add(k)));
+            let (onv, ti, tj, w) = stencil4(mesh, xv, yv);
             let on = _mm256_movemask_pd(onv);
-            // truncation (floor for l >= 0) of the lanes on the grid; exact conversions back
-            let (ti, tj) = (_mm256_cvttpd_epi32(lx), _mm256_cvttpd_epi32(ly));
-            let dx = _mm256_sub_pd(lx, _mm256_cvtepi32_pd(ti));
-            let dy = _mm256_sub_pd(ly, _mm256_cvtepi32_pd(tj));
-            let (ex, ey) = (_mm256_sub_pd(one, dx), _mm256_sub_pd(one, dy));
             let m = _mm256_loadu_pd(p.m.as_ptr().add(k));
-            let w = [
-                _mm256_mul_pd(ex, ey),
-                _mm256_mul_pd(dx, ey),
-                _mm256_mul_pd(ex, dy),
-                _mm256_mul_pd(dx, dy),
-            ];
             let mut mw = [[0.0f64; 4]; 4];
             for q in 0..4 {
                 _mm256_storeu_pd(mw[q].as_mut_ptr(), _mm256_mul_pd(m, w[q]));
