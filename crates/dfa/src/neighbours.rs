@@ -67,16 +67,19 @@ impl<T: Copy> SharedSlice<T> {
 }
 
 /// `v[c] = v[0] + ... + v[c]` in place (the counting sort's cell ends). With AVX-512 sixteen
-/// counts per vector (a window of tens of thousands of cells, mostly empty, was a chain of one
-/// addition per cell); integers: the same sums either way.
+/// counts per vector, else with AVX2 (the x86-64-v3 build) eight (a window of tens of
+/// thousands of cells, mostly empty, was a chain of one addition per cell); integers: the
+/// same sums either way.
 fn inclusive_scan(v: &mut [u32]) {
-    let mut c0 = 0;
-    let mut run = 0u32;
     #[cfg(target_arch = "x86_64")]
-    if crate::isa::avx512_available() {
+    let (c0, mut run) = if crate::isa::avx512_available() {
         // SAFETY: the CPU runs AVX-512 (checked above)
-        (c0, run) = unsafe { sort_avx512::blocks(v) };
-    }
+        unsafe { sort_avx512::blocks(v) }
+    } else {
+        sort_avx2::blocks(v)
+    };
+    #[cfg(not(target_arch = "x86_64"))]
+    let (c0, mut run) = (0, 0u32);
     for s in &mut v[c0..] {
         run = run.wrapping_add(*s);
         *s = run;
@@ -415,13 +418,16 @@ impl NeighbourGrid {
         self.keys.clear();
         crate::grow::resize(&mut self.keys, n, 0);
         crate::grow::resize(perm, n, 0);
-        let (mut imin, mut imax, mut jmin, mut jmax) = (i64::MAX, i64::MIN, i64::MAX, i64::MIN);
-        let mut k0 = 0;
+        // the whole vector blocks first (none without AVX2), then the rest one by one
         #[cfg(target_arch = "x86_64")]
-        if crate::isa::avx512_available() {
+        let (k0, [mut imin, mut imax, mut jmin, mut jmax]) = if crate::isa::avx512_available() {
             // SAFETY: the CPU runs AVX-512 (checked above)
-            (k0, [imin, imax, jmin, jmax]) = unsafe { sort_avx512::cells(ic, x, y, &mut self.keys, perm) };
-        }
+            unsafe { sort_avx512::cells(ic, x, y, &mut self.keys, perm) }
+        } else {
+            sort_avx2::cells(ic, x, y, &mut self.keys, perm)
+        };
+        #[cfg(not(target_arch = "x86_64"))]
+        let (k0, [mut imin, mut imax, mut jmin, mut jmax]) = (0, [i64::MAX, i64::MIN, i64::MAX, i64::MIN]);
         let (keys, perm_rest) = (&mut self.keys[k0..], &mut perm[k0..]);
         for (((ki, kj), &xk), &yk) in keys.iter_mut().zip(perm_rest.iter_mut()).zip(&x[k0..]).zip(&y[k0..]) {
             let (i, j) = (cell_of(ic, xk), cell_of(ic, yk));
@@ -595,5 +601,7 @@ mod tests {
     }
 }
 
+#[cfg(target_arch = "x86_64")]
+mod sort_avx2;
 #[cfg(test)]
 mod sort_tests;

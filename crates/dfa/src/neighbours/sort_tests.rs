@@ -432,9 +432,10 @@ fn pairs_just_within_the_radius_across_boundaries_are_near() {
 
 #[test]
 fn the_inclusive_scan_is_the_running_sum() {
-    // lengths around the vector's sixteen, counts from 0 to large (wrapping as the scalar sum)
+    // lengths around the vectors' eight and sixteen, counts from 0 to large (wrapping as the
+    // scalar sum)
     let mut s = 0x9e37_79b9_u32;
-    for n in [0usize, 1, 15, 16, 17, 31, 32, 33, 100, 1000] {
+    for n in [0usize, 1, 7, 8, 9, 15, 16, 17, 31, 32, 33, 100, 1000] {
         let v: Vec<u32> = (0..n)
             .map(|k| {
                 s ^= s << 13;
