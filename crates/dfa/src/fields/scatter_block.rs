@@ -15,6 +15,29 @@ use crate::particles::ScatterCols;
 use lawine_terrain::Mesh;
 use std::arch::x86_64::*;
 
+/// The four cells' sums ([`add_stencil`]) of the particles `k..k + L` of a vector block whose
+/// bit is set in `on`, one by one in their order: lane `l`'s first cell `cell[l]` (of the whole
+/// mesh, `acc` starting at cell `off`) and masses `m w_q` in `mw[q][l]`.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn add_lanes<const L: usize>(
+    acc: &mut [[f64; 4]],
+    off: usize,
+    nc: usize,
+    p: &ScatterCols,
+    k: usize,
+    on: u32,
+    cell: [usize; L],
+    mw: &[[f64; L]; 4],
+) {
+    for l in 0..L {
+        if on & (1 << l) != 0 {
+            let u = [p.ux[k + l], p.uy[k + l], p.uz[k + l]];
+            add_stencil(acc, cell[l] - off, nc, [mw[0][l], mw[1][l], mw[2][l], mw[3][l]], u);
+        }
+    }
+}
+
 /// The scatter of particles `range` into `acc` (the cells from `off` on), without travel
 /// angles or row spans, in whole blocks of eight: returns the first particle left (for the
 /// scalar scatter) and the box `[i0, i1, j0, j1]` of the cells reached (`None`: none).
@@ -70,18 +93,7 @@ pub(super) unsafe fn scatter_range(
         imax = _mm512_mask_max_epi64(imax, on, imax, ti);
         jmin = _mm512_mask_min_epi64(jmin, on, jmin, tj);
         jmax = _mm512_mask_max_epi64(jmax, on, jmax, tj);
-        for l in 0..8 {
-            if on & (1 << l) != 0 {
-                let b = cell[l] as usize - off;
-                add_stencil(
-                    acc,
-                    b,
-                    nc,
-                    [mw[0][l], mw[1][l], mw[2][l], mw[3][l]],
-                    [p.ux[k + l], p.uy[k + l], p.uz[k + l]],
-                );
-            }
-        }
+        add_lanes(acc, off, nc, &p, k, on as u32, cell.map(|c| c as usize), &mw);
         k += 8;
     }
     let (i0, i1) = (_mm512_reduce_min_epi64(imin), _mm512_reduce_max_epi64(imax));
@@ -133,18 +145,7 @@ pub(super) fn scatter_range4(
             imax = pick(imax, _mm_max_epi32(imax, ti));
             jmin = pick(jmin, _mm_min_epi32(jmin, tj));
             jmax = pick(jmax, _mm_max_epi32(jmax, tj));
-            for l in 0..4 {
-                if on & (1 << l) != 0 {
-                    let b = cell[l] as usize - off;
-                    add_stencil(
-                        acc,
-                        b,
-                        nc,
-                        [mw[0][l], mw[1][l], mw[2][l], mw[3][l]],
-                        [p.ux[k + l], p.uy[k + l], p.uz[k + l]],
-                    );
-                }
-            }
+            add_lanes(acc, off, nc, &p, k, on as u32, cell.map(|c| c as usize), &mw);
             k += 4;
         }
         let lanes = |v: __m128i| {
