@@ -424,7 +424,7 @@ impl NeighbourGrid {
             // SAFETY: the CPU runs AVX-512 (checked above)
             unsafe { sort_avx512::cells(ic, x, y, &mut self.keys, perm) }
         } else {
-            sort_avx2::cells(ic, x, y, &mut self.keys, perm)
+            sort_avx2::cells(ic, x, y, &mut self.keys, perm, cell_of)
         };
         #[cfg(not(target_arch = "x86_64"))]
         let (k0, [mut imin, mut imax, mut jmin, mut jmax]) = (0, [i64::MAX, i64::MIN, i64::MAX, i64::MIN]);

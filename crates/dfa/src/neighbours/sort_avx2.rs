@@ -43,12 +43,13 @@ pub(super) fn blocks(v: &mut [u32]) -> (usize, u32) {
 }
 
 /// The window pass of the serial sort for the whole blocks of four particles: each one's cell
-/// coordinates [`super::cell_of`] (the same product and sum, and floor) as `u32` bits into
-/// `ki` and `kj`, and their bounds `[imin, imax, jmin, jmax]`; returns the first particle left
-/// and the bounds (`[i64::MAX, i64::MIN, i64::MAX, i64::MIN]` for none). A block whose
-/// coordinates all lie in `i32` is converted in the vector (exact); a block with one outside
-/// (or NaN) is done by `cell_of` itself, whose saturating conversion has the rules for those.
-pub(super) fn cells(ic: f64, x: &[f64], y: &[f64], ki: &mut [u32], kj: &mut [u32]) -> (usize, [i64; 4]) {
+/// coordinates `cell_of(ic, v)` (the grid's rule, passed in: the same product and sum, and
+/// floor) as `u32` bits into `ki` and `kj`, and their bounds `[imin, imax, jmin, jmax]`;
+/// returns the first particle left and the bounds (`[i64::MAX, i64::MIN, i64::MAX, i64::MIN]`
+/// for none). A block whose coordinates all lie in `i32` is converted in the vector (exact); a
+/// block with one outside (or NaN) is done by `cell_of` itself, whose saturating conversion
+/// has the rules for those.
+pub(super) fn cells(ic: f64, x: &[f64], y: &[f64], ki: &mut [u32], kj: &mut [u32], cell_of: fn(f64, f64) -> i64) -> (usize, [i64; 4]) {
     let none = [i64::MAX, i64::MIN, i64::MAX, i64::MIN];
     #[cfg(target_feature = "avx2")]
     {
@@ -78,7 +79,7 @@ pub(super) fn cells(ic: f64, x: &[f64], y: &[f64], ki: &mut [u32], kj: &mut [u32
                     _mm_storeu_si128(kj.as_mut_ptr().add(k) as *mut __m128i, j);
                 } else {
                     for q in k..k + 4 {
-                        let (i, j) = (super::cell_of(ic, x[q]), super::cell_of(ic, y[q]));
+                        let (i, j) = (cell_of(ic, x[q]), cell_of(ic, y[q]));
                         b = [b[0].min(i), b[1].max(i), b[2].min(j), b[3].max(j)];
                         (ki[q], kj[q]) = (i as u32, j as u32);
                     }
@@ -103,7 +104,7 @@ pub(super) fn cells(ic: f64, x: &[f64], y: &[f64], ki: &mut [u32], kj: &mut [u32
     }
     #[cfg(not(target_feature = "avx2"))]
     {
-        let _ = (ic, x, y, ki, kj);
+        let _ = (ic, x, y, ki, kj, cell_of);
         (0, none)
     }
 }
