@@ -193,6 +193,33 @@ fn scatter<const ROWS: bool>(
     bx
 }
 
+/// The banded scatter's whole vector blocks of particles `range` (no travel angles): by the
+/// AVX-512 kernel where `wide` (true only where the CPU has AVX-512), else by the AVX2 one
+/// where the build has AVX2 (`fields/scatter_block.rs`), else none; returns the first particle
+/// left and the box of the cells reached, as the kernels do.
+#[inline(always)]
+fn vector_blocks(
+    wide: bool,
+    mesh: &Mesh,
+    p: ScatterCols,
+    range: std::ops::Range<usize>,
+    off: usize,
+    acc: &mut [[f64; 4]],
+) -> (usize, Option<[usize; 4]>) {
+    #[cfg(target_arch = "x86_64")]
+    if wide {
+        // SAFETY: `wide` only where the CPU has AVX-512
+        return unsafe { scatter_block::scatter_range(mesh, p, range, off, acc) };
+    }
+    #[cfg(all(target_arch = "x86_64", target_feature = "avx2"))]
+    return scatter_block::scatter_range4(mesh, p, range, off, acc);
+    #[allow(unreachable_code)]
+    {
+        let _ = (wide, mesh, p, off, acc);
+        (range.start, None)
+    }
+}
+
 /// Whether the scatter bands can run in parallel by parity ([`Fields::accumulate`]): at
 /// least three, and bands two apart never share a cell (each one starts where the one two
 /// before it ended or later).
@@ -348,27 +375,13 @@ impl Fields {
                     // SAFETY: the bands of one parity own disjoint cell ranges (checked above),
                     // and nothing else touches `acc` / `ta` while they scatter
                     let (a, tv) = unsafe { (acc.slice(off..end), if with_ta { ta.slice(off..end) } else { &mut [][..] }) };
-                    *bx = if wide {
-                        #[cfg(target_arch = "x86_64")]
-                        {
-                            // SAFETY: `wide` only where the CPU has AVX-512
-                            let (done, vb) = unsafe { scatter_block::scatter_range(mesh, pr, parts.clone(), off, a) };
-                            // the band's last particles one by one
-                            scatter::<false>(mesh, pr, done..parts.end, off, a, tv, None, &mut []).union(vb)
-                        }
-                        #[cfg(not(target_arch = "x86_64"))]
-                        unreachable!("AVX-512 on x86-64 only")
-                    } else if !with_ta && cfg!(all(target_arch = "x86_64", target_feature = "avx2")) {
-                        #[cfg(all(target_arch = "x86_64", target_feature = "avx2"))]
-                        {
-                            let (done, vb) = scatter_block::scatter_range4(mesh, pr, parts.clone(), off, a);
-                            // the band's last particles one by one
-                            scatter::<false>(mesh, pr, done..parts.end, off, a, tv, None, &mut []).union(vb)
-                        }
-                        #[cfg(not(all(target_arch = "x86_64", target_feature = "avx2")))]
-                        unreachable!("AVX2 builds only")
-                    } else {
+                    *bx = if with_ta {
                         scatter::<false>(mesh, pr, parts, off, a, tv, travel_angle, &mut [])
+                    } else {
+                        // the whole vector blocks (none without a vector kernel), then the band's
+                        // last particles one by one
+                        let (done, vb) = vector_blocks(wide, mesh, pr, parts.clone(), off, a);
+                        scatter::<false>(mesh, pr, done..parts.end, off, a, tv, None, &mut []).union(vb)
                     };
                 };
                 if serial {
