@@ -13,10 +13,10 @@ use crate::RunOpts;
 use lawine_dfa::Simulation;
 use lawine_io::avadir::{build_scenario, read_terrain, AvaDir, Terrain};
 use lawine_io::config::{ConfigBuilder, RunConfig};
-use lawine_io::fuzz::{scratch, split_parts};
+use lawine_io::fuzz::{scratch, split_parts, thread_folder, RemovedOnDrop};
 use lawine_io::AttrValue;
 use std::cell::RefCell;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 /// The names of the targets, as `cargo fuzz run NAME` and the corpus folders `fuzz/corpus/NAME` call them.
 pub const TARGETS: [&str; 2] = ["probana", "check"];
@@ -42,7 +42,8 @@ const MEMBERS_BUILT: usize = 1000;
 /// of 5 m cells (100 x 60 m), a release square of 1 m with `ci95` 0.3 m and an entrainment
 /// square of 0.5 m with `ci95` 0.2 m.
 struct Ava {
-    _dir: PathBuf,
+    /// removed when the thread ends
+    _dir: RemovedOnDrop,
     ava: AvaDir,
     terrain: Terrain,
     cfg: RunConfig,
@@ -61,8 +62,7 @@ fn square(x0: f64, y0: f64, s: f64) -> geo::Polygon<f64> {
 }
 
 fn make_ava() -> Ava {
-    let dir = std::env::temp_dir()
-        .join(format!("lawine-fuzz-ava-{}-{:?}", std::process::id(), std::thread::current().id()).replace(['(', ')'], ""));
+    let dir = thread_folder(&std::env::temp_dir(), "lawine-fuzz-ava");
     let _ = std::fs::remove_dir_all(&dir);
     for sub in ["Inputs/REL", "Inputs/ENT"] {
         std::fs::create_dir_all(dir.join(sub)).expect("cannot create the fuzz avalanche directory");
@@ -95,7 +95,7 @@ fn make_ava() -> Ava {
     let ava = AvaDir::discover(&dir).expect("the fuzz avalanche directory is valid");
     let terrain = read_terrain(&ava.dem, &cfg.params).expect("the fuzz DEM is valid");
     Ava {
-        _dir: dir,
+        _dir: RemovedOnDrop(dir),
         ava,
         terrain,
         cfg,

@@ -30,6 +30,29 @@ fn fuzz_check() {
     harness("check", 1000);
 }
 
+/// The generated avalanche directory the probana target sets its members up on, and the
+/// scratch folder, are gone when the thread ends: test runs leave nothing behind.
+#[test]
+fn the_generated_avalanche_directory_is_removed_when_its_thread_ends() {
+    let (ava, scratch, existed) = std::thread::spawn(|| {
+        let ok = run(
+            "probana",
+            b"[PROBRUN]\nvarParList = relTh\nvariationType = percent\nvariationValue = 10\nnumberOfSteps = 2\nsamplingStrategy = 2\n",
+        )
+        .unwrap();
+        assert!(ok, "the probana input was refused");
+        let ava = lawine_io::fuzz::thread_folder(&std::env::temp_dir(), "lawine-fuzz-ava");
+        let scratch = lawine_io::fuzz::scratch();
+        let existed = ava.join("Inputs/dem.asc").is_file() && scratch.is_dir();
+        (ava, scratch, existed)
+    })
+    .join()
+    .unwrap();
+    assert!(existed, "{} or {} was not made", ava.display(), scratch.display());
+    assert!(!ava.exists(), "{} is left after its thread ended", ava.display());
+    assert!(!scratch.exists(), "{} is left after its thread ended", scratch.display());
+}
+
 /// Inputs a wrong program would accept or take forever on: each must be refused at once.
 #[test]
 fn probana_targets_refuse_what_they_must() {

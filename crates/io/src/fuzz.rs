@@ -36,12 +36,30 @@ pub fn run(name: &str, data: &[u8]) -> Option<bool> {
     })
 }
 
-thread_local! {
-    static SCRATCH: RefCell<Option<PathBuf>> = const { RefCell::new(None) };
+/// A folder that is removed with everything in it when the value is dropped (a thread's
+/// scratch folder at the thread's end), so that test runs leave nothing in `/dev/shm` or the
+/// temporary folder.
+#[derive(Debug)]
+pub struct RemovedOnDrop(pub PathBuf);
+
+impl Drop for RemovedOnDrop {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
 }
 
-/// An empty scratch folder of this thread (made once, emptied on each call; under
-/// `/dev/shm` where it exists), with the decoders' panic catch switched off for this thread.
+thread_local! {
+    static SCRATCH: RefCell<Option<RemovedOnDrop>> = const { RefCell::new(None) };
+}
+
+/// A folder name of this process and thread under `base`: `base/PREFIX-PID-ThreadIdN`.
+pub fn thread_folder(base: &Path, prefix: &str) -> PathBuf {
+    base.join(format!("{prefix}-{}-{:?}", std::process::id(), std::thread::current().id()).replace(['(', ')'], ""))
+}
+
+/// An empty scratch folder of this thread (made once, emptied on each call, removed when the
+/// thread ends; under `/dev/shm` where it exists), with the decoders' panic catch switched off
+/// for this thread.
 pub fn scratch() -> PathBuf {
     CATCH_PANICS.with(|c| c.set(false));
     let d = SCRATCH.with(|s| {
@@ -52,8 +70,9 @@ pub fn scratch() -> PathBuf {
                 } else {
                     std::env::temp_dir()
                 };
-                base.join(format!("lawine-fuzz-{}-{:?}", std::process::id(), std::thread::current().id()).replace(['(', ')'], ""))
+                RemovedOnDrop(thread_folder(&base, "lawine-fuzz"))
             })
+            .0
             .clone()
     });
     let _ = std::fs::remove_dir_all(&d);

@@ -22,6 +22,22 @@ fn harness(target: &str, n: usize) {
     mutation_harness(&corpus_dir(target), target, n, &|d| run(target, d).unwrap());
 }
 
+/// A thread's scratch folder, with the files a target wrote into it, is gone when the thread
+/// ends: test runs leave nothing in `/dev/shm` or the temporary folder.
+#[test]
+fn the_scratch_folder_is_removed_when_its_thread_ends() {
+    let (dir, existed) = std::thread::spawn(|| {
+        assert!(run("asc", b"ncols 2\nnrows 2\nxllcorner 0\nyllcorner 0\ncellsize 5\n1 2\n3 4\n").unwrap());
+        let d = lawine_io::fuzz::scratch();
+        std::fs::write(d.join("left.txt"), b"x").unwrap();
+        (d.clone(), d.join("left.txt").is_file())
+    })
+    .join()
+    .unwrap();
+    assert!(existed, "{} was not made", dir.display());
+    assert!(!dir.exists(), "{} is left after its thread ended", dir.display());
+}
+
 #[test]
 fn fuzz_asc() {
     harness("asc", N);
