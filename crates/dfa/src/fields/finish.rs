@@ -5,8 +5,9 @@
 //! One run of consecutive cells (a mesh row's span) at a time. Where the processor has
 //! AVX-512, eight cells per vector (four divisions and a square root per cell were the cost of
 //! the cell-by-cell loop: the finishing on `lawine topo inclined` 0.060 -> 0.040 s on two
-//! threads, performance.md round 22), the rest one by one. Both do the same IEEE operations in
-//! the same order and write the same cells: the same bits (test
+//! threads, performance.md round 22); else, in AVX2 builds, the arithmetic of four cells per
+//! vector and their stores cell by cell (performance.md round 27); the rest one by one. All
+//! do the same IEEE operations in the same order and write the same cells: the same bits (test
 //! `finishing_a_run_matches_the_cell_by_cell_rules`). An auto-vectorised block in portable
 //! Rust was tried first: LLVM kept its lanes on the stack (stores of 256 bits read back as 512:
 //! the finishing 0.06 -> 0.12 s).
@@ -46,6 +47,10 @@ pub(super) fn finish_run(ctx: &FinishCtx, r: &mut CellRun<'_>) {
         // SAFETY: the CPU runs AVX-512 F, DQ, VL, BW and CD (checked above)
         c0 = unsafe { avx512::blocks(r, rho) };
     }
+    #[cfg(all(target_arch = "x86_64", target_feature = "avx2"))]
+    if c0 == 0 {
+        c0 = avx2::blocks(r, rho);
+    }
     for c in c0..n {
         finish_cell(r, c, rho);
     }
@@ -68,21 +73,34 @@ pub(super) fn finish_run(ctx: &FinishCtx, r: &mut CellRun<'_>) {
 fn finish_cell(r: &mut CellRun<'_>, c: usize, rho: f64) {
     let [m, mx, my, mz] = r.acc[c];
     if m == 0.0 {
-        // no mass now: clear the fields of a flow that left (mass came with weights > 0, so the
-        // momentum sums are zero too)
-        if r.fm[c] != 0.0 {
-            r.fm[c] = 0.0;
-            r.cur[c] = [0.0; 4];
-        }
+        clear_left(r, c);
         return;
     }
-    r.acc[c] = [0.0; 4];
     let ft = m / (r.area[c] * rho);
     let (vx, vy, vz) = (mx / m, my / m, mz / m);
     let vm = (vx * vx + vy * vy + vz * vz).sqrt();
     let pr = rho * vm * vm;
+    store_cell(r, c, m, [vx, vy, vz, ft], vm, pr);
+}
+
+/// A cell without mass now: the fields of a flow that left cleared (mass came with weights
+/// > 0, so the momentum sums are zero too).
+#[inline(always)]
+fn clear_left(r: &mut CellRun<'_>, c: usize) {
+    if r.fm[c] != 0.0 {
+        r.fm[c] = 0.0;
+        r.cur[c] = [0.0; 4];
+    }
+}
+
+/// A cell with mass `m` now: its accumulators zeroed, its mass and current fields `cur` set,
+/// its peaks raised to the thickness `cur[3]`, speed `vm` and pressure `pr` where larger.
+#[inline(always)]
+fn store_cell(r: &mut CellRun<'_>, c: usize, m: f64, cur: [f64; 4], vm: f64, pr: f64) {
+    r.acc[c] = [0.0; 4];
+    let ft = cur[3];
     r.fm[c] = m;
-    r.cur[c] = [vx, vy, vz, ft];
+    r.cur[c] = cur;
     if ft > r.pft[c] {
         r.pft[c] = ft;
     }
@@ -91,6 +109,74 @@ fn finish_cell(r: &mut CellRun<'_>, c: usize, rho: f64) {
     }
     if pr > r.ppr[c] {
         r.ppr[c] = pr;
+    }
+}
+
+/// Four cells per vector, the arithmetic only: where any of the four has mass, the records
+/// transposed into lanes and the divisions and square root of all four at once (the cost of
+/// the cell-by-cell loop on a CPU without AVX-512); the stores then cell by cell with
+/// [`finish_cell`]'s branches (plain stores of the cells it writes: a whole-vector or masked
+/// store of every cell was slower, performance.md round 26). The same IEEE operations in the
+/// same order, lane by lane (no fused multiply-add): the same bits.
+#[cfg(all(target_arch = "x86_64", target_feature = "avx2"))]
+mod avx2 {
+    use super::{clear_left, store_cell, CellRun};
+    use std::arch::x86_64::*;
+
+    /// The blocks of four whole cells from the run's start; returns the first cell left.
+    pub(super) fn blocks(r: &mut CellRun<'_>, rho: f64) -> usize {
+        let n = r.acc.len();
+        assert!([r.area.len(), r.fm.len(), r.cur.len(), r.pft.len(), r.pfv.len(), r.ppr.len()]
+            .iter()
+            .all(|&l| l == n));
+        let mut c0 = 0;
+        // SAFETY: AVX2 is enabled for this build; every load reads cells `c0..c0 + 4 <= n` of
+        // a slice of length `n` (asserted above; `acc` holds four f64 per cell)
+        unsafe {
+            let zero = _mm256_setzero_pd();
+            let rhov = _mm256_set1_pd(rho);
+            while c0 + 4 <= n {
+                let acc = r.acc.as_ptr().add(c0) as *const f64;
+                let z = [0, 1, 2, 3].map(|i| _mm256_loadu_pd(acc.add(4 * i)));
+                let (t0, t1) = (_mm256_unpacklo_pd(z[0], z[1]), _mm256_unpackhi_pd(z[0], z[1]));
+                let (t2, t3) = (_mm256_unpacklo_pd(z[2], z[3]), _mm256_unpackhi_pd(z[2], z[3]));
+                let m = _mm256_permute2f128_pd::<0x20>(t0, t2);
+                // (`m == 0.0` false: NaN counts as mass, as in `finish_cell`)
+                let has = _mm256_movemask_pd(_mm256_cmp_pd::<_CMP_NEQ_UQ>(m, zero));
+                if has == 0 {
+                    for c in c0..c0 + 4 {
+                        clear_left(r, c);
+                    }
+                    c0 += 4;
+                    continue;
+                }
+                let mx = _mm256_permute2f128_pd::<0x20>(t1, t3);
+                let my = _mm256_permute2f128_pd::<0x31>(t0, t2);
+                let mz = _mm256_permute2f128_pd::<0x31>(t1, t3);
+                let area = _mm256_loadu_pd(r.area.as_ptr().add(c0));
+                let ft = _mm256_div_pd(m, _mm256_mul_pd(area, rhov));
+                let (vx, vy, vz) = (_mm256_div_pd(mx, m), _mm256_div_pd(my, m), _mm256_div_pd(mz, m));
+                let vm = _mm256_sqrt_pd(_mm256_add_pd(
+                    _mm256_add_pd(_mm256_mul_pd(vx, vx), _mm256_mul_pd(vy, vy)),
+                    _mm256_mul_pd(vz, vz),
+                ));
+                let pr = _mm256_mul_pd(_mm256_mul_pd(rhov, vm), vm);
+                let mut v = [[0.0; 4]; 7];
+                for (d, x) in v.iter_mut().zip([m, vx, vy, vz, ft, vm, pr]) {
+                    _mm256_storeu_pd(d.as_mut_ptr(), x);
+                }
+                for l in 0..4 {
+                    let c = c0 + l;
+                    if has & (1 << l) != 0 {
+                        store_cell(r, c, v[0][l], [v[1][l], v[2][l], v[3][l], v[4][l]], v[5][l], v[6][l]);
+                    } else {
+                        clear_left(r, c);
+                    }
+                }
+                c0 += 4;
+            }
+        }
+        c0
     }
 }
 
@@ -226,7 +312,7 @@ mod tests {
         let rho = 200.0;
         // a deterministic mix: cells with mass, cells the flow left, cells never reached, peaks
         // above and below the new values, a NaN velocity sum; runs of 0 to 27 cells (the
-        // vector blocks of eight and their tails)
+        // vector blocks of eight (AVX-512) or four (AVX2) and their tails)
         let mut seed = 0x9e37_79b9_7f4a_7c15_u64;
         let mut rnd = move || {
             seed ^= seed << 13;
