@@ -234,8 +234,10 @@ impl NeighbourGrid {
     /// [`NeighbourGrid::sort`] in at most `max_chunks` chunks (1: the serial sort).
     fn sort_chunks(&mut self, x: &[f64], y: &[f64], perm: &mut Vec<u32>, max_chunks: usize) {
         let n = x.len();
-        perm.clear();
+        // `keys` and `perm` are resized, not cleared: every entry is written below before it
+        // is read (zeroing them was ~0.5 % of a step, on the field update's longer side)
         if n == 0 {
+            perm.clear();
             self.ni = 0;
             self.nj = 0;
             self.start.clear();
@@ -273,7 +275,6 @@ impl NeighbourGrid {
         self.ni = (imax - imin + 1) as usize;
         self.nj = (jmax - jmin + 1) as usize;
         let (ni, nc) = (self.ni, self.ni * self.nj);
-        self.keys.clear();
         crate::grow::resize(&mut self.keys, n, 0);
         // keys and per-chunk histograms
         let mut hist = std::mem::take(&mut self.hist);
@@ -295,7 +296,7 @@ impl NeighbourGrid {
                 }
             });
         // cell starts, and each chunk's first slot per cell (chunks in order)
-        self.start.clear();
+        // (every entry set below: resized, not cleared)
         self.start.resize(nc + 1, 0);
         let mut run = 0u32;
         for c in 0..nc {
@@ -414,8 +415,8 @@ impl NeighbourGrid {
     fn sort_serial(&mut self, x: &[f64], y: &[f64], perm: &mut Vec<u32>) {
         let n = x.len();
         let ic = self.inv_cell;
-        // window pass: the cell coordinates (two's complement bits) and their bounds
-        self.keys.clear();
+        // window pass: the cell coordinates (two's complement bits) and their bounds (into
+        // every entry of `keys` and `perm`)
         crate::grow::resize(&mut self.keys, n, 0);
         crate::grow::resize(perm, n, 0);
         // the whole vector blocks first (none without AVX2), then the rest one by one
