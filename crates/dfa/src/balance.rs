@@ -1,13 +1,16 @@
 //! Two threads over the chunks of one pass, each a run of consecutive chunks that stays with
-//! its thread from step to step, the boundary moved after every pass so that both sides take
-//! as long (the times of the last pass): [`two_sided`]. On a small flow (a few thousand
-//! particles, ten or twenty chunks) rayon's splitting left one thread waiting for the other's
-//! last chunk in every step. Scheduling only: each chunk is computed and summed the same way
-//! whoever runs it, so the results do not depend on the boundary.
+//! its thread from step to step: [`two_sided`]. Each thread works through its own run from
+//! the outer end towards the boundary, and the one done first takes the other's chunks from
+//! the boundary on, so that neither waits for the other (round 21's boundary, moved after each
+//! pass from the two sides' times, still left 4-7 % of each pass waiting on avaHelixChannel,
+//! performance.md round 27); the boundary then moves to where the two met. On a small flow (a
+//! few thousand particles, ten or twenty chunks) rayon's splitting left one thread waiting for
+//! the other's last chunk in every step. Scheduling only: each chunk is computed and summed the
+//! same way whoever runs it, so the results do not depend on the boundary.
 
 use crate::awake::join_awake;
 use rayon::prelude::*;
-use std::time::Instant;
+use std::sync::atomic::{AtomicU64, Ordering};
 
 /// The share of a pass's chunks that the calling thread runs, the rest going to the other
 /// thread ([`two_sided`]).
@@ -34,17 +37,54 @@ impl Split {
         ((self.share * n as f64).round() as usize).clamp(1, n - 1)
     }
 
-    /// After a pass whose first side ran chunks `..a` in `ta` seconds and the second side
-    /// chunks `a..n` in `tb`: the share at which both would have taken as long (chunks per
-    /// second of each side), halfway from the last share, so that one pass disturbed by the
-    /// host moves it only half way; kept within 0.1-0.9.
-    pub(crate) fn update(&mut self, a: usize, n: usize, ta: f64, tb: f64) {
-        if !(ta > 0.0 && tb > 0.0) || a == 0 || a >= n {
+    /// After a pass whose first side ran chunks `..m` and the second side chunks `m..n` (where
+    /// the two met): the share halfway from the last one to `m / n`, so that one pass disturbed
+    /// by the host moves it only half way; kept within 0.1-0.9.
+    pub(crate) fn met(&mut self, m: usize, n: usize) {
+        if n == 0 || m > n {
             return;
         }
-        let (ra, rb) = (a as f64 / ta, (n - a) as f64 / tb);
-        let want = ra / (ra + rb);
-        self.share = (0.5 * self.share + 0.5 * want).clamp(0.1, 0.9);
+        self.share = (0.5 * self.share + 0.5 * (m as f64 / n as f64)).clamp(0.1, 0.9);
+    }
+}
+
+/// A run of chunks `lo..hi` that two threads take chunk by chunk, one from each end (both
+/// ends in one atomic word, so that no chunk is taken twice; without contention a take is
+/// one uncontended compare-and-swap). On a cache line pair of its own: the two sides' runs
+/// lie side by side, and each is taken from by its owner alone until one side is done.
+#[repr(align(128))]
+struct Run(AtomicU64);
+
+impl Run {
+    fn new(lo: usize, hi: usize) -> Self {
+        Run(AtomicU64::new(Self::pack(lo as u32, hi as u32)))
+    }
+
+    fn pack(lo: u32, hi: u32) -> u64 {
+        u64::from(lo) | (u64::from(hi) << 32)
+    }
+
+    /// The lowest chunk left (`front`) or the highest (not `front`), taken; `None` when none
+    /// is left.
+    fn take(&self, front: bool) -> Option<usize> {
+        // (relaxed: the word orders only itself; what the chunks write is published by the
+        // join that ends the pass)
+        let mut v = self.0.load(Ordering::Relaxed);
+        loop {
+            let (lo, hi) = (v as u32, (v >> 32) as u32);
+            if lo >= hi {
+                return None;
+            }
+            let (next, c) = if front {
+                (Self::pack(lo + 1, hi), lo)
+            } else {
+                (Self::pack(lo, hi - 1), hi - 1)
+            };
+            match self.0.compare_exchange_weak(v, next, Ordering::Relaxed, Ordering::Relaxed) {
+                Ok(_) => return Some(c as usize),
+                Err(now) => v = now,
+            }
+        }
     }
 }
 
@@ -71,19 +111,30 @@ pub(crate) fn chunk_range(ci: usize, size: usize, n: usize) -> std::ops::Range<u
 }
 
 /// `f(c)` for every chunk `c` of `0..n`: on a pool of two threads (called from one of them)
-/// the chunks `..s` on this thread and `s..` on the other, `s` from `split`, which is then
-/// updated from the two sides' times; otherwise by rayon's parallel loop (one thread: in
-/// order).
+/// the chunks `..s` on this thread (in order) and `s..` on the other (from the last one down),
+/// `s` from `split`; the thread done first then takes the other's chunks from `s` on (in
+/// order, or down from `s - 1`), and `split` moves towards where the two met (this thread ran
+/// the chunks `..m`, the other `m..`). Otherwise by rayon's parallel loop (one thread: in order).
 pub(crate) fn two_sided(split: &mut Split, n: usize, f: impl Fn(usize) + Sync + Send) {
-    if n >= 2 && rayon::current_num_threads() == 2 && rayon::current_thread_index().is_some() {
+    if n >= 2 && n < u32::MAX as usize && rayon::current_num_threads() == 2 && rayon::current_thread_index().is_some() {
         let s = split.at(n);
-        let side = |r: std::ops::Range<usize>| {
-            let t = Instant::now();
-            r.for_each(&f);
-            t.elapsed().as_secs_f64()
+        let (first, second) = (Run::new(0, s), Run::new(s, n));
+        // each side: its own run from its outer end, then the other's from the boundary; the
+        // number of the other's chunks it ran
+        let side = |own: &Run, other: &Run, front: bool| {
+            while let Some(c) = own.take(front) {
+                f(c);
+            }
+            let mut taken = 0;
+            while let Some(c) = other.take(front) {
+                f(c);
+                taken += 1;
+            }
+            taken
         };
-        let (ta, tb) = join_awake(|| side(0..s), || side(s..n));
-        split.update(s, n, ta, tb);
+        let (ka, kb) = join_awake(|| side(&first, &second, true), || side(&second, &first, false));
+        // one side at most found chunks left in the other's run: it ran on past `s`
+        split.met(s + ka - kb.min(s + ka), n);
     } else if rayon::current_num_threads() == 1 {
         (0..n).for_each(f);
     } else {
@@ -96,23 +147,22 @@ mod tests {
     use super::*;
     use std::sync::atomic::{AtomicUsize, Ordering};
 
-    /// The boundary moves towards the faster side and settles where both take as long; every
+    /// The boundary moves half way to where the sides met and stays within 10-90 %; every
     /// chunk runs exactly once on one, two and three threads.
     #[test]
-    fn the_boundary_follows_the_sides_speeds_and_every_chunk_runs_once() {
+    fn the_boundary_follows_where_the_sides_met_and_every_chunk_runs_once() {
         let mut s = Split::default();
         assert_eq!(s.at(10), 5);
-        // the first side twice as fast per chunk: it should get two thirds
         for _ in 0..20 {
-            let a = s.at(300);
-            s.update(a, 300, a as f64 * 1.0, (300 - a) as f64 * 2.0);
+            s.met(200, 300);
         }
-        assert!((s.at(300) as f64 - 200.0).abs() <= 2.0, "{}", s.at(300));
+        assert!((s.at(300) as f64 - 200.0).abs() <= 1.0, "{}", s.at(300));
+        s.met(150, 300);
+        assert!((s.at(300) as f64 - 175.0).abs() <= 1.0, "{}", s.at(300));
         // never all chunks on one side
         let mut t = Split::default();
         for _ in 0..50 {
-            let a = t.at(4);
-            t.update(a, 4, 1e-9, 1.0);
+            t.met(4, 4);
         }
         assert_eq!(t.at(4), 3);
         assert_eq!(t.at(2), 1);
@@ -131,5 +181,63 @@ mod tests {
                 assert!(hits.iter().all(|h| h.load(Ordering::Relaxed) == 3), "threads {threads} n {n}");
             }
         }
+    }
+
+    /// Two ends of a run never give the same chunk, and give all of them: two threads taking
+    /// from the two ends of one run.
+    #[test]
+    fn a_run_gives_each_chunk_once_from_either_end() {
+        for n in [0usize, 1, 2, 5, 1000] {
+            let r = Run::new(3, 3 + n);
+            let (a, b) = std::thread::scope(|sc| {
+                let fa = sc.spawn(|| std::iter::from_fn(|| r.take(true)).collect::<Vec<_>>());
+                let fb = sc.spawn(|| std::iter::from_fn(|| r.take(false)).collect::<Vec<_>>());
+                (fa.join().unwrap(), fb.join().unwrap())
+            });
+            assert!(a.windows(2).all(|w| w[0] + 1 == w[1]), "front in order");
+            assert!(b.windows(2).all(|w| w[0] == w[1] + 1), "back in order");
+            let mut all: Vec<usize> = a.iter().chain(&b).copied().collect();
+            all.sort_unstable();
+            assert_eq!(all, (3..3 + n).collect::<Vec<_>>(), "n {n}");
+        }
+    }
+
+    /// On two threads, where the first side's chunks are slower, the other thread takes some
+    /// of them (from the boundary down), each thread runs one contiguous range of chunks (the
+    /// calling thread's from 0), and the boundary moves to where they met.
+    #[test]
+    fn the_thread_done_first_takes_the_others_chunks_next_to_the_boundary() {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
+        let n = 64;
+        let mut sp = Split::default();
+        let (mut took, mut passes) = (0, 0);
+        for _ in 0..10 {
+            let by: Vec<AtomicUsize> = (0..n).map(|_| AtomicUsize::new(usize::MAX)).collect();
+            let before = sp.at(n);
+            let caller = pool.install(|| {
+                two_sided(&mut sp, n, |c| {
+                    // chunks below 48 take ten times as long
+                    let t = std::time::Instant::now();
+                    let d = std::time::Duration::from_micros(if c < 48 { 200 } else { 20 });
+                    while t.elapsed() < d {
+                        std::hint::spin_loop();
+                    }
+                    by[c].store(rayon::current_thread_index().unwrap(), Ordering::Relaxed);
+                });
+                rayon::current_thread_index().unwrap()
+            });
+            let who: Vec<usize> = by.iter().map(|b| b.load(Ordering::Relaxed)).collect();
+            // the caller's chunks `..m`, the other's `m..`
+            let m = who.iter().take_while(|&&t| t == caller).count();
+            assert!(who[m..].iter().all(|&t| t != caller && t != usize::MAX), "{who:?}");
+            if m < n {
+                passes += 1;
+                took += usize::from(m < before);
+            }
+        }
+        // chunks 0-47 hold 9 600 us of the 9 920: the two sides balance near chunk 25, so the
+        // other thread took chunks below the boundary, and the boundary went down
+        assert!(passes >= 5 && took >= 1, "passes {passes}, took {took}");
+        assert!(sp.at(n) < 32, "boundary {}", sp.at(n));
     }
 }
