@@ -56,11 +56,12 @@ impl Simulation {
                     // pressure runs here only with mass exchange; it is not sphOption 3, the
                     // only one that reads the normal)
                     let mut g3 = [0.0; FORCE_BLOCK];
-                    g3[..g.len()].copy_from_slice(&g3s[g.clone()]);
-                    let zero = [0.0; FORCE_BLOCK];
+                    let g3 = lanes(&g3s[g.clone()], &mut g3);
+                    const ZERO: [f64; FORCE_BLOCK] = [0.0; FORCE_BLOCK];
+                    let zero = &ZERO;
                     let u = [&c.u[0][r.clone()], &c.u[1][r.clone()], &c.u[2][r.clone()]];
                     let pos = [&c.x[r.clone()], &c.y[r.clone()], &m[g.clone()]];
-                    press.add_block(g.start, pos, [&zero; 3], u, &g3, fb);
+                    press.add_block(g.start, pos, [zero; 3], u, g3, fb);
                 }
                 position_block(&ctx, dams, fb, &m[g], c.block(r), &mut s, &mut sc);
             }
@@ -243,14 +244,13 @@ pub(crate) fn position_block(
     normalize_block(&mut nx, &mut ny, &mut nz);
     // the velocities in the tangent planes, also at once (the lanes without a `Moving` are
     // computed too and not used)
-    let (ut, umag) = tangential_block(&pre.un, [&nx, &ny, &nz], ctx.p.vel_mag_min);
+    let (mut ut, mut umag) = ([[0.0; FORCE_BLOCK]; 3], [0.0; FORCE_BLOCK]);
+    tangential_block(&pre.un, [&nx, &ny, &nz], ctx.p.vel_mag_min, &mut ut, &mut umag);
     if dams.is_empty() {
         // `move_post` without dams: the travelled distances and the speeds of the block at
         // once, without branches (vector square roots; the same expressions, so the same bits)
         let (mut xo, mut yo, mut zo) = ([0.0; FORCE_BLOCK], [0.0; FORCE_BLOCK], [0.0; FORCE_BLOCK]);
-        xo[..nb].copy_from_slice(x);
-        yo[..nb].copy_from_slice(y);
-        zo[..nb].copy_from_slice(z);
+        let (xo, yo, zo) = (lanes(x, &mut xo), lanes(y, &mut yo), lanes(z, &mut zo));
         let (mut dl, mut ds, mut us) = ([0.0; FORCE_BLOCK], [0.0; FORCE_BLOCK], [0.0; FORCE_BLOCK]);
         for l in 0..FORCE_BLOCK {
             let (dx, dy, dz) = (pr.x[l] - xo[l], pr.y[l] - yo[l], zp[l] - zo[l]);
@@ -302,6 +302,21 @@ pub(crate) fn position_block(
         s.umax = s.umax.max(norm(mv.u));
     }
 }
+}
+
+/// `v` (`v.len() <= FORCE_BLOCK`) as the lanes of a block: itself where it is a whole block,
+/// else copied into the first lanes of `tmp` (the others as they are), so that a whole block
+/// is read in place instead of being copied by a `memcpy` call (three per block in the
+/// position update, ~0.7 % of a two-thread step with the pressure in the position pass, `perf`).
+#[inline(always)]
+fn lanes<'a>(v: &'a [f64], tmp: &'a mut [f64; FORCE_BLOCK]) -> &'a [f64; FORCE_BLOCK] {
+    match <&[f64; FORCE_BLOCK]>::try_from(v) {
+        Ok(whole) => whole,
+        Err(_) => {
+            tmp[..v.len()].copy_from_slice(v);
+            tmp
+        }
+    }
 }
 
 /// A particle after the position update.
@@ -392,16 +407,17 @@ pub(crate) fn move_post(
 }
 
 /// [`tangential_keep_magnitude`] of a block of velocities `u` (components
-/// per lane) with unit normals `n`, and `|u|`: branch-free over lanes, so that
-/// it compiles to vector square roots and divisions (the same bits).
+/// per lane) with unit normals `n` into `ut`, and `|u|` into `umag`: branch-free over lanes,
+/// so that it compiles to vector square roots and divisions (the same bits). (Into the
+/// caller's arrays: returned by value, they were copied by a `memcpy` call per block.)
 #[inline(always)]
 pub(crate) fn tangential_block(
     u: &[[f64; FORCE_BLOCK]; 3],
     n: [&[f64; FORCE_BLOCK]; 3],
     vel_mag_min: f64,
-) -> ([[f64; FORCE_BLOCK]; 3], [f64; FORCE_BLOCK]) {
-    let mut ut = [[0.0; FORCE_BLOCK]; 3];
-    let mut umag = [0.0; FORCE_BLOCK];
+    ut: &mut [[f64; FORCE_BLOCK]; 3],
+    umag: &mut [f64; FORCE_BLOCK],
+) {
     for l in 0..FORCE_BLOCK {
         let (ux, uy, uz) = (u[0][l], u[1][l], u[2][l]);
         let m = (ux * ux + uy * uy + uz * uz).sqrt();
@@ -415,7 +431,6 @@ pub(crate) fn tangential_block(
         }
         umag[l] = m;
     }
-    (ut, umag)
 }
 
 /// `u` projected into the plane of unit normal `n`, scaled back to `|u|`.
