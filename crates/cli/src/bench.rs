@@ -203,6 +203,16 @@ fn print_row(r: &BenchRow) {
         "{:<22} field update {:.3} s: sort {:.3} s + permutation, first part {:.3} s | scatter {:.3} s; permutation, rest {:.3} s | finish {:.3} s",
         "", s.fields, f.sort, f.permute_cold, f.scatter, f.permute_hot, f.finish
     );
+    if s.threads_idle > 0.0 {
+        // the two threads' time in the particle passes (forces, pressure, position) not spent on a chunk
+        let passes = 2.0 * (s.forces + s.pressure + s.position);
+        println!(
+            "{:<22} two threads idle in the particle passes {:.3} s = {:.1} % of their thread-time",
+            "",
+            s.threads_idle,
+            100.0 * s.threads_idle / passes.max(1e-12)
+        );
+    }
 }
 
 /// Run the benchmark; `dir` times a real avalanche directory instead (with `psa = true` in its

@@ -11,17 +11,22 @@
 use crate::awake::join_awake;
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicU64, Ordering};
+use std::time::Instant;
 
 /// The share of a pass's chunks that the calling thread runs, the rest going to the other
 /// thread ([`two_sided`]).
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct Split {
     share: f64,
+    /// the thread-time the two threads of this pass's runs spent not running a chunk (twice
+    /// the pass's wall time less the two sides' busy times: the join's start and end, and the
+    /// wait of the thread done first), summed over the passes \[s\]
+    pub(crate) idle: f64,
 }
 
 impl Default for Split {
     fn default() -> Self {
-        Split { share: 0.5 }
+        Split { share: 0.5, idle: 0.0 }
     }
 }
 
@@ -29,7 +34,7 @@ impl Split {
     /// A split with the calling thread's share `share` (tests).
     #[cfg(test)]
     pub(crate) fn with_share(share: f64) -> Self {
-        Split { share }
+        Split { share, idle: 0.0 }
     }
 
     /// The first chunk of the second side, of `n >= 2` chunks (each side at least one).
@@ -104,6 +109,13 @@ pub(crate) struct Splits {
     pub(crate) pairs: PhaseSplits,
 }
 
+impl Splits {
+    /// The passes' idle thread-time so far ([`Split::idle`], all passes) \[s\].
+    pub(crate) fn idle(&self) -> f64 {
+        self.moves.idle + self.forces.idle + self.position.idle + self.pairs.iter().map(|p| p.idle).sum::<f64>()
+    }
+}
+
 /// The particles of chunk `ci` of a pass over `n` particles in chunks of `size` (the last
 /// one shorter).
 pub(crate) fn chunk_range(ci: usize, size: usize, n: usize) -> std::ops::Range<usize> {
@@ -132,7 +144,14 @@ pub(crate) fn two_sided(split: &mut Split, n: usize, f: impl Fn(usize) + Sync + 
             }
             taken
         };
-        let (ka, kb) = join_awake(|| side(&first, &second, true), || side(&second, &first, false));
+        let timed = |own: &Run, other: &Run, front: bool| {
+            let t = Instant::now();
+            let k = side(own, other, front);
+            (k, t.elapsed().as_secs_f64())
+        };
+        let t0 = Instant::now();
+        let ((ka, ta), (kb, tb)) = join_awake(|| timed(&first, &second, true), || timed(&second, &first, false));
+        split.idle += (2.0 * t0.elapsed().as_secs_f64() - ta - tb).max(0.0);
         // one side at most found chunks left in the other's run: it ran on past `s`
         split.met(s + ka - kb.min(s + ka), n);
     } else if rayon::current_num_threads() == 1 {
@@ -179,6 +198,12 @@ mod tests {
                     }
                 });
                 assert!(hits.iter().all(|h| h.load(Ordering::Relaxed) == 3), "threads {threads} n {n}");
+                // no idle time where the passes do not run on two threads
+                assert!(
+                    threads == 2 && n >= 2 || sp.idle == 0.0,
+                    "threads {threads} n {n}: idle {}",
+                    sp.idle
+                );
             }
         }
     }
@@ -210,10 +235,11 @@ mod tests {
         let pool = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
         let n = 64;
         let mut sp = Split::default();
-        let (mut took, mut passes) = (0, 0);
+        let (mut took, mut passes, mut wall, mut idle) = (0, 0, 0.0, 0.0);
         for _ in 0..10 {
             let by: Vec<AtomicUsize> = (0..n).map(|_| AtomicUsize::new(usize::MAX)).collect();
             let before = sp.at(n);
+            let (t0, idle0) = (std::time::Instant::now(), sp.idle);
             let caller = pool.install(|| {
                 two_sided(&mut sp, n, |c| {
                     // chunks below 48 take ten times as long
@@ -226,18 +252,30 @@ mod tests {
                 });
                 rayon::current_thread_index().unwrap()
             });
+            let pass = t0.elapsed().as_secs_f64();
             let who: Vec<usize> = by.iter().map(|b| b.load(Ordering::Relaxed)).collect();
             // the caller's chunks `..m`, the other's `m..`
             let m = who.iter().take_while(|&&t| t == caller).count();
             assert!(who[m..].iter().all(|&t| t != caller && t != usize::MAX), "{who:?}");
+            // (passes where both threads ran chunks: where the other thread did not start in
+            // time, the caller ran all and the other's whole time counts as idle)
             if m < n {
                 passes += 1;
                 took += usize::from(m < before);
+                (wall, idle) = (wall + pass, idle + sp.idle - idle0);
             }
         }
         // chunks 0-47 hold 9 600 us of the 9 920: the two sides balance near chunk 25, so the
         // other thread took chunks below the boundary, and the boundary went down
         assert!(passes >= 5 && took >= 1, "passes {passes}, took {took}");
         assert!(sp.at(n) < 32, "boundary {}", sp.at(n));
+        // the idle thread-time of those passes: at least 0, and at most the two threads' time
+        // less the chunks' work (each chunk spins for at least its time: 9.92 ms a pass), which
+        // holds however the host schedules the threads
+        let work = passes as f64 * (48.0 * 200e-6 + 16.0 * 20e-6);
+        assert!(
+            idle >= 0.0 && idle <= 2.0 * wall - work,
+            "idle {idle} s, passes {wall} s, work {work} s"
+        );
     }
 }

@@ -84,6 +84,12 @@ pub struct StageTimes {
     pub apply: f64,
     /// neighbour sort and fields (§4.10)
     pub fields: f64,
+    /// the thread-time the two threads of the particle passes (the forces, position and
+    /// one-pass passes and the SPH pair sums' phases, `balance.rs`) spent not running a chunk:
+    /// twice each pass's wall time less its two sides' busy times, summed (0 on one thread,
+    /// and not measured on more than two, where rayon splits the passes); its share of the two
+    /// threads' time shows how well they are balanced
+    pub threads_idle: f64,
     /// parts of `fields`, each timed on the thread that ran it (the field
     /// update runs two pairs side by side: sort + first part of the
     /// permutation beside the scatter, the rest of the permutation beside the

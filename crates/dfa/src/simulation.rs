@@ -303,6 +303,7 @@ impl Simulation {
         self.update_forest();
         self.log_step(sums.ke, step_ent, step_det);
         lap(&mut times.fields);
+        times.threads_idle = self.splits.idle();
         self.times = times;
         // 11: stop criterion
         self.stop_test(dt, &sums)
