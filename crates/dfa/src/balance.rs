@@ -132,8 +132,9 @@ pub(crate) fn two_sided(split: &mut Split, n: usize, f: impl Fn(usize) + Sync + 
         let s = split.at(n);
         let (first, second) = (Run::new(0, s), Run::new(s, n));
         // each side: its own run from its outer end, then the other's from the boundary; the
-        // number of the other's chunks it ran
+        // number of the other's chunks it ran, and its busy time
         let side = |own: &Run, other: &Run, front: bool| {
+            let t = Instant::now();
             while let Some(c) = own.take(front) {
                 f(c);
             }
@@ -142,15 +143,10 @@ pub(crate) fn two_sided(split: &mut Split, n: usize, f: impl Fn(usize) + Sync + 
                 f(c);
                 taken += 1;
             }
-            taken
-        };
-        let timed = |own: &Run, other: &Run, front: bool| {
-            let t = Instant::now();
-            let k = side(own, other, front);
-            (k, t.elapsed().as_secs_f64())
+            (taken, t.elapsed().as_secs_f64())
         };
         let t0 = Instant::now();
-        let ((ka, ta), (kb, tb)) = join_awake(|| timed(&first, &second, true), || timed(&second, &first, false));
+        let ((ka, ta), (kb, tb)) = join_awake(|| side(&first, &second, true), || side(&second, &first, false));
         split.idle += (2.0 * t0.elapsed().as_secs_f64() - ta - tb).max(0.0);
         // one side at most found chunks left in the other's run: it ran on past `s`
         split.met(s + ka - kb.min(s + ka), n);

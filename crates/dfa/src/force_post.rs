@@ -176,6 +176,7 @@ pub(crate) fn nearest_index(v: f64) -> usize {
 mod avx2 {
     use super::{ForceOut, PostIn, StepCtx, FORCE_BLOCK};
     use crate::params::SamosCoeffs;
+    use lawine_terrain::stencil_block::avx2::transpose4;
     use std::arch::x86_64::*;
 
     /// Particles per vector.
@@ -300,13 +301,10 @@ mod avx2 {
             );
             _mm256_storeu_pd(g3.as_mut_ptr().add(q0), _mm256_and_pd(gv, on));
             // back to four `ForceOut { f: [f0, f1, f2], ff }`
-            let (t0, t1) = (_mm256_unpacklo_pd(f0, f1), _mm256_unpackhi_pd(f0, f1));
-            let (t2, t3) = (_mm256_unpacklo_pd(f2, ff), _mm256_unpackhi_pd(f2, ff));
             let o = fo.as_mut_ptr().add(q0) as *mut f64;
-            _mm256_storeu_pd(o, _mm256_permute2f128_pd::<0x20>(t0, t2));
-            _mm256_storeu_pd(o.add(4), _mm256_permute2f128_pd::<0x20>(t1, t3));
-            _mm256_storeu_pd(o.add(8), _mm256_permute2f128_pd::<0x31>(t0, t2));
-            _mm256_storeu_pd(o.add(12), _mm256_permute2f128_pd::<0x31>(t1, t3));
+            for (i, rec) in transpose4([f0, f1, f2, ff]).into_iter().enumerate() {
+                _mm256_storeu_pd(o.add(4 * i), rec);
+            }
             let mut out = Lanes {
                 area: [0.0; LANES],
                 tau: [0.0; LANES],

@@ -95,6 +95,7 @@ pub(crate) fn move_pre(ctx: &StepCtx, o: &ForceOut, u: [f64; 3], m: f64, x: f64,
 #[cfg(all(target_arch = "x86_64", target_feature = "avx2"))]
 mod avx2 {
     use super::{ForceOut, PreBlock, StepCtx};
+    use lawine_terrain::stencil_block::avx2::transpose4;
     use std::arch::x86_64::*;
 
     /// Particles per vector.
@@ -127,14 +128,8 @@ mod avx2 {
                 _mm256_loadu_pd(p.add(8)),
                 _mm256_loadu_pd(p.add(12)),
             ];
-            let (t0, t1) = (_mm256_unpacklo_pd(r[0], r[1]), _mm256_unpackhi_pd(r[0], r[1]));
-            let (t2, t3) = (_mm256_unpacklo_pd(r[2], r[3]), _mm256_unpackhi_pd(r[2], r[3]));
-            let f = [
-                _mm256_permute2f128_pd::<0x20>(t0, t2),
-                _mm256_permute2f128_pd::<0x20>(t1, t3),
-                _mm256_permute2f128_pd::<0x31>(t0, t2),
-            ];
-            let ff = _mm256_permute2f128_pd::<0x31>(t1, t3);
+            let [f0, f1, f2, ff] = transpose4(r);
+            let f = [f0, f1, f2];
             let mv = _mm256_loadu_pd(m.as_ptr().add(q0));
             // `m <= 0` gives None: live where not (NaN included, as the scalar comparison)
             let live = _mm256_cmp_pd::<_CMP_NLE_UQ>(mv, _mm256_setzero_pd());

@@ -246,7 +246,7 @@ impl Mesh {
 mod avx2 {
     use super::{Mesh, ProjectedBlock};
     pub(super) use crate::stencil_block::avx2::{fits, LANES};
-    use crate::stencil_block::avx2::{stencil4, store4};
+    use crate::stencil_block::avx2::{stencil4, store4, transpose4};
     use std::arch::x86_64::*;
 
     /// The first iteration for the points `l0..l0 + 4` of the block: the projected point and
@@ -288,17 +288,7 @@ mod avx2 {
             // one vector per component and cell (the points in the lanes): the elevation here,
             // and the surface at the projected point below (for the points that stay in their
             // square, whose stencil reads the same four cells)
-            let rec = |o: usize| {
-                let r = ku.map(|k| _mm256_loadu_pd((*zn.add(k + o)).as_ptr()));
-                let (t0, t1) = (_mm256_unpacklo_pd(r[0], r[1]), _mm256_unpackhi_pd(r[0], r[1]));
-                let (t2, t3) = (_mm256_unpacklo_pd(r[2], r[3]), _mm256_unpackhi_pd(r[2], r[3]));
-                [
-                    _mm256_permute2f128_pd::<0x20>(t0, t2),
-                    _mm256_permute2f128_pd::<0x20>(t1, t3),
-                    _mm256_permute2f128_pd::<0x31>(t0, t2),
-                    _mm256_permute2f128_pd::<0x31>(t1, t3),
-                ]
-            };
+            let rec = |o: usize| transpose4(ku.map(|k| _mm256_loadu_pd((*zn.add(k + o)).as_ptr())));
             let cells = [rec(0), rec(1), rec(nc), rec(nc + 1)];
             let zc = cells.map(|c| c[0]);
             let zt = _mm256_add_pd(
@@ -506,8 +496,12 @@ mod tests {
         }
         // (a square with a nodata cell moves the point by NaN: such points are redone, and
         // the kept lanes are valid ones)
-        #[cfg(all(target_arch = "x86_64", target_feature = "avx2"))]
-        assert!(kept > 1000, "{kept} kept");
+        // (without AVX2 nothing is kept: the portable path redoes every point)
+        if cfg!(all(target_arch = "x86_64", target_feature = "avx2")) {
+            assert!(kept > 1000, "{kept} kept");
+        } else {
+            assert_eq!(kept, 0, "kept without AVX2");
+        }
         assert!(
             redone > 1000 && off > 50 && invalid > 50,
             "{redone} redone, {off} off the grid, {invalid} on a nodata cell"

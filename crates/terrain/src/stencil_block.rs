@@ -97,6 +97,24 @@ pub mod avx2 {
     /// Points per vector.
     pub const LANES: usize = 4;
 
+    /// The 4 x 4 transpose of four vectors of four f64: lane `l` of vector `c` of the result
+    /// is lane `c` of vector `l` of `r` (four records of four components into one vector per
+    /// component, the points in the lanes, and back). Register moves only: no rounding.
+    #[inline(always)]
+    pub fn transpose4(r: [__m256d; 4]) -> [__m256d; 4] {
+        // SAFETY: AVX2 is enabled for this build (the cfg of this module); register operations only
+        unsafe {
+            let (t0, t1) = (_mm256_unpacklo_pd(r[0], r[1]), _mm256_unpackhi_pd(r[0], r[1]));
+            let (t2, t3) = (_mm256_unpacklo_pd(r[2], r[3]), _mm256_unpackhi_pd(r[2], r[3]));
+            [
+                _mm256_permute2f128_pd::<0x20>(t0, t2),
+                _mm256_permute2f128_pd::<0x20>(t1, t3),
+                _mm256_permute2f128_pd::<0x31>(t0, t2),
+                _mm256_permute2f128_pd::<0x31>(t1, t3),
+            ]
+        }
+    }
+
     /// The cell indices `j0 * ncols + i0` can be computed in `i32`.
     pub fn fits(m: &Mesh) -> bool {
         m.ncols.checked_mul(m.nrows).is_some_and(|v| v <= i32::MAX as usize)

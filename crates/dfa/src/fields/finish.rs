@@ -5,7 +5,7 @@
 //! One run of consecutive cells (a mesh row's span) at a time. Where the processor has
 //! AVX-512, eight cells per vector (four divisions and a square root per cell were the cost of
 //! the cell-by-cell loop: the finishing on `lawine topo inclined` 0.060 -> 0.040 s on two
-//! threads, performance.md round 22); else, in AVX2 builds, the arithmetic of four cells per
+//! threads, performance.md round 22); then, in AVX2 builds, the arithmetic of four cells per
 //! vector and their stores cell by cell (performance.md round 27); the rest one by one. All
 //! do the same IEEE operations in the same order and write the same cells: the same bits (test
 //! `finishing_a_run_matches_the_cell_by_cell_rules`). An auto-vectorised block in portable
@@ -48,8 +48,8 @@ pub(super) fn finish_run(ctx: &FinishCtx, r: &mut CellRun<'_>) {
         c0 = unsafe { avx512::blocks(r, rho) };
     }
     #[cfg(all(target_arch = "x86_64", target_feature = "avx2"))]
-    if c0 == 0 {
-        c0 = avx2::blocks(r, rho);
+    {
+        c0 = avx2::blocks(r, c0, rho);
     }
     for c in c0..n {
         finish_cell(r, c, rho);
@@ -121,15 +121,16 @@ fn store_cell(r: &mut CellRun<'_>, c: usize, m: f64, cur: [f64; 4], vm: f64, pr:
 #[cfg(all(target_arch = "x86_64", target_feature = "avx2"))]
 mod avx2 {
     use super::{clear_left, store_cell, CellRun};
+    use lawine_terrain::stencil_block::avx2::transpose4;
     use std::arch::x86_64::*;
 
-    /// The blocks of four whole cells from the run's start; returns the first cell left.
-    pub(super) fn blocks(r: &mut CellRun<'_>, rho: f64) -> usize {
+    /// The blocks of four whole cells from cell `from` on; returns the first cell left.
+    pub(super) fn blocks(r: &mut CellRun<'_>, from: usize, rho: f64) -> usize {
         let n = r.acc.len();
         assert!([r.area.len(), r.fm.len(), r.cur.len(), r.pft.len(), r.pfv.len(), r.ppr.len()]
             .iter()
             .all(|&l| l == n));
-        let mut c0 = 0;
+        let mut c0 = from;
         // SAFETY: AVX2 is enabled for this build; every load reads cells `c0..c0 + 4 <= n` of
         // a slice of length `n` (asserted above; `acc` holds four f64 per cell)
         unsafe {
@@ -137,10 +138,7 @@ mod avx2 {
             let rhov = _mm256_set1_pd(rho);
             while c0 + 4 <= n {
                 let acc = r.acc.as_ptr().add(c0) as *const f64;
-                let z = [0, 1, 2, 3].map(|i| _mm256_loadu_pd(acc.add(4 * i)));
-                let (t0, t1) = (_mm256_unpacklo_pd(z[0], z[1]), _mm256_unpackhi_pd(z[0], z[1]));
-                let (t2, t3) = (_mm256_unpacklo_pd(z[2], z[3]), _mm256_unpackhi_pd(z[2], z[3]));
-                let m = _mm256_permute2f128_pd::<0x20>(t0, t2);
+                let [m, mx, my, mz] = transpose4([0, 1, 2, 3].map(|i| _mm256_loadu_pd(acc.add(4 * i))));
                 // (`m == 0.0` false: NaN counts as mass, as in `finish_cell`)
                 let has = _mm256_movemask_pd(_mm256_cmp_pd::<_CMP_NEQ_UQ>(m, zero));
                 if has == 0 {
@@ -150,9 +148,6 @@ mod avx2 {
                     c0 += 4;
                     continue;
                 }
-                let mx = _mm256_permute2f128_pd::<0x20>(t1, t3);
-                let my = _mm256_permute2f128_pd::<0x31>(t0, t2);
-                let mz = _mm256_permute2f128_pd::<0x31>(t1, t3);
                 let area = _mm256_loadu_pd(r.area.as_ptr().add(c0));
                 let ft = _mm256_div_pd(m, _mm256_mul_pd(area, rhov));
                 let (vx, vy, vz) = (_mm256_div_pd(mx, m), _mm256_div_pd(my, m), _mm256_div_pd(mz, m));
