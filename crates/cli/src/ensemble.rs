@@ -537,7 +537,7 @@ pub fn write_probability(ctx: &Ctx, outs: &[SimOutput], pa: &ProbAna) -> Result<
             dash: None,
             label: "release",
         }];
-        let img = render::render_map(&t.dem, &hs, win, &spec, &outlines);
+        let img = crate::map::render_map(&t.dem, &hs, win, &spec, &outlines);
         let bytes = img.encode_png();
         lawine_io::write_atomic(&dir.join(format!("{rel}_{ty}_prob.png")), &bytes)?;
         let area95 = stats[0].iter().filter(|&&v| v >= 0.95).count() as f64 * g.csz * g.csz;

@@ -23,6 +23,7 @@ pub mod fuzz;
 pub mod html;
 pub mod init;
 pub mod job;
+pub mod map;
 pub mod progress;
 pub mod regional;
 pub mod render;

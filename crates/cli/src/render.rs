@@ -51,7 +51,8 @@ impl Image {
     }
 
     /// A line of width `width` px; `dash` = (on, off) pixel lengths.
-    /// Only pixels inside `clip` (x0, y0, x1, y1) are drawn.
+    /// Only pixels inside `clip` (x0, y0, x1, y1) are drawn ([`line_pixels`]).
+    #[allow(clippy::too_many_arguments)]
     pub fn line(
         &mut self,
         a: (f64, f64),
@@ -62,31 +63,7 @@ impl Image {
         clip: (i64, i64, i64, i64),
         phase: &mut f64,
     ) {
-        let (dx, dy) = (b.0 - a.0, b.1 - a.1);
-        let len = (dx * dx + dy * dy).sqrt();
-        let steps = (len * 2.0).ceil().max(1.0) as usize;
-        let r = (width / 2.0).max(0.5);
-        let ri = r.ceil() as i64;
-        for s in 0..=steps {
-            let f = s as f64 / steps as f64;
-            let d = *phase + f * len;
-            if let Some((on, off)) = dash {
-                if d % (on + off) >= on {
-                    continue;
-                }
-            }
-            let (x, y) = (a.0 + f * dx, a.1 + f * dy);
-            for oy in -ri..=ri {
-                for ox in -ri..=ri {
-                    let (px, py) = ((x + ox as f64).round() as i64, (y + oy as f64).round() as i64);
-                    let (cx, cy) = (px as f64 - x, py as f64 - y);
-                    if cx * cx + cy * cy <= r * r && px >= clip.0 && py >= clip.1 && px < clip.2 && py < clip.3 {
-                        self.set(px, py, c);
-                    }
-                }
-            }
-        }
-        *phase += len;
+        line_pixels(a, b, width, dash, clip, phase, |x, y| self.set(x, y, c));
     }
 
     /// Text in the 8x8 font, `scale` px per font pixel, top-left at (x, y).
@@ -114,14 +91,52 @@ impl Image {
             enc.set_color(png::ColorType::Rgb);
             enc.set_depth(png::BitDepth::Eight);
             enc.set_compression(png::Compression::Fast);
-            let data: Vec<u8> = self.px.iter().flat_map(|p| p.iter().copied()).collect();
             // writing into a Vec cannot fail for a well-formed header
             if let Ok(mut w) = enc.write_header() {
-                let _ = w.write_image_data(&data);
+                let _ = w.write_image_data(self.px.as_flattened());
             }
         }
         out
     }
+}
+
+/// The pixels of a line from `a` to `b`, `width` px wide, `dash` = (on, off) pixel lengths
+/// (`phase`: the length drawn before, carried along a polyline), given to `put` in drawing
+/// order (a pixel may come more than once); only pixels inside `clip` (x0, y0, x1, y1).
+pub fn line_pixels(
+    a: (f64, f64),
+    b: (f64, f64),
+    width: f64,
+    dash: Option<(f64, f64)>,
+    clip: (i64, i64, i64, i64),
+    phase: &mut f64,
+    mut put: impl FnMut(i64, i64),
+) {
+    let (dx, dy) = (b.0 - a.0, b.1 - a.1);
+    let len = (dx * dx + dy * dy).sqrt();
+    let steps = (len * 2.0).ceil().max(1.0) as usize;
+    let r = (width / 2.0).max(0.5);
+    let ri = r.ceil() as i64;
+    for s in 0..=steps {
+        let f = s as f64 / steps as f64;
+        let d = *phase + f * len;
+        if let Some((on, off)) = dash {
+            if d % (on + off) >= on {
+                continue;
+            }
+        }
+        let (x, y) = (a.0 + f * dx, a.1 + f * dy);
+        for oy in -ri..=ri {
+            for ox in -ri..=ri {
+                let (px, py) = ((x + ox as f64).round() as i64, (y + oy as f64).round() as i64);
+                let (cx, cy) = (px as f64 - x, py as f64 - y);
+                if cx * cx + cy * cy <= r * r && px >= clip.0 && py >= clip.1 && px < clip.2 && py < clip.3 {
+                    put(px, py);
+                }
+            }
+        }
+    }
+    *phase += len;
 }
 
 /// Width in pixels of `s` in the 8x8 font at `scale`.
@@ -390,337 +405,5 @@ pub fn round_length(target: f64) -> f64 {
 }
 
 /// Opacity of the field's colours over the hillshade.
-const FIELD_OPACITY: f64 = 0.82;
-
-/// The field's colour channel `k` over the hillshade's `b` with [`FIELD_OPACITY`], rounded,
-/// for every pair (index `256 k + b`): made once, the same expression per pixel as before (a
-/// `round` per channel was a library call).
-fn colour_blend() -> &'static [u8] {
-    static BLEND: std::sync::OnceLock<Vec<u8>> = std::sync::OnceLock::new();
-    BLEND.get_or_init(|| {
-        let a = FIELD_OPACITY;
-        (0..256 * 256)
-            .map(|kb| (a * (kb / 256) as f64 + (1.0 - a) * (kb % 256) as f64).round() as u8)
-            .collect()
-    })
-}
-
-const MAP_MAX_W: f64 = 900.0;
-const MAP_MAX_H: f64 = 560.0;
-const TOP: i64 = 30;
-const INK: Rgb = [20, 20, 20];
-
-/// Render one map of `spec` over the hillshade `hs` of `dem` in `win`.
-pub fn render_map(dem: &Raster<f64>, hs: &[f64], win: Window, spec: &MapSpec, outlines: &[Outline]) -> Image {
-    let g = &dem.geom;
-    let nc = g.ncols;
-    let f = (MAP_MAX_W / win.ncols() as f64).min(MAP_MAX_H / win.nrows() as f64).min(12.0);
-    let mw = (win.ncols() as f64 * f).round() as i64;
-    let mh = (win.nrows() as f64 * f).round() as i64;
-    let bar_h = mh.max(180);
-    let left = 10i64;
-    let right_w = 150i64;
-    // the colour bar sits right of the map, or right of the title when that is wider
-    let bar_left = left + mw.max(text_width(spec.title, 2) + 8);
-    let w = bar_left + right_w;
-    let bottom_h = 30 + LEGEND_ROW * legend_rows(w, left, win, g.csz, f, spec, outlines);
-    let h = TOP + bar_h + bottom_h;
-    let mut img = Image::new(w as usize, h as usize, [255, 255, 255]);
-    let vmax_data = spec.values.iter().copied().filter(|v| v.is_finite()).fold(0.0, f64::max);
-    let (vmax, step) = nice_scale(vmax_data);
-    let (g0, g1) = spec.gradient_range;
-    let colour = |v: f64| -> Rgb {
-        let t = (v / vmax).clamp(0.0, 1.0);
-        let c = spec.gradient.eval_continuous(g0 + (g1 - g0) * t);
-        [c.r, c.g, c.b]
-    };
-    // cell coordinates (continuous, cell centres at integers) -> pixel
-    let to_px = |u: f64, v: f64| -> (f64, f64) {
-        (
-            left as f64 + (u - (win.i0 as f64 - 0.5)) * f,
-            TOP as f64 + ((win.j1 as f64 + 0.5) - v) * f,
-        )
-    };
-    let clip = (left, TOP, left + mw, TOP + mh);
-    // the colour of each cell of the window once (a pixel row crosses each cell for `f` pixels
-    // and `f` pixel rows share a cell row: the gradient's spline was most of the drawing); the
-    // pixels' cells outside it, if rounding gives one, are coloured on the spot
-    let (wi, wj) = (win.i1 + 1 - win.i0, win.j1 + 1 - win.j0);
-    let mut cell_rgb: Vec<Rgb> = vec![[0; 3]; wi * wj];
-    cell_rgb.par_chunks_mut(wi).enumerate().for_each(|(dj, row)| {
-        let c0 = (win.j0 + dj) * nc + win.i0;
-        for (di, k) in row.iter_mut().enumerate() {
-            let val = spec.values[c0 + di];
-            if val.is_finite() {
-                *k = colour(val);
-            }
-        }
-    });
-    let colour_of = |i: usize, j: usize, val: f64| -> Rgb {
-        if (win.i0..=win.i1).contains(&i) && (win.j0..=win.j1).contains(&j) {
-            cell_rgb[(j - win.j0) * wi + (i - win.i0)]
-        } else {
-            colour(val)
-        }
-    };
-    let blend = colour_blend();
-    // field over hillshade, rows in parallel (the report's maps are drawn side by side too, but
-    // there are three of them for two or more threads)
-    let wu = w as usize;
-    img.px[TOP as usize * wu..(TOP + mh) as usize * wu]
-        .par_chunks_mut(wu)
-        .enumerate()
-        .for_each(|(py, row)| {
-            let v = win.j1 as f64 + 0.5 - (py as f64 + 0.5) / f;
-            let j = (v.round().max(0.0) as usize).min(g.nrows - 1);
-            for px in 0..mw {
-                let u = win.i0 as f64 - 0.5 + (px as f64 + 0.5) / f;
-                let i = (u.round().max(0.0) as usize).min(nc - 1);
-                let c = j * nc + i;
-                let shade = if dem.data[c].is_finite() {
-                    bilinear(hs, nc, g.nrows, u, v)
-                } else {
-                    f64::NAN
-                };
-                let base: Rgb = if shade.is_finite() {
-                    let s = (105.0 + 150.0 * shade).clamp(0.0, 255.0) as u8;
-                    [s, s, s]
-                } else {
-                    [255, 255, 255]
-                };
-                let val = spec.values[c];
-                row[(left + px) as usize] = if val.is_finite() {
-                    let k = colour_of(i, j, val);
-                    [0, 1, 2].map(|q| blend[k[q] as usize * 256 + base[q] as usize])
-                } else {
-                    base
-                };
-            }
-        });
-    // elevation contours, every `dz` metres
-    let zs: Vec<f64> = (win.j0..=win.j1)
-        .flat_map(|j| (win.i0..=win.i1).map(move |i| (i, j)))
-        .map(|(i, j)| dem.data[j * nc + i])
-        .filter(|z| z.is_finite())
-        .collect();
-    let (zmin, zmax) = zs
-        .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &z| (a.min(z), b.max(z)));
-    if zmax > zmin {
-        let (_, dz) = nice_scale((zmax - zmin) / 3.0);
-        let mut levels = vec![];
-        let mut level = (zmin / dz).ceil() * dz;
-        while level <= zmax {
-            levels.push(level);
-            level += dz;
-        }
-        for (level, segs) in levels.iter().zip(contour_levels(&dem.data, nc, win, &levels, f64::NAN)) {
-            let thick = ((level / dz).round() as i64) % 5 == 0;
-            for (a, b) in segs {
-                let mut ph = 0.0;
-                let col = if thick { [95, 95, 95] } else { [135, 135, 135] };
-                img.line(
-                    to_px(a.0, a.1),
-                    to_px(b.0, b.1),
-                    col,
-                    if thick { 1.4 } else { 0.8 },
-                    None,
-                    clip,
-                    &mut ph,
-                );
-            }
-        }
-    }
-    // contour of the field
-    if let Some((level, _)) = spec.contour {
-        for (a, b) in contour_segments(spec.values, nc, win, level, 0.0) {
-            let mut ph = 0.0;
-            img.line(to_px(a.0, a.1), to_px(b.0, b.1), [255, 255, 255], 2.2, None, clip, &mut ph);
-        }
-    }
-    // outlines
-    let (xll, yll, csz) = (g.xll, g.yll, g.csz);
-    for o in outlines {
-        for mp in o.polygons {
-            for poly in &mp.0 {
-                for ring in std::iter::once(poly.exterior()).chain(poly.interiors()) {
-                    let mut ph = 0.0;
-                    for seg in ring.0.windows(2) {
-                        let a = to_px((seg[0].x - xll) / csz, (seg[0].y - yll) / csz);
-                        let b = to_px((seg[1].x - xll) / csz, (seg[1].y - yll) / csz);
-                        img.line(a, b, o.color, o.width, o.dash, clip, &mut ph);
-                    }
-                }
-            }
-        }
-        for line in o.lines {
-            let mut ph = 0.0;
-            for seg in line.windows(2) {
-                let a = to_px((seg[0][0] - xll) / csz, (seg[0][1] - yll) / csz);
-                let b = to_px((seg[1][0] - xll) / csz, (seg[1][1] - yll) / csz);
-                img.line(a, b, o.color, o.width, o.dash, clip, &mut ph);
-            }
-        }
-    }
-    // frame
-    for (a, b) in [((0, 0), (mw, 0)), ((mw, 0), (mw, mh)), ((mw, mh), (0, mh)), ((0, mh), (0, 0))] {
-        let mut ph = 0.0;
-        let p = |q: (i64, i64)| {
-            (
-                (left + q.0) as f64 - 0.5 * (q.0 == mw) as i64 as f64,
-                (TOP + q.1) as f64 - 0.5 * (q.1 == mh) as i64 as f64,
-            )
-        };
-        img.line(p(a), p(b), INK, 1.0, None, (0, 0, w, h), &mut ph);
-    }
-    // title
-    img.text(left, 8, spec.title, INK, 2);
-    // colour bar
-    let bx = bar_left + 18;
-    let by = TOP;
-    let bw = 18;
-    for y in 0..bar_h {
-        let t = 1.0 - (y as f64 + 0.5) / bar_h as f64;
-        let c = colour(t * vmax);
-        img.fill_rect(bx, by + y, bw, 1, c);
-    }
-    for (a, b) in [
-        ((bx, by), (bx + bw, by)),
-        ((bx + bw, by), (bx + bw, by + bar_h)),
-        ((bx + bw, by + bar_h), (bx, by + bar_h)),
-        ((bx, by + bar_h), (bx, by)),
-    ] {
-        let mut ph = 0.0;
-        img.line(
-            (a.0 as f64, a.1 as f64),
-            (b.0 as f64, b.1 as f64),
-            INK,
-            1.0,
-            None,
-            (0, 0, w, h),
-            &mut ph,
-        );
-    }
-    let nt = (vmax / step).round() as i64;
-    for k in 0..=nt {
-        let v = k as f64 * step;
-        let y = by + bar_h - ((v / vmax) * bar_h as f64).round() as i64;
-        img.fill_rect(bx + bw, y, 5, 1, INK);
-        img.text(bx + bw + 8, (y - 7).clamp(by - 2, by + bar_h - 12), &tick_label(v, step), INK, 2);
-    }
-    img.text(bx, 8, spec.unit, INK, 2);
-    // legend: scale bar, contour and outlines, wrapped into rows (see `legend`)
-    let (scale_label, _) = scale_bar(win, csz, f);
-    let mut lx = left + legend_scale_width(&scale_label, win, csz, f) + 28;
-    let mut ly = TOP + bar_h + 18;
-    {
-        let len_m = round_length(win.ncols() as f64 * csz / 4.0);
-        let lpx = (len_m / csz * f).round() as i64;
-        img.fill_rect(left, ly + 4, lpx, 4, INK);
-        img.fill_rect(left, ly, 2, 12, INK);
-        img.fill_rect(left + lpx - 2, ly, 2, 12, INK);
-        img.text(left + lpx + 8, ly - 1, &scale_label, INK, 2);
-    }
-    for item in legend_items(spec, outlines) {
-        let iw = 38 + text_width(item.label, 2);
-        if lx + iw > w - 16 {
-            lx = left;
-            ly += LEGEND_ROW;
-        }
-        let mut ph = 0.0;
-        if item.halo {
-            img.fill_rect(lx - 2, ly - 2, 34, 16, [150, 150, 150]);
-        }
-        img.line(
-            (lx as f64, ly as f64 + 6.0),
-            (lx as f64 + 30.0, ly as f64 + 6.0),
-            item.color,
-            item.width,
-            item.dash,
-            (0, 0, w, h),
-            &mut ph,
-        );
-        img.text(lx + 38, ly - 1, item.label, INK, 2);
-        lx += iw + 26;
-    }
-    img
-}
-
-const LEGEND_ROW: i64 = 24;
-
-struct LegendItem<'a> {
-    label: &'a str,
-    color: Rgb,
-    width: f64,
-    dash: Option<(f64, f64)>,
-    halo: bool,
-}
-
-fn legend_items<'a>(spec: &'a MapSpec, outlines: &'a [Outline]) -> Vec<LegendItem<'a>> {
-    let mut v = vec![];
-    if let Some((_, label)) = spec.contour {
-        v.push(LegendItem {
-            label,
-            color: [255, 255, 255],
-            width: 2.2,
-            dash: None,
-            halo: true,
-        });
-    }
-    for o in outlines.iter().filter(|o| !o.polygons.is_empty() || !o.lines.is_empty()) {
-        v.push(LegendItem {
-            label: o.label,
-            color: o.color,
-            width: o.width,
-            dash: o.dash,
-            halo: false,
-        });
-    }
-    v
-}
-
-/// The scale bar's label and length in pixels.
-fn scale_bar(win: Window, csz: f64, f: f64) -> (String, i64) {
-    let len_m = round_length(win.ncols() as f64 * csz / 4.0);
-    let label = if len_m >= 1000.0 {
-        format!("{} km", len_m / 1000.0)
-    } else {
-        format!("{len_m} m")
-    };
-    (label, (len_m / csz * f).round() as i64)
-}
-
-fn legend_scale_width(label: &str, win: Window, csz: f64, f: f64) -> i64 {
-    scale_bar(win, csz, f).1 + 8 + text_width(label, 2)
-}
-
-/// Rows the legend needs in an image `w` pixels wide.
-fn legend_rows(w: i64, left: i64, win: Window, csz: f64, f: f64, spec: &MapSpec, outlines: &[Outline]) -> i64 {
-    let (label, _) = scale_bar(win, csz, f);
-    let mut lx = left + legend_scale_width(&label, win, csz, f) + 28;
-    let mut rows = 1;
-    for item in legend_items(spec, outlines) {
-        let iw = 38 + text_width(item.label, 2);
-        if lx + iw > w - 16 {
-            lx = left;
-            rows += 1;
-        }
-        lx += iw + 26;
-    }
-    rows
-}
-
-fn bilinear(v: &[f64], nc: usize, nr: usize, u: f64, w: f64) -> f64 {
-    let u = u.clamp(0.0, (nc - 1) as f64);
-    let w = w.clamp(0.0, (nr - 1) as f64);
-    let (i, j) = (
-        (u.floor() as usize).min(nc.saturating_sub(2)),
-        (w.floor() as usize).min(nr.saturating_sub(2)),
-    );
-    let (a, b) = (u - i as f64, w - j as f64);
-    let at = |i: usize, j: usize| v[(j.min(nr - 1)) * nc + i.min(nc - 1)];
-    (1.0 - a) * (1.0 - b) * at(i, j) + a * (1.0 - b) * at(i + 1, j) + (1.0 - a) * b * at(i, j + 1) + a * b * at(i + 1, j + 1)
-}
-
 #[cfg(test)]
 mod tests;

@@ -245,12 +245,14 @@ pub fn write_report_with(ctx: &Ctx, outs: &[SimOutput], extra: &str) -> Result<P
                 "Peak flow velocity [m/s], maximum over the simulation.",
             ),
         ];
-        // the maps rendered and encoded side by side (the rest of the report is light)
+        // the maps rendered and encoded side by side (the rest of the report is light), over the
+        // layers they share, drawn once
+        let base = crate::map::MapBase::new(dem, hs, win, &outlines);
         let rendered: Vec<_> = maps
             .par_iter()
             .map(|(_, raster, spec, _)| {
                 raster.as_ref().map(|r| {
-                    let img = render::render_map(dem, hs, win, &MapSpec { values: &r.data, ..*spec }, &outlines);
+                    let img = crate::map::render_map_on(&base, &MapSpec { values: &r.data, ..*spec });
                     let bytes = img.encode_png();
                     (img, bytes)
                 })

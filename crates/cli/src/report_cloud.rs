@@ -112,11 +112,13 @@ pub fn section(
             "The larger of the dense peak pressure and the cloud's, per cell [kPa]; the white line is the 1 kPa contour.",
         ),
     ];
+    // over the layers the maps share, drawn once
+    let base = crate::map::MapBase::new(dem, hs, win, outlines);
     let rendered: Vec<_> = list
         .par_iter()
         .map(|(_, v, spec, _)| {
             v.map(|v| {
-                let img = render::render_map(dem, hs, win, &MapSpec { values: v, ..*spec }, outlines);
+                let img = crate::map::render_map_on(&base, &MapSpec { values: v, ..*spec });
                 let bytes = img.encode_png();
                 (img, bytes)
             })
