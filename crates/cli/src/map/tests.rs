@@ -3,18 +3,24 @@
 use super::*;
 use crate::render::hillshade;
 
-#[test]
-fn line_outlines_are_drawn_and_listed_in_the_legend() {
+/// A 40 x 30 plane of 5 m cells falling by `di` m per column and `dj` per row, its
+/// hillshade and the whole grid as the window.
+fn plane(di: f64, dj: f64) -> (Raster<f64>, Vec<f64>, Window) {
     let g = lawine_io::GridGeom::new(40, 30, 1000.0, 2000.0, 5.0);
-    let mut dem = Raster::filled(g.clone(), 0.0);
+    let mut dem = Raster::filled(g, 0.0);
     for j in 0..30 {
         for i in 0..40 {
-            dem.set(i, j, 500.0 - 2.0 * i as f64);
+            dem.set(i, j, 500.0 - di * i as f64 - dj * j as f64);
         }
     }
     let hs = hillshade(&dem);
-    let win = Window::around(40, 30, |_| true);
-    let values = vec![f64::NAN; g.len()];
+    (dem, hs, Window::around(40, 30, |_| true))
+}
+
+#[test]
+fn line_outlines_are_drawn_and_listed_in_the_legend() {
+    let (dem, hs, win) = plane(2.0, 0.0);
+    let values = vec![f64::NAN; dem.geom.len()];
     let spec = MapSpec {
         values: &values,
         gradient: colorous::BLUES,
@@ -133,4 +139,70 @@ fn a_layer_sets_the_pixels_of_its_lines_drawn_in_order() {
     assert!(px.len() > 200, "{} pixels set", px.len());
     assert!(direct.px == layered.px, "the layer's pixels differ from the lines drawn in order");
     assert!(layer.take().is_empty(), "take empties the layer");
+}
+
+/// Over a shared base the layers keep the old drawing order: the field's own contour over the
+/// elevation contours, the outlines over both. A flow whose 1.0 contour runs along a dam line
+/// (an open outline) on a sloping DEM (elevation contours everywhere): where the field's
+/// contour and the dam cross, the dam's colour; where the field's contour crosses an elevation
+/// contour, white. Two maps drawn over one base are each the map drawn alone.
+#[test]
+fn the_shared_layers_keep_the_drawing_order() {
+    let (dem, hs, win) = plane(2.0, 1.3);
+    // values 2 for columns < 20, 0 beyond: the 1.0 contour runs down the grid near column 19.5
+    let values: Vec<f64> = (0..dem.geom.len()).map(|c| if c % 40 < 20 { 2.0 } else { 0.0 }).collect();
+    let spec = |contour| MapSpec {
+        values: &values,
+        gradient: colorous::BLUES,
+        gradient_range: (0.25, 1.0),
+        title: "t",
+        unit: "m",
+        contour,
+    };
+    let brown = [90, 60, 30];
+    // a dam crown across the map, crossing the field's contour (world coordinates: cell
+    // centres at xll + (i + 0.5) csz)
+    let dam = vec![vec![[1020.0, 2075.0], [1180.0, 2075.0]]];
+    let outlines = [Outline {
+        polygons: &[],
+        lines: &dam,
+        color: brown,
+        width: 3.4,
+        dash: None,
+        label: "dam",
+    }];
+    let base = MapBase::new(&dem, &hs, win, &outlines);
+    let with = render_map_on(&base, &spec(Some((1.0, "1"))));
+    let without = render_map_on(&base, &spec(None));
+    assert!(with.px == render_map(&dem, &hs, win, &spec(Some((1.0, "1"))), &outlines).px);
+    assert!(without.px == render_map(&dem, &hs, win, &spec(None), &outlines).px);
+    let white = [255, 255, 255];
+    // the map area only (the legend draws the dam's colour and a white line too)
+    let area = |x: i64, y: i64| (base.clip().0..base.clip().2).contains(&x) && (base.clip().1..base.clip().3).contains(&y);
+    let px = |img: &Image, x: i64, y: i64| img.px[y as usize * img.w + x as usize];
+    // every dam pixel is brown with or without the field's contour
+    assert!(!base.outline_px.is_empty());
+    for &(x, y, c) in &base.outline_px {
+        assert!(c == brown && px(&with, x, y) == brown && px(&without, x, y) == brown, "({x}, {y})");
+    }
+    // the field's contour is white where it is drawn, over the elevation contours
+    let crossed: Vec<_> = base
+        .contours
+        .iter()
+        .filter(|&&(x, y, _)| area(x, y) && px(&with, x, y) == white && !base.outline_px.iter().any(|o| (o.0, o.1) == (x, y)))
+        .collect();
+    assert!(!crossed.is_empty(), "the field's contour crosses an elevation contour");
+    for &&(x, y, c) in &crossed {
+        assert_eq!(
+            px(&without, x, y),
+            c,
+            "without the field's contour: the elevation contour at ({x}, {y})"
+        );
+    }
+    // and the dam crosses the field's contour: pixels white without the dam are brown with it
+    let plain = render_map(&dem, &hs, win, &spec(Some((1.0, "1"))), &[]);
+    assert!(
+        base.outline_px.iter().any(|&(x, y, _)| px(&plain, x, y) == white),
+        "the dam crosses the field's contour"
+    );
 }
