@@ -26,8 +26,12 @@ fn grow(n: usize) {
 const BIG: usize = 4096;
 /// The alignment of the blocks of [`BIG`] bytes or more.
 const LINE: usize = 64;
-/// The alignment the system allocator gives every block (glibc on x86-64: 16 bytes).
+/// The alignment asked of the system allocator for the blocks that hold placed ones.
 const SYS: usize = 16;
+/// The bytes of the system block's pointer kept in front of a placed block.
+const PTR: usize = std::mem::size_of::<*mut u8>();
+// the pointer fits in the 16 bytes or more in front of a placed block, aligned
+const _: () = assert!(PTR <= SYS && SYS.is_multiple_of(PTR));
 
 /// Whether a block of layout `l` is placed on a cache line: [`BIG`] bytes or more, asking
 /// for no more than the system's own alignment (glibc puts large blocks 16 bytes past a page
@@ -55,7 +59,7 @@ fn offset(raw: *mut u8) -> usize {
 }
 
 /// The placed block inside the system block `raw` (null stays null), with `raw` kept in the
-/// 8 bytes before it.
+/// [`PTR`] bytes before it.
 ///
 /// # Safety
 /// `raw` is null or a live block of an [`outer`] layout.
@@ -64,12 +68,11 @@ unsafe fn inner(raw: *mut u8) -> *mut u8 {
         return raw;
     }
     let off = offset(raw);
-    debug_assert!((SYS..=LINE).contains(&off));
-    // SAFETY: `off <= LINE`, so the placed block lies inside the system block; the 8 bytes
+    // SAFETY: `off <= LINE`, so the placed block lies inside the system block; the [`PTR`] bytes
     // before it lie in it too (`off >= 16`) and are aligned for a pointer
     unsafe {
         let q = raw.add(off);
-        (q.sub(8) as *mut *mut u8).write(raw);
+        (q.sub(PTR) as *mut *mut u8).write(raw);
         q
     }
 }
@@ -79,8 +82,8 @@ unsafe fn inner(raw: *mut u8) -> *mut u8 {
 /// # Safety
 /// `q` was returned by [`inner`] and its system block is live.
 unsafe fn raw_of(q: *mut u8) -> *mut u8 {
-    // SAFETY: by the caller's contract, the 8 bytes before `q` hold it
-    unsafe { (q.sub(8) as *const *mut u8).read() }
+    // SAFETY: by the caller's contract, the [`PTR`] bytes before `q` hold it
+    unsafe { (q.sub(PTR) as *const *mut u8).read() }
 }
 
 /// A block of layout `l` (zeroed or not), placed where [`placed`]; no counting.
@@ -113,7 +116,7 @@ unsafe fn release(p: *mut u8, l: Layout) {
 }
 
 /// The block `p` of layout `l` grown or shrunk to `new` bytes (as `GlobalAlloc::realloc`); no
-/// counting. A placed block stays one system block (realloc remaps large ones in place), its
+/// counting. A placed block stays one system block (glibc remaps large ones, without a copy), its
 /// bytes moved to the new line boundary where its offset changed.
 ///
 /// # Safety

@@ -110,9 +110,17 @@ pub(crate) struct Splits {
 }
 
 impl Splits {
-    /// The passes' idle thread-time so far ([`Split::idle`], all passes) \[s\].
+    /// The passes' idle thread-time so far ([`Split::idle`], all passes) \[s\]. (The fields
+    /// are taken apart without `..`: a pass added to `Splits` does not compile until it is
+    /// counted here.)
     pub(crate) fn idle(&self) -> f64 {
-        self.moves.idle + self.forces.idle + self.position.idle + self.pairs.iter().map(|p| p.idle).sum::<f64>()
+        let Splits {
+            moves,
+            forces,
+            position,
+            pairs,
+        } = self;
+        moves.idle + forces.idle + position.idle + pairs.iter().map(|p| p.idle).sum::<f64>()
     }
 }
 

@@ -13,6 +13,11 @@ mod tasks;
 
 use opts::{run_opts, LawineError};
 
+/// The `lawine` binary's allocator (`lawine::alloc`): large blocks on cache lines, as in
+/// `lawine run` (about 1 % of a run's time, the same bits; docs/performance.md round 29).
+#[global_allocator]
+static ALLOC: lawine::alloc::Counting = lawine::alloc::Counting;
+
 /// One simulation of a run: its name, its summary as JSON text and the files it wrote.
 type SimTuple = (String, String, Vec<String>);
 
