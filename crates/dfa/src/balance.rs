@@ -165,6 +165,33 @@ pub(crate) fn two_sided(split: &mut Split, n: usize, f: impl Fn(usize) + Sync + 
     }
 }
 
+/// On a pool of two threads (called from one of them): `first()` on this thread while the
+/// other runs `f(c)` for the chunks `c` of `0..n` from the first up; this thread, done with
+/// `first`, takes chunks from the last down until none is left (one [`Run`]: each chunk runs
+/// once). Returns `first`'s value and the other thread's busy time \[s\]. Scheduling only:
+/// for a second job whose chunks are independent of each other and of `first`'s data (the
+/// field update's finishing beside the permutation, `field_update.rs`).
+pub(crate) fn first_then_help<R: Send>(first: impl FnOnce() -> R + Send, n: usize, f: impl Fn(usize) + Sync + Send) -> (R, f64) {
+    assert!(n < u32::MAX as usize, "{n} chunks");
+    let run = Run::new(0, n);
+    join_awake(
+        || {
+            let r = first();
+            while let Some(c) = run.take(false) {
+                f(c);
+            }
+            r
+        },
+        || {
+            let t = Instant::now();
+            while let Some(c) = run.take(true) {
+                f(c);
+            }
+            t.elapsed().as_secs_f64()
+        },
+    )
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -210,6 +237,50 @@ mod tests {
                 );
             }
         }
+    }
+
+    /// `first_then_help`: `first` runs once and every chunk once, on two threads; while
+    /// `first` keeps its thread busy the other one runs the chunks from the first up, and the
+    /// thread done with `first` takes the last ones (from the end down).
+    #[test]
+    fn the_thread_done_first_helps_with_the_other_job_from_its_end() {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
+        let n = 64;
+        let mut helped = 0;
+        for _ in 0..200 {
+            let by: Vec<AtomicUsize> = (0..n).map(|_| AtomicUsize::new(usize::MAX)).collect();
+            let hits: Vec<AtomicUsize> = (0..n).map(|_| AtomicUsize::new(0)).collect();
+            let (first_on, busy) = pool.install(|| {
+                let me = rayon::current_thread_index().unwrap();
+                let (on, busy) = first_then_help(
+                    || rayon::current_thread_index().unwrap(),
+                    n,
+                    |c| {
+                        let t = std::time::Instant::now();
+                        while t.elapsed() < std::time::Duration::from_micros(20) {
+                            std::hint::spin_loop();
+                        }
+                        hits[c].fetch_add(1, Ordering::Relaxed);
+                        by[c].store(rayon::current_thread_index().unwrap(), Ordering::Relaxed);
+                    },
+                );
+                assert_eq!(on, me, "first runs on the calling thread");
+                (on, busy)
+            });
+            assert!(hits.iter().all(|h| h.load(Ordering::Relaxed) == 1), "each chunk once");
+            assert!(busy >= 0.0);
+            let who: Vec<usize> = by.iter().map(|b| b.load(Ordering::Relaxed)).collect();
+            // the chunks the calling thread ran are the last ones, a contiguous run at the end
+            let m = who.iter().rposition(|&t| t != first_on).map_or(0, |p| p + 1);
+            assert!(who[..m].iter().all(|&t| t != first_on), "{who:?}");
+            helped += usize::from(m < n && m > 0);
+            if helped >= 3 {
+                break;
+            }
+        }
+        // (`first` returns at once: on a host that starts the other thread late, the caller may
+        // run all the chunks in some passes; in most it helps with the last ones)
+        assert!(helped >= 3, "the calling thread never shared the chunks");
     }
 
     /// Two ends of a run never give the same chunk, and give all of them: two threads taking

@@ -56,7 +56,7 @@ fn on_one_core() -> bool {
 /// rows a small flow's finishing was one piece, run alone while the other thread waited:
 /// inclined terrain 0.079 -> 0.058 s finishing with 8 on two threads, performance.md round 21,
 /// before the finishing stayed on one core there, [`on_one_core`]).
-const FINISH_MIN_ROWS: usize = 8;
+pub(crate) const FINISH_MIN_ROWS: usize = 8;
 
 /// A scatter band: its particles and the cells `[a, b)` their stencils reach.
 type Band = (std::ops::Range<usize>, (usize, usize));
@@ -439,6 +439,26 @@ impl Fields {
     /// mass, and the current fields cleared in those the flow left (each cell
     /// on its own, in parallel by rows of the spans); touches no particle.
     pub fn finish_cells(&mut self, mesh: &Mesh, rho: f64, avx512: bool) {
+        self.finish_cells_by(mesh, rho, avx512, |rows, row| {
+            if on_one_core() {
+                rows.for_each(row);
+            } else {
+                rows.into_par_iter().with_min_len(FINISH_MIN_ROWS).for_each(row);
+            }
+        });
+    }
+
+    /// [`Fields::finish_cells`] with the rows' schedule left to `schedule(rows, row)`, which must
+    /// call `row(j)` once for every row `j` of `rows`, in any order and on any threads (each
+    /// row is finished on its own: the same bits whatever the schedule). Returns what
+    /// `schedule` returns.
+    pub(crate) fn finish_cells_by<R>(
+        &mut self,
+        mesh: &Mesh,
+        rho: f64,
+        avx512: bool,
+        schedule: impl FnOnce(std::ops::Range<usize>, &(dyn Fn(usize) + Sync)) -> R,
+    ) -> R {
         let nc = self.ncols;
         let area = &mesh.area;
         let acc = SharedSlice::new(&mut self.acc);
@@ -461,7 +481,7 @@ impl Fields {
             ((a, b), _) if a < b => a..b,
             (_, (c, d)) => c..d,
         };
-        let row = |j: usize| {
+        let row = move |j: usize| {
             let (lo, hi) = (span[j].0.min(prev[j].0) as usize, span[j].1.max(prev[j].1) as usize);
             if hi <= lo {
                 return;
@@ -484,11 +504,13 @@ impl Fields {
             };
             finish_run(&ctx, &mut run);
         };
-        if on_one_core() {
-            rows.for_each(row);
-        } else {
-            rows.into_par_iter().with_min_len(FINISH_MIN_ROWS).for_each(row);
-        }
+        schedule(rows, &row)
+    }
+
+    /// Whether the finishing's rows stay on the thread that finishes (two threads whose caches
+    /// are apart, `LAWINE_FIELDS_ON_ONE_CORE`).
+    pub(crate) fn finish_on_one_core() -> bool {
+        on_one_core()
     }
 
     /// The cells that hold mass now (after [`Fields::finish_cells`]), row by row.

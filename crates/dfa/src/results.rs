@@ -108,7 +108,9 @@ pub struct FieldPartTimes {
     pub scatter: f64,
     /// positions, masses and velocities permuted (beside the finishing)
     pub permute_hot: f64,
-    /// thickness, velocity and peaks of the cells with mass (and the cells the flow left cleared)
+    /// thickness, velocity and peaks of the cells with mass (and the cells the flow left
+    /// cleared), on the thread that began it (on two threads sharing a cache the permuting
+    /// thread, done, finishes rows from the far end: not counted here)
     pub finish: f64,
 }
 
