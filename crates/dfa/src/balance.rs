@@ -268,8 +268,10 @@ mod tests {
                 (on, busy)
             });
             assert!(hits.iter().all(|h| h.load(Ordering::Relaxed) == 1), "each chunk once");
-            assert!(busy >= 0.0);
             let who: Vec<usize> = by.iter().map(|b| b.load(Ordering::Relaxed)).collect();
+            // the busy time returned is the other thread's: at least its chunks' 20 us each
+            let others = who.iter().filter(|&&t| t != first_on).count();
+            assert!(busy >= others as f64 * 20e-6, "busy {busy} s for {others} chunks");
             // the chunks the calling thread ran are the last ones, a contiguous run at the end
             let m = who.iter().rposition(|&t| t != first_on).map_or(0, |p| p + 1);
             assert!(who[..m].iter().all(|&t| t != first_on), "{who:?}");

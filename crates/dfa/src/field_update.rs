@@ -4,14 +4,10 @@
 
 use crate::awake::join_awake;
 use crate::ctx::MIN_LEN;
-use crate::fields::{Fields, FINISH_MIN_ROWS};
 use crate::results::FieldPartTimes;
 use crate::state::Simulation;
 use rayon::prelude::*;
 use std::time::Instant;
-
-/// Rows per chunk of the finishing that the two threads share (`first_then_help`).
-const FINISH_CHUNK_ROWS: usize = 2;
 
 impl Simulation {
     /// Re-sort the particles by neighbour cell and update the fields. The
@@ -72,25 +68,7 @@ impl Simulation {
             particles.permute_scatter_cols(perm, scratch);
             since(t)
         };
-        let shared = rayon::current_num_threads() == 2 && rayon::current_thread_index().is_some();
-        let (t_hot, t_finish) = fields.finish_cells_by(mesh, rho, avx512, |rows, row| {
-            if shared && !Fields::finish_on_one_core() {
-                let (a, b) = (rows.start, rows.end);
-                crate::balance::first_then_help(permute, (b - a).div_ceil(FINISH_CHUNK_ROWS), |c| {
-                    (a + c * FINISH_CHUNK_ROWS..(a + (c + 1) * FINISH_CHUNK_ROWS).min(b)).for_each(row)
-                })
-            } else {
-                join_awake(permute, || {
-                    let t = Instant::now();
-                    if Fields::finish_on_one_core() {
-                        rows.for_each(row);
-                    } else {
-                        rows.into_par_iter().with_min_len(FINISH_MIN_ROWS).for_each(row);
-                    }
-                    since(t)
-                })
-            }
-        });
+        let (t_hot, t_finish) = fields.finish_cells_beside(mesh, rho, avx512, permute);
         // the thickness at the particles comes with the next forces pass (or `refresh_particle_h`)
         self.h_fresh = false;
         FieldPartTimes {

@@ -14,6 +14,7 @@
 //! row, and the finishing scans those spans (and the last step's, to clear
 //! the cells the flow left) row by row.
 
+use crate::awake::join_awake;
 use crate::neighbours::{NeighbourGrid, SharedSlice};
 use crate::particles::{Particles, ScatterCols};
 use finish::{finish_run, CellRun, FinishCtx};
@@ -56,7 +57,20 @@ fn on_one_core() -> bool {
 /// rows a small flow's finishing was one piece, run alone while the other thread waited:
 /// inclined terrain 0.079 -> 0.058 s finishing with 8 on two threads, performance.md round 21,
 /// before the finishing stayed on one core there, [`on_one_core`]).
-pub(crate) const FINISH_MIN_ROWS: usize = 8;
+const FINISH_MIN_ROWS: usize = 8;
+
+/// Rows per chunk of the finishing where two threads share it ([`Fields::finish_cells_beside`]).
+const FINISH_CHUNK_ROWS: usize = 2;
+
+/// `row(j)` for every row of `rows`, the finishing's own schedule: on this thread where
+/// [`on_one_core`], else a rayon loop of at least [`FINISH_MIN_ROWS`] rows per task.
+fn finish_rows(rows: std::ops::Range<usize>, row: &(dyn Fn(usize) + Sync)) {
+    if on_one_core() {
+        rows.for_each(row);
+    } else {
+        rows.into_par_iter().with_min_len(FINISH_MIN_ROWS).for_each(row);
+    }
+}
 
 /// A scatter band: its particles and the cells `[a, b)` their stencils reach.
 type Band = (std::ops::Range<usize>, (usize, usize));
@@ -439,20 +453,44 @@ impl Fields {
     /// mass, and the current fields cleared in those the flow left (each cell
     /// on its own, in parallel by rows of the spans); touches no particle.
     pub fn finish_cells(&mut self, mesh: &Mesh, rho: f64, avx512: bool) {
+        self.finish_cells_by(mesh, rho, avx512, finish_rows);
+    }
+
+    /// `first()` (work on other data: the field update's permutation) beside
+    /// [`Fields::finish_cells`]; returns `first`'s value and the finishing thread's time \[s\].
+    /// On a pool of two threads that share a cache the rows are one run of chunks taken from
+    /// both ends, the thread done with `first` finishing from the last row down
+    /// ([`crate::balance::first_then_help`]); elsewhere `first` beside the finishing's own
+    /// schedule. The same bits either way (each row is finished on its own).
+    pub(crate) fn finish_cells_beside<R: Send>(
+        &mut self,
+        mesh: &Mesh,
+        rho: f64,
+        avx512: bool,
+        first: impl FnOnce() -> R + Send,
+    ) -> (R, f64) {
+        let two = rayon::current_num_threads() == 2 && rayon::current_thread_index().is_some();
         self.finish_cells_by(mesh, rho, avx512, |rows, row| {
-            if on_one_core() {
-                rows.for_each(row);
+            if two && !on_one_core() {
+                let (a, b) = (rows.start, rows.end);
+                crate::balance::first_then_help(first, (b - a).div_ceil(FINISH_CHUNK_ROWS), |c| {
+                    (a + c * FINISH_CHUNK_ROWS..(a + (c + 1) * FINISH_CHUNK_ROWS).min(b)).for_each(row)
+                })
             } else {
-                rows.into_par_iter().with_min_len(FINISH_MIN_ROWS).for_each(row);
+                join_awake(first, || {
+                    let t = std::time::Instant::now();
+                    finish_rows(rows, row);
+                    t.elapsed().as_secs_f64()
+                })
             }
-        });
+        })
     }
 
     /// [`Fields::finish_cells`] with the rows' schedule left to `schedule(rows, row)`, which must
     /// call `row(j)` once for every row `j` of `rows`, in any order and on any threads (each
     /// row is finished on its own: the same bits whatever the schedule). Returns what
     /// `schedule` returns.
-    pub(crate) fn finish_cells_by<R>(
+    fn finish_cells_by<R>(
         &mut self,
         mesh: &Mesh,
         rho: f64,
@@ -505,12 +543,6 @@ impl Fields {
             finish_run(&ctx, &mut run);
         };
         schedule(rows, &row)
-    }
-
-    /// Whether the finishing's rows stay on the thread that finishes (two threads whose caches
-    /// are apart, `LAWINE_FIELDS_ON_ONE_CORE`).
-    pub(crate) fn finish_on_one_core() -> bool {
-        on_one_core()
     }
 
     /// The cells that hold mass now (after [`Fields::finish_cells`]), row by row.
