@@ -147,9 +147,9 @@ impl Mesh {
 
     /// [`Mesh::project_samos`] of the points `(x, y, z)[..n]` at once into `out` (lanes
     /// `..n`; the others are left undefined), the same results bit for bit: the first
-    /// iteration of every point runs without a branch (four points per vector with AVX2),
-    /// so the dependent chains (stencil, elevation, move, stencil) of consecutive points
-    /// overlap; a point that does not end in its starting square (or leaves the grid) is
+    /// iteration of every point runs without a branch (four points per vector with AVX2, in
+    /// three passes over the block, so that the dependent chains of consecutive points
+    /// overlap); a point that does not end in its starting square (or leaves the grid) is
     /// redone by `project_samos` (a few percent of the points).
     pub fn project_samos_block<const B: usize>(
         &self,
@@ -177,13 +177,9 @@ impl Mesh {
         let mut ok = [false; B];
         #[cfg(all(target_arch = "x86_64", target_feature = "avx2"))]
         if B.is_multiple_of(avx2::LANES) && avx2::fits(self) {
-            let mut l0 = 0;
-            while l0 < n {
-                // SAFETY: AVX2 is enabled for this build; `l0 + 4 <= B`; the mesh's arrays
-                // were checked above and by `fits`
-                unsafe { avx2::first_iteration(self, [x, y, z], l0, out, &mut ok) };
-                l0 += avx2::LANES;
-            }
+            // SAFETY: AVX2 is enabled for this build; `B` is a multiple of four; the mesh's
+            // arrays were checked above and by `fits`
+            unsafe { avx2::first_iterations(self, [x, y, z], n, out, &mut ok) };
             self.redo(x, y, z, n, iterations, out, &ok);
             return;
         }
@@ -249,88 +245,130 @@ mod avx2 {
     use crate::stencil_block::avx2::{stencil4, store4, transpose4};
     use std::arch::x86_64::*;
 
-    /// The first iteration for the points `l0..l0 + 4` of the block: the projected point and
-    /// its stencil into `out`, `ok` where the point stayed in its square on the grid.
+    /// The first iteration of the points `..n` of the block (and of the lanes after them up
+    /// to the next multiple of four, not used) into `out`, `ok` where the point stayed in its
+    /// square on the grid. Three passes over the block's groups of four points: (1) the
+    /// stencils, (2) the four cells' records, the elevation and the move, (3) the moved
+    /// points' stencils and the surface there. A group's work is one chain of dependent
+    /// loads and arithmetic (~100 cycles); done group after group, the waiting operations of
+    /// about one group filled the processor's queues and the next group's chain started late
+    /// (~1 instruction per cycle). Three shorter chains per group let the chains of several
+    /// groups run at once (`cargo bench -p lawine-dfa --bench stages -- project_samos_block`:
+    /// -22 %; docs/performance.md round 30). Between the passes the values wait in `out`'s own
+    /// arrays (the first stencils in `out.s`, overwritten by pass 3) and on the stack.
     ///
     /// # Safety
-    /// AVX2 is enabled; `l0 + 4 <= B`; `m.zn` and `m.sq_n` hold `ncols * nrows` cells,
-    /// `ncols, nrows >= 2` and [`fits`]`(m)`.
+    /// AVX2 is enabled; `B` is a multiple of four; `m.zn` and `m.sq_n` hold `ncols * nrows`
+    /// cells, `ncols, nrows >= 2` and [`fits`]`(m)`.
     #[inline(always)]
-    pub(super) unsafe fn first_iteration<const B: usize>(
+    pub(super) unsafe fn first_iterations<const B: usize>(
         m: &Mesh,
         [x, y, z]: [&[f64; B]; 3],
-        l0: usize,
+        n: usize,
         out: &mut ProjectedBlock<B>,
         ok: &mut [bool; B],
     ) {
-        debug_assert!(l0 + LANES <= B);
-        // SAFETY: the loads and stores read and write lanes `l0..l0 + 4 <= B`; every cell read
-        // lies in the grid: the stencil's cell is (0, 0) off the grid and has
-        // i0 <= ncols - 2, j0 <= nrows - 2 on it, so `k + ncols + 1 < ncols * nrows` (the
-        // length of `zn` and `sq_n`), and `k` fits in i32 ([`fits`])
+        debug_assert!(B.is_multiple_of(LANES) && n <= B);
+        // SAFETY: every load and store reads and writes lanes `l0..l0 + 4 <= B` (`l0 < n <=
+        // B`, both multiples of four at `l0`); every cell read lies in the grid: the
+        // stencil's cell is (0, 0) off the grid and has i0 <= ncols - 2, j0 <= nrows - 2 on
+        // it, so `k + ncols + 1 < ncols * nrows` (the length of `zn` and `sq_n`), and `k`
+        // fits in i32 ([`fits`]); pass 3 reads of `cells` only the lanes pass 2 wrote
         unsafe {
-            let (xv, yv, zv) = (
-                _mm256_loadu_pd(x.as_ptr().add(l0)),
-                _mm256_loadu_pd(y.as_ptr().add(l0)),
-                _mm256_loadu_pd(z.as_ptr().add(l0)),
-            );
-            let (in0, ti, tj, w) = stencil4(m, xv, yv);
-            let k = _mm_add_epi32(_mm_mullo_epi32(tj, _mm_set1_epi32(m.ncols as i32)), ti);
-            // `elevation`: z of the four cells (`zn[k][0]`), summed in order; and the square's
-            // unit normal (`sq_n[k]`). Scalar loads put together, not gathers: gathers are slow
-            // on some CPUs (Zen 1-2; Intel with the gather data sampling mitigation)
-            let mut ks = [0i32; LANES];
-            _mm_storeu_si128(ks.as_mut_ptr() as *mut __m128i, k);
-            let ku = ks.map(|v| v as usize);
             let nc = m.ncols;
             let (zn, sq) = (m.zn.as_ptr(), m.sq_n.as_ptr());
-            // the four cells' records `(z, nx, ny, out)` of the four points, whole, turned into
-            // one vector per component and cell (the points in the lanes): the elevation here,
-            // and the surface at the projected point below (for the points that stay in their
-            // square, whose stencil reads the same four cells)
-            let rec = |o: usize| transpose4(ku.map(|k| _mm256_loadu_pd((*zn.add(k + o)).as_ptr())));
-            let cells = [rec(0), rec(1), rec(nc), rec(nc + 1)];
-            let zc = cells.map(|c| c[0]);
-            let zt = _mm256_add_pd(
-                _mm256_add_pd(
-                    _mm256_add_pd(_mm256_mul_pd(zc[0], w[0]), _mm256_mul_pd(zc[1], w[1])),
-                    _mm256_mul_pd(zc[2], w[2]),
-                ),
-                _mm256_mul_pd(zc[3], w[3]),
-            );
-            let n4 = |c: usize| _mm256_set_pd((*sq.add(ku[3]))[c], (*sq.add(ku[2]))[c], (*sq.add(ku[1]))[c], (*sq.add(ku[0]))[c]);
-            let (n0, n1, n2) = (n4(0), n4(1), n4(2));
-            let d = _mm256_mul_pd(_mm256_sub_pd(zt, zv), n2);
-            let xn = _mm256_add_pd(xv, _mm256_mul_pd(d, n0));
-            let yn = _mm256_add_pd(yv, _mm256_mul_pd(d, n1));
-            let (in1, si, sj, sw) = stencil4(m, xn, yn);
-            let same = _mm_and_si128(_mm_cmpeq_epi32(si, ti), _mm_cmpeq_epi32(sj, tj));
-            let bits = _mm256_movemask_pd(_mm256_and_pd(in0, in1)) & _mm_movemask_ps(_mm_castsi128_ps(same));
-            _mm256_storeu_pd(out.x.as_mut_ptr().add(l0), xn);
-            _mm256_storeu_pd(out.y.as_mut_ptr().add(l0), yn);
-            store4(&mut out.s, l0, _mm256_castsi256_pd(_mm256_set1_epi64x(-1)), si, sj, sw);
-            // the surface at the projected point, right where it stayed in its square (the
-            // same cells): `interp4`'s ((c0 w0 + c1 w1) + c2 w2) + c3 w3 per component and the
-            // weights' sum in the same order (`weight_sum`). Those four cells hold data: a
-            // nodata cell's elevation is not finite (`Mesh::new`), which makes `zt`, the move
-            // and the point not finite, so that such a point is redone, never kept
-            let interp = |c: usize| {
-                _mm256_add_pd(
+            // the first stencils' cell indices and inside masks (bits per group, at its first lane)
+            let (mut ks, mut in0) = ([0i32; B], [0i32; B]);
+            // the four cells' (z, nx, ny) per lane, [cell][component][lane], from pass 2 to pass 3
+            let mut cells = std::mem::MaybeUninit::<[[[f64; B]; 3]; 4]>::uninit();
+            let cbase = cells.as_mut_ptr() as *mut f64;
+            let cell_at = |cell: usize, comp: usize, l0: usize| cbase.add((cell * 3 + comp) * B + l0);
+            // (1) the stencils of the points
+            let mut l0 = 0;
+            while l0 < n {
+                let (xv, yv) = (_mm256_loadu_pd(x.as_ptr().add(l0)), _mm256_loadu_pd(y.as_ptr().add(l0)));
+                let (inside, ti, tj, w) = stencil4(m, xv, yv);
+                let k = _mm_add_epi32(_mm_mullo_epi32(tj, _mm_set1_epi32(nc as i32)), ti);
+                _mm_storeu_si128(ks.as_mut_ptr().add(l0) as *mut __m128i, k);
+                in0[l0] = _mm256_movemask_pd(inside);
+                _mm_storeu_si128(out.s.i0.as_mut_ptr().add(l0) as *mut __m128i, ti);
+                _mm_storeu_si128(out.s.j0.as_mut_ptr().add(l0) as *mut __m128i, tj);
+                for c in 0..4 {
+                    _mm256_storeu_pd(out.s.w[c].as_mut_ptr().add(l0), w[c]);
+                }
+                l0 += LANES;
+            }
+            // (2) `elevation`: z of the four cells (`zn[k][0]`), summed in order; and the
+            // square's unit normal (`sq_n[k]`); the move along it. Scalar loads put together,
+            // not gathers: gathers are slow on some CPUs (Zen 1-2; Intel with the gather data
+            // sampling mitigation). The four cells' records `(z, nx, ny, out)` of the four
+            // points are loaded whole and turned into one vector per component and cell (the
+            // points in the lanes): the elevation here, and the surface at the projected point
+            // in pass 3 (for the points that stay in their square, whose stencil reads the
+            // same four cells)
+            let mut l0 = 0;
+            while l0 < n {
+                let ku: [usize; LANES] = std::array::from_fn(|q| ks[l0 + q] as usize);
+                let rec = |o: usize| transpose4(ku.map(|k| _mm256_loadu_pd((*zn.add(k + o)).as_ptr())));
+                let recs = [rec(0), rec(1), rec(nc), rec(nc + 1)];
+                let w: [__m256d; 4] = std::array::from_fn(|c| _mm256_loadu_pd(out.s.w[c].as_ptr().add(l0)));
+                let zc = recs.map(|c| c[0]);
+                let zt = _mm256_add_pd(
                     _mm256_add_pd(
-                        _mm256_add_pd(_mm256_mul_pd(cells[0][c], sw[0]), _mm256_mul_pd(cells[1][c], sw[1])),
-                        _mm256_mul_pd(cells[2][c], sw[2]),
+                        _mm256_add_pd(_mm256_mul_pd(zc[0], w[0]), _mm256_mul_pd(zc[1], w[1])),
+                        _mm256_mul_pd(zc[2], w[2]),
                     ),
-                    _mm256_mul_pd(cells[3][c], sw[3]),
-                )
-            };
-            _mm256_storeu_pd(out.zs.as_mut_ptr().add(l0), interp(0));
-            _mm256_storeu_pd(out.nraw[0].as_mut_ptr().add(l0), interp(1));
-            _mm256_storeu_pd(out.nraw[1].as_mut_ptr().add(l0), interp(2));
-            let wsum = _mm256_add_pd(_mm256_add_pd(_mm256_add_pd(sw[0], sw[1]), sw[2]), sw[3]);
-            _mm256_storeu_pd(out.nraw[2].as_mut_ptr().add(l0), wsum);
-            for q in 0..LANES {
-                ok[l0 + q] = bits & (1 << q) != 0;
-                out.known[l0 + q] = ok[l0 + q];
+                    _mm256_mul_pd(zc[3], w[3]),
+                );
+                let n4 = |c: usize| _mm256_set_pd((*sq.add(ku[3]))[c], (*sq.add(ku[2]))[c], (*sq.add(ku[1]))[c], (*sq.add(ku[0]))[c]);
+                let (n0, n1, n2) = (n4(0), n4(1), n4(2));
+                let d = _mm256_mul_pd(_mm256_sub_pd(zt, _mm256_loadu_pd(z.as_ptr().add(l0))), n2);
+                let xn = _mm256_add_pd(_mm256_loadu_pd(x.as_ptr().add(l0)), _mm256_mul_pd(d, n0));
+                let yn = _mm256_add_pd(_mm256_loadu_pd(y.as_ptr().add(l0)), _mm256_mul_pd(d, n1));
+                _mm256_storeu_pd(out.x.as_mut_ptr().add(l0), xn);
+                _mm256_storeu_pd(out.y.as_mut_ptr().add(l0), yn);
+                for (cell, r) in recs.iter().enumerate() {
+                    for comp in 0..3 {
+                        _mm256_storeu_pd(cell_at(cell, comp, l0), r[comp]);
+                    }
+                }
+                l0 += LANES;
+            }
+            // (3) the moved points' stencils, whether they stayed in their square, and the
+            // surface at the projected point, right where they did (the same cells):
+            // `interp4`'s ((c0 w0 + c1 w1) + c2 w2) + c3 w3 per component and the weights'
+            // sum in the same order (`weight_sum`). Those four cells hold data: a nodata
+            // cell's elevation is not finite (`Mesh::new`), which makes `zt`, the move and the
+            // point not finite, so that such a point is redone, never kept
+            let mut l0 = 0;
+            while l0 < n {
+                let (xn, yn) = (_mm256_loadu_pd(out.x.as_ptr().add(l0)), _mm256_loadu_pd(out.y.as_ptr().add(l0)));
+                let (in1, si, sj, sw) = stencil4(m, xn, yn);
+                let ti = _mm_loadu_si128(out.s.i0.as_ptr().add(l0) as *const __m128i);
+                let tj = _mm_loadu_si128(out.s.j0.as_ptr().add(l0) as *const __m128i);
+                let same = _mm_and_si128(_mm_cmpeq_epi32(si, ti), _mm_cmpeq_epi32(sj, tj));
+                let bits = in0[l0] & _mm256_movemask_pd(in1) & _mm_movemask_ps(_mm_castsi128_ps(same));
+                store4(&mut out.s, l0, _mm256_castsi256_pd(_mm256_set1_epi64x(-1)), si, sj, sw);
+                let interp = |comp: usize| {
+                    let c = |cell: usize| _mm256_loadu_pd(cell_at(cell, comp, l0));
+                    _mm256_add_pd(
+                        _mm256_add_pd(
+                            _mm256_add_pd(_mm256_mul_pd(c(0), sw[0]), _mm256_mul_pd(c(1), sw[1])),
+                            _mm256_mul_pd(c(2), sw[2]),
+                        ),
+                        _mm256_mul_pd(c(3), sw[3]),
+                    )
+                };
+                _mm256_storeu_pd(out.zs.as_mut_ptr().add(l0), interp(0));
+                _mm256_storeu_pd(out.nraw[0].as_mut_ptr().add(l0), interp(1));
+                _mm256_storeu_pd(out.nraw[1].as_mut_ptr().add(l0), interp(2));
+                let wsum = _mm256_add_pd(_mm256_add_pd(_mm256_add_pd(sw[0], sw[1]), sw[2]), sw[3]);
+                _mm256_storeu_pd(out.nraw[2].as_mut_ptr().add(l0), wsum);
+                for q in 0..LANES {
+                    ok[l0 + q] = bits & (1 << q) != 0;
+                    out.known[l0 + q] = ok[l0 + q];
+                }
+                l0 += LANES;
             }
         }
     }
