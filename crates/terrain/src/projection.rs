@@ -254,7 +254,7 @@ mod avx2 {
     /// about one group filled the processor's queues and the next group's chain started late
     /// (~1 instruction per cycle). Three shorter chains per group let the chains of several
     /// groups run at once (`cargo bench -p lawine-dfa --bench stages -- project_samos_block`:
-    /// -22 %; docs/performance.md round 30). Between the passes the values wait in `out`'s own
+    /// about -25 %; docs/performance.md round 30). Between the passes the values wait in `out`'s own
     /// arrays (the first stencils in `out.s`, overwritten by pass 3) and on the stack.
     ///
     /// # Safety
@@ -313,13 +313,7 @@ mod avx2 {
                 let recs = [rec(0), rec(1), rec(nc), rec(nc + 1)];
                 let w: [__m256d; 4] = std::array::from_fn(|c| _mm256_loadu_pd(out.s.w[c].as_ptr().add(l0)));
                 let zc = recs.map(|c| c[0]);
-                let zt = _mm256_add_pd(
-                    _mm256_add_pd(
-                        _mm256_add_pd(_mm256_mul_pd(zc[0], w[0]), _mm256_mul_pd(zc[1], w[1])),
-                        _mm256_mul_pd(zc[2], w[2]),
-                    ),
-                    _mm256_mul_pd(zc[3], w[3]),
-                );
+                let zt = weighted(zc, w);
                 let n4 = |c: usize| _mm256_set_pd((*sq.add(ku[3]))[c], (*sq.add(ku[2]))[c], (*sq.add(ku[1]))[c], (*sq.add(ku[0]))[c]);
                 let (n0, n1, n2) = (n4(0), n4(1), n4(2));
                 let d = _mm256_mul_pd(_mm256_sub_pd(zt, _mm256_loadu_pd(z.as_ptr().add(l0))), n2);
@@ -336,8 +330,8 @@ mod avx2 {
             }
             // (3) the moved points' stencils, whether they stayed in their square, and the
             // surface at the projected point, right where they did (the same cells):
-            // `interp4`'s ((c0 w0 + c1 w1) + c2 w2) + c3 w3 per component and the weights'
-            // sum in the same order (`weight_sum`). Those four cells hold data: a nodata
+            // `interp4`'s sum per component ([`weighted`]) and the weights' sum in the same
+            // order (`weight_sum`). Those four cells hold data: a nodata
             // cell's elevation is not finite (`Mesh::new`), which makes `zt`, the move and the
             // point not finite, so that such a point is redone, never kept
             let mut l0 = 0;
@@ -349,16 +343,7 @@ mod avx2 {
                 let same = _mm_and_si128(_mm_cmpeq_epi32(si, ti), _mm_cmpeq_epi32(sj, tj));
                 let bits = in0[l0] & _mm256_movemask_pd(in1) & _mm_movemask_ps(_mm_castsi128_ps(same));
                 store4(&mut out.s, l0, _mm256_castsi256_pd(_mm256_set1_epi64x(-1)), si, sj, sw);
-                let interp = |comp: usize| {
-                    let c = |cell: usize| _mm256_loadu_pd(cell_at(cell, comp, l0));
-                    _mm256_add_pd(
-                        _mm256_add_pd(
-                            _mm256_add_pd(_mm256_mul_pd(c(0), sw[0]), _mm256_mul_pd(c(1), sw[1])),
-                            _mm256_mul_pd(c(2), sw[2]),
-                        ),
-                        _mm256_mul_pd(c(3), sw[3]),
-                    )
-                };
+                let interp = |comp: usize| weighted(std::array::from_fn(|cell| _mm256_loadu_pd(cell_at(cell, comp, l0))), sw);
                 _mm256_storeu_pd(out.zs.as_mut_ptr().add(l0), interp(0));
                 _mm256_storeu_pd(out.nraw[0].as_mut_ptr().add(l0), interp(1));
                 _mm256_storeu_pd(out.nraw[1].as_mut_ptr().add(l0), interp(2));
@@ -370,6 +355,22 @@ mod avx2 {
                 }
                 l0 += LANES;
             }
+        }
+    }
+
+    /// The four cells' values `c` weighted by the stencil's `w`, lane by lane, as `elevation`
+    /// and `interp4` sum them: ((c0 w0 + c1 w1) + c2 w2) + c3 w3 (no fused multiply-add).
+    #[inline(always)]
+    fn weighted(c: [__m256d; 4], w: [__m256d; 4]) -> __m256d {
+        // SAFETY: AVX2 is enabled for this build (the cfg of this module); register operations only
+        unsafe {
+            _mm256_add_pd(
+                _mm256_add_pd(
+                    _mm256_add_pd(_mm256_mul_pd(c[0], w[0]), _mm256_mul_pd(c[1], w[1])),
+                    _mm256_mul_pd(c[2], w[2]),
+                ),
+                _mm256_mul_pd(c[3], w[3]),
+            )
         }
     }
 }
