@@ -101,7 +101,7 @@ pub(crate) fn force_post(
     let (p, mesh, dt) = (ctx.p, ctx.mesh, ctx.dt);
     let (g, rho) = (p.grav_acc, p.rho);
     let na = normalize([nv[0] + ne[0], nv[1] + ne[1], nv[2] + ne[2]]);
-    let acc_curv = (u[0] * (ne[0] - nv[0]) + u[1] * (ne[1] - nv[1]) + u[2] * (ne[2] - nv[2])) / dt;
+    let acc_curv = (u[0] * (ne[0] - nv[0]) + u[1] * (ne[1] - nv[1]) + u[2] * (ne[2] - nv[2])) * (1.0 / dt);
     let g_norm = -g * na[2];
     let a_eff = g_norm + p.curv_acc_in_friction as f64 * acc_curv;
     let g3 = if p.curv_acc_in_gradient == 1 { (-a_eff).max(0.0) } else { -g_norm };
@@ -238,13 +238,12 @@ mod avx2 {
                 _mm256_and_pd(mul(s[1], r), pos),
                 _mm256_and_pd(mul(s[2], r), pos),
             ];
-            let dt = set(ctx.dt);
-            let acc_curv = div(
+            let acc_curv = mul(
                 add(
                     add(mul(u[0], sub(ne[0], nv[0])), mul(u[1], sub(ne[1], nv[1]))),
                     mul(u[2], sub(ne[2], nv[2])),
                 ),
-                dt,
+                set(1.0 / ctx.dt),
             );
             let g = set(p.grav_acc);
             let g_norm = mul(neg(g), na[2]);
@@ -274,12 +273,9 @@ mod avx2 {
             let detached = _mm256_cmp_pd::<_CMP_LT_OQ>(neg(a_eff), zero);
             let sigma = mul(mul(neg(a_eff), rho), h);
             let ru2 = mul(mul(rho, um), um);
-            let rs = div(ru2, add(sigma, set(0.001)));
-            let rs0 = set(c.rs0);
-            let tau = add(
-                add(set(c.tau0), mul(mul(sigma, set(c.mu)), add(set(1.0), div(rs0, add(rs0, rs))))),
-                div(ru2, th),
-            );
+            let s = mul(set(c.rs0), add(sigma, set(0.001)));
+            let (a, smu) = (add(s, ru2), mul(sigma, set(c.mu)));
+            let tau = add(add(set(c.tau0), smu), div(add(mul(mul(smu, s), th), mul(ru2, a)), mul(a, th)));
             let tau = _mm256_andnot_pd(detached, tau);
             let area = div(m, mul(h, rho));
             let ff = if p.explicit_friction == 1 {

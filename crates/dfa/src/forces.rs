@@ -267,7 +267,7 @@ pub(crate) fn force_pre_block(
     }
     if p.visc_option == 1 {
         // artificial viscosity (§4.1): the same expressions as one particle at a time
-        let f0 = p.subgrid_mixing_factor * 0.5 * rho;
+        let (f0, inv_rho) = (p.subgrid_mixing_factor * 0.5 * rho, 1.0 / rho);
         for q in 0..FORCE_BLOCK {
             let nq = [n[0][q], n[1][q], n[2][q]];
             let mut w = [vb[0][q], vb[1][q], vb[2][q]];
@@ -275,12 +275,15 @@ pub(crate) fn force_pre_block(
             for c in 0..3 {
                 w[c] -= vn * nq[c];
             }
+            // `cd = f0 |d| alat dt / m` with `alat = 2 sqrt(m h / rho)`, and the new velocity
+            // `(u + cd w) / (1 + cd)`, as `(u m + k w) / (m + k)` with `k = cd m` and the two
+            // square roots as one: one square root and one division instead of two and five
             let d = [w[0] - uo[0][q], w[1] - uo[1][q], w[2] - uo[2][q]];
-            let dv = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
-            let alat = 2.0 * (mm[q] * hu[q] / rho).sqrt();
-            let cd = f0 * dv * alat * dt / mm[q];
+            let dd = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+            let k = f0 * (2.0 * (dd * (mm[q] * hu[q] * inv_rho)).sqrt()) * dt;
+            let r = 1.0 / (mm[q] + k);
             for c in 0..3 {
-                uo[c][q] = (uo[c][q] + cd * w[c]) / (1.0 + cd);
+                uo[c][q] = (uo[c][q] * mm[q] + k * w[c]) * r;
             }
         }
     }

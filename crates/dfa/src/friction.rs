@@ -103,7 +103,7 @@ impl Friction {
     pub fn thickness_term(&self, h: f64) -> f64 {
         match *self {
             Friction::SamosAT(c) => {
-                let div = ln4([(h / c.r).max(1.0); 4])[0] / c.kappa + c.b;
+                let div = ln4([(h * (1.0 / c.r)).max(1.0); 4])[0] * (1.0 / c.kappa) + c.b;
                 div * div
             }
             _ => 0.0,
@@ -111,16 +111,17 @@ impl Friction {
     }
 
     /// [`Friction::thickness_term`] of `h[..n]` into `out[..n]`, in three loops over the
-    /// lanes (SamosAT: the divisions by `R` and `kappa` in vector form, the logarithm four
-    /// lanes at a time): the same operations, so the same bits.
+    /// lanes (SamosAT: the products by `1 / R` and `1 / kappa` in vector form, the logarithm
+    /// four lanes at a time): the same operations, so the same bits.
     #[inline(always)]
     pub fn thickness_terms<const B: usize>(&self, h: &[f64; B], n: usize, out: &mut [f64; B]) {
         let n = n.min(B);
         match *self {
             Friction::SamosAT(c) => {
                 let mut t = [1.0; B];
+                let (inv_r, inv_kappa) = (1.0 / c.r, 1.0 / c.kappa);
                 for l in 0..B {
-                    t[l] = (h[l] / c.r).max(1.0);
+                    t[l] = (h[l] * inv_r).max(1.0);
                 }
                 // four lanes per vector logarithm ([`ln4`]; the lanes past `n` are computed too
                 // and not used; a last group of fewer than four padded with ones), copied lane
@@ -140,7 +141,7 @@ impl Friction {
                     }
                 }
                 for l in 0..B {
-                    let div = t[l] / c.kappa + c.b;
+                    let div = t[l] * inv_kappa + c.b;
                     out[l] = div * div;
                 }
             }
@@ -163,7 +164,9 @@ impl Friction {
 }
 
 /// SamosAT: `tau = tau0 + mu sigma (1 + Rs0/(Rs0+Rs)) + rho u^2 / (ln(max(h/R,1))/kappa + B)^2`,
-/// `Rs = rho u^2 / (sigma + 0.001)`.
+/// `Rs = rho u^2 / (sigma + 0.001)`. Computed with one division instead of three:
+/// `Rs0 / (Rs0 + Rs) = s / a` with `s = Rs0 (sigma + 0.001)`, `a = s + rho u^2`, so
+/// `tau = (tau0 + mu sigma) + (mu sigma s D + rho u^2 a) / (a D)`, `D` the squared divisor.
 #[inline]
 pub fn samosat_tau(c: &SamosCoeffs, rho: f64, sigma_b: f64, u: f64, h: f64) -> f64 {
     Friction::SamosAT(*c).tau(rho, 0.0, sigma_b, u, h, (0.0, 1.0))
@@ -172,8 +175,10 @@ pub fn samosat_tau(c: &SamosCoeffs, rho: f64, sigma_b: f64, u: f64, h: f64) -> f
 /// [`samosat_tau`] with `div2 = (ln(max(h/R,1))/kappa + B)^2` given.
 #[inline]
 fn samosat_tau_with(c: &SamosCoeffs, rho: f64, sigma_b: f64, u: f64, div2: f64) -> f64 {
-    let rs = rho * u * u / (sigma_b + 0.001);
-    c.tau0 + sigma_b * c.mu * (1.0 + c.rs0 / (c.rs0 + rs)) + rho * u * u / div2
+    let ru2 = rho * u * u;
+    let s = c.rs0 * (sigma_b + 0.001);
+    let (a, smu) = (s + ru2, sigma_b * c.mu);
+    (c.tau0 + smu) + (smu * s * div2 + ru2 * a) / (a * div2)
 }
 
 #[cfg(test)]

@@ -57,11 +57,11 @@ pub(crate) fn move_pre(ctx: &StepCtx, o: &ForceOut, u: [f64; 3], m: f64, x: f64,
     }
     let umag0 = norm(u);
     let mut un = [0.0; 3];
-    for c in 0..3 {
-        un[c] = u[c] + o.f[c] * dt / m;
-    }
     let mut dt_stop = dt;
     if p.explicit_friction == 1 {
+        for c in 0..3 {
+            un[c] = u[c] + o.f[c] * dt / m;
+        }
         let unm = norm(un);
         if unm < dt * o.ff / m {
             dt_stop = if umag0 <= 0.0 || o.ff <= 0.0 { 0.0 } else { m * unm / o.ff };
@@ -73,9 +73,11 @@ pub(crate) fn move_pre(ctx: &StepCtx, o: &ForceOut, u: [f64; 3], m: f64, x: f64,
             }
         }
     } else {
-        let f = 1.0 / (1.0 + dt * o.ff / m);
+        // `(u + f dt / m) / (1 + dt ff / m)` as `(u m + f dt) / (m + ff dt)`: one division
+        // instead of five
+        let r = 1.0 / (m + o.ff * dt);
         for c in 0..3 {
-            un[c] *= f;
+            un[c] = (u[c] * m + o.f[c] * dt) * r;
         }
     }
     let (xn, yn, zn) = if p.centered_position == 1 {
@@ -139,14 +141,11 @@ mod avx2 {
                 _mm256_loadu_pd(u[1].as_ptr().add(q0)),
                 _mm256_loadu_pd(u[2].as_ptr().add(q0)),
             ];
-            // un = u + f dt / m, then times 1 / (1 + dt ff / m)
-            let fac = _mm256_div_pd(
-                _mm256_set1_pd(1.0),
-                _mm256_add_pd(_mm256_set1_pd(1.0), _mm256_div_pd(_mm256_mul_pd(dt, ff), mv)),
-            );
+            // un = (u m + f dt) times 1 / (m + ff dt)
+            let r = _mm256_div_pd(_mm256_set1_pd(1.0), _mm256_add_pd(mv, _mm256_mul_pd(ff, dt)));
             let mut un = [_mm256_setzero_pd(); 3];
             for c in 0..3 {
-                un[c] = _mm256_mul_pd(_mm256_add_pd(uv[c], _mm256_div_pd(_mm256_mul_pd(f[c], dt), mv)), fac);
+                un[c] = _mm256_mul_pd(_mm256_add_pd(_mm256_mul_pd(uv[c], mv), _mm256_mul_pd(f[c], dt)), r);
                 _mm256_storeu_pd(out.un[c].as_mut_ptr().add(q0), un[c]);
             }
             let pos = [

@@ -244,20 +244,25 @@ pub(crate) fn position_block(
     normalize_block(&mut nx, &mut ny, &mut nz);
     // the velocities in the tangent planes, also at once (the lanes without a `Moving` are
     // computed too and not used)
-    let (mut ut, mut umag) = ([[0.0; FORCE_BLOCK]; 3], [0.0; FORCE_BLOCK]);
-    tangential_block(&pre.un, [&nx, &ny, &nz], ctx.p.vel_mag_min, &mut ut, &mut umag);
+    let (mut ut, mut usq) = ([[0.0; FORCE_BLOCK]; 3], [0.0; FORCE_BLOCK]);
+    tangential_block(&pre.un, [&nx, &ny, &nz], ctx.p.vel_mag_min, &mut ut, &mut usq);
+    // (the flowing mass: faster than the threshold, compared as squares)
+    let flow2 = ctx.p.u_flowing_threshold * ctx.p.u_flowing_threshold;
     if dams.is_empty() {
         // `move_post` without dams: the travelled distances and the speeds of the block at
         // once, without branches (vector square roots; the same expressions, so the same bits)
         let (mut xo, mut yo, mut zo) = ([0.0; FORCE_BLOCK], [0.0; FORCE_BLOCK], [0.0; FORCE_BLOCK]);
         let (xo, yo, zo) = (lanes(x, &mut xo), lanes(y, &mut yo), lanes(z, &mut zo));
-        let (mut dl, mut ds, mut us) = ([0.0; FORCE_BLOCK], [0.0; FORCE_BLOCK], [0.0; FORCE_BLOCK]);
+        // (the largest speed as the square root of the largest squared speed: the same value,
+        // the square root being monotone and correctly rounded, one square root per block)
+        let (mut dl, mut ds, mut us2) = ([0.0; FORCE_BLOCK], [0.0; FORCE_BLOCK], [0.0; FORCE_BLOCK]);
         for l in 0..FORCE_BLOCK {
             let (dx, dy, dz) = (pr.x[l] - xo[l], pr.y[l] - yo[l], zp[l] - zo[l]);
             dl[l] = (dx * dx + dy * dy + dz * dz).sqrt();
             ds[l] = (dx * dx + dy * dy).sqrt();
-            us[l] = (ut[0][l] * ut[0][l] + ut[1][l] * ut[1][l] + ut[2][l] * ut[2][l]).sqrt();
+            us2[l] = ut[0][l] * ut[0][l] + ut[1][l] * ut[1][l] + ut[2][l] * ut[2][l];
         }
+        let mut u2max = 0.0f64;
         for q in 0..nb {
             if !on[q] {
                 keep[q] = false;
@@ -269,12 +274,13 @@ pub(crate) fn position_block(
             (ux[q], uy[q], uz[q]) = (ut[0][q], ut[1][q], ut[2][q]);
             sxy[q] += ds[q];
             lxyz[q] += dl[q];
-            s.ke += 0.5 * m[q] * umag[q] * umag[q];
-            if umag[q] > ctx.p.u_flowing_threshold {
+            s.ke += 0.5 * m[q] * usq[q];
+            if usq[q] > flow2 {
                 s.flowing += m[q];
             }
-            s.umax = s.umax.max(us[q]);
+            u2max = u2max.max(us2[q]);
         }
+        s.umax = s.umax.max(u2max.sqrt());
         return;
     }
     for q in 0..nb {
@@ -284,7 +290,7 @@ pub(crate) fn position_block(
             yn,
             un: [pre.un[0][q], pre.un[1][q], pre.un[2][q]],
         });
-        let moved = mv.and_then(|mv| move_post(ctx, dams, &mv, zp[q], nn, utq, umag[q], x[q], y[q], z[q]));
+        let moved = mv.and_then(|mv| move_post(ctx, dams, &mv, zp[q], nn, utq, usq[q], x[q], y[q], z[q]));
         let Some(mv) = moved else {
             keep[q] = false;
             s.removed = true;
@@ -295,8 +301,8 @@ pub(crate) fn position_block(
         (ux[q], uy[q], uz[q]) = (mv.u[0], mv.u[1], mv.u[2]);
         sxy[q] += mv.ds;
         lxyz[q] += mv.dl;
-        s.ke += 0.5 * m[q] * mv.umag * mv.umag;
-        if mv.umag > ctx.p.u_flowing_threshold {
+        s.ke += 0.5 * m[q] * mv.usq;
+        if mv.usq > flow2 {
             s.flowing += m[q];
         }
         s.umax = s.umax.max(norm(mv.u));
@@ -327,8 +333,8 @@ pub(crate) struct Moved {
     pub(crate) u: [f64; 3],
     pub(crate) ds: f64,
     pub(crate) dl: f64,
-    /// speed before the reprojection [m/s]
-    pub(crate) umag: f64,
+    /// squared speed before the reprojection \[m²/s²\]
+    pub(crate) usq: f64,
 }
 
 /// A particle between the two phases of the position update.
@@ -342,8 +348,8 @@ pub(crate) struct Moving {
 /// Phase 2 of the position update ([`move_pre`]): the distances, the dams
 /// and the particle's new state. `zp`, `nn`: elevation and unit normal at the
 /// new position; `ut`: the velocity `un` in the tangent plane with its
-/// magnitude `umag` kept ([`tangential_keep_magnitude`]); the caller computes
-/// them per block.
+/// magnitude kept ([`tangential_keep_magnitude`]), `usq` the squared magnitude; the caller
+/// computes them per block.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn move_post(
@@ -353,7 +359,7 @@ pub(crate) fn move_post(
     zp: f64,
     nn: [f64; 3],
     ut: [f64; 3],
-    umag: f64,
+    usq: f64,
     x: f64,
     y: f64,
     z: f64,
@@ -361,7 +367,7 @@ pub(crate) fn move_post(
     let (p, mesh, fields) = (ctx.p, ctx.mesh, ctx.fields);
     let Moving { mut xn, mut yn, un } = *mv;
     let (mut zp, mut nn, mut ut) = (zp, nn, ut);
-    debug_assert!(umag == norm(un) && ut == tangential_keep_magnitude(un, nn, p.vel_mag_min));
+    debug_assert!(usq == dot(un, un) && ut == tangential_keep_magnitude(un, nn, p.vel_mag_min));
     // travelled distances of the step (before a dam moves the particle, as com1DFA)
     let dl = norm([xn - x, yn - y, zp - z]);
     let ds = ((xn - x).powi(2) + (yn - y).powi(2)).sqrt();
@@ -402,12 +408,12 @@ pub(crate) fn move_post(
         u: ut,
         ds,
         dl,
-        umag,
+        usq,
     })
 }
 
 /// [`tangential_keep_magnitude`] of a block of velocities `u` (components
-/// per lane) with unit normals `n` into `ut`, and `|u|` into `umag`: branch-free over lanes,
+/// per lane) with unit normals `n` into `ut`, and `|u|^2` into `usq`: branch-free over lanes,
 /// so that it compiles to vector square roots and divisions (the same bits). (Into the
 /// caller's arrays: returned by value, they were copied by a `memcpy` call per block.)
 #[inline(always)]
@@ -416,31 +422,33 @@ pub(crate) fn tangential_block(
     n: [&[f64; FORCE_BLOCK]; 3],
     vel_mag_min: f64,
     ut: &mut [[f64; FORCE_BLOCK]; 3],
-    umag: &mut [f64; FORCE_BLOCK],
+    usq: &mut [f64; FORCE_BLOCK],
 ) {
+    let vmin2 = vel_mag_min * vel_mag_min;
     for l in 0..FORCE_BLOCK {
         let (ux, uy, uz) = (u[0][l], u[1][l], u[2][l]);
-        let m = (ux * ux + uy * uy + uz * uz).sqrt();
+        let u2 = ux * ux + uy * uy + uz * uz;
         let un = ux * n[0][l] + uy * n[1][l] + uz * n[2][l];
         let t = [ux - un * n[0][l], uy - un * n[1][l], uz - un * n[2][l]];
-        let tn = (t[0] * t[0] + t[1] * t[1] + t[2] * t[2]).sqrt();
+        let t2 = t[0] * t[0] + t[1] * t[1] + t[2] * t[2];
         // `1 * t` is `t`: the same as leaving it unscaled
-        let f = if m > 0.0 { m / tn.max(vel_mag_min) } else { 1.0 };
+        let f = if u2 > 0.0 { (u2 / t2.max(vmin2)).sqrt() } else { 1.0 };
         for c in 0..3 {
             ut[c][l] = t[c] * f;
         }
-        umag[l] = m;
+        usq[l] = u2;
     }
 }
 
 /// `u` projected into the plane of unit normal `n`, scaled back to `|u|`.
 #[inline]
 pub(crate) fn tangential_keep_magnitude(u: [f64; 3], n: [f64; 3], vel_mag_min: f64) -> [f64; 3] {
-    let umag = norm(u);
+    // `|u| / max(|ut|, vel_mag_min)` as one square root of the squares' quotient
+    let u2 = dot(u, u);
     let un = dot(u, n);
     let mut ut = [u[0] - un * n[0], u[1] - un * n[1], u[2] - un * n[2]];
-    if umag > 0.0 {
-        let f = umag / norm(ut).max(vel_mag_min);
+    if u2 > 0.0 {
+        let f = (u2 / dot(ut, ut).max(vel_mag_min * vel_mag_min)).sqrt();
         for c in ut.iter_mut() {
             *c *= f;
         }
