@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The in-process stage times of binaries, alternating, for hosts whose speed changes from
 # minute to minute: per binary the median wall time and the median (and minimum) of each stage of the runs'
-# summaries (`stage_times_s`, field update parts included). Not part of CI.
+# summaries (`stage_times_s`, field update parts included), and per binary after the first the
+# median over the rounds of its round's ratio to the first binary. Not part of CI.
 #
 #   bench/stage-times.sh DIR ROUNDS THREADS BIN [BIN ...]     # INI=... for a com1DFA ini
 #
@@ -45,4 +46,19 @@ for i, b in enumerate(sys.argv[2:], 1):
     print('%s: wall median %.3f s (min %.3f);' % (b, st.median(walls), min(walls)),
           ' '.join('%s %.3f' % (k, st.median(v)) for k, v in stages.items() if st.median(v) >= 0.0005))
     print('%s: stage minima' % b, ' '.join('%s %.3f' % (k, min(v)) for k, v in stages.items() if st.median(v) >= 0.0005))
+# the runs of one round are seconds apart: the median over the rounds of each round's ratio
+# to the first binary follows the host's drift less than medians or minima of each binary
+first = [r for r in rows if r[0] == '1']
+for i, b in enumerate(sys.argv[3:], 2):
+    rs = [r for r in rows if r[0] == str(i)]
+    ratios = {}
+    for a, r in zip(first, rs):
+        ratios.setdefault('wall', []).append(float(r[1]) / float(a[1]))
+        va = dict(kv.split('=') for kv in a[2:])
+        for kv in r[2:]:
+            k, v = kv.split('=')
+            if k in ('forces', 'position', 'fields') and float(va[k]) > 0:
+                ratios.setdefault(k, []).append(float(v) / float(va[k]))
+    print('%s: median of the rounds\' ratios to %s:' % (b, sys.argv[2]),
+          ' '.join('%s %.3f' % (k, st.median(v)) for k, v in ratios.items()))
 PY

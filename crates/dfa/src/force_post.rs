@@ -126,11 +126,14 @@ pub(crate) fn force_post(
         debug_assert!(th.to_bits() == ctx.friction.thickness_term(h).to_bits());
         ctx.friction.tau_with(rho, g, sigma, um, th, mx)
     };
-    let area = m / (h * rho);
-    let mut ff = if p.explicit_friction == 1 {
-        area * tau
+    let (area, mut ff) = if p.explicit_friction == 1 {
+        let area = m / (h * rho);
+        (area, area * tau)
     } else {
-        area * tau / um.max(p.vel_mag_min)
+        // `area = m / (h rho)` and `ff = area tau / max(|u|, vel_mag_min)` with one division
+        let umx = um.max(p.vel_mag_min);
+        let r = 1.0 / (h * rho * umx);
+        (m * umx * r, m * tau * r)
     };
     let (dm_ent, dm_det) = mass_demands(ctx, cell, m, area, tau, um, &mut ff);
     (ForceOut { f, ff }, MassOut { dm_ent, cell, dm_det, g3 }, g3)
@@ -277,11 +280,13 @@ mod avx2 {
             let (a, smu) = (add(s, ru2), mul(sigma, set(c.mu)));
             let tau = add(add(set(c.tau0), smu), div(add(mul(mul(smu, s), th), mul(ru2, a)), mul(a, th)));
             let tau = _mm256_andnot_pd(detached, tau);
-            let area = div(m, mul(h, rho));
-            let ff = if p.explicit_friction == 1 {
-                mul(area, tau)
+            let (area, ff) = if p.explicit_friction == 1 {
+                let area = div(m, mul(h, rho));
+                (area, mul(area, tau))
             } else {
-                div(mul(area, tau), _mm256_max_pd(um, set(p.vel_mag_min)))
+                let umx = _mm256_max_pd(um, set(p.vel_mag_min));
+                let r = div(set(1.0), mul(mul(h, rho), umx));
+                (mul(mul(m, umx), r), mul(mul(m, tau), r))
             };
             // zeros off the grid
             let mut onb = [0i64; LANES];
