@@ -198,6 +198,41 @@ mod tests {
         let exp = sigma * c.mu * (1.0 + 0.222 / (0.222 + rs)) + 200.0 * u * u / (div * div);
         assert!((t - exp).abs() < 1e-9);
     }
+    /// The one-division form of SamosAT's shear stress is model.md's formula, `tau0 + mu sigma
+    /// (1 + Rs0 / (Rs0 + Rs)) + rho u^2 / D` with `Rs = rho u^2 / (sigma + 0.001)` and `D =
+    /// (ln(max(h / R, 1)) / kappa + B)^2` written with its three divisions, to rounding: at rest,
+    /// slow and fast, thin and thick (below and above `R`), with `tau0`, on all three
+    /// parameter sets.
+    #[test]
+    fn samosat_one_division_form_is_the_models_formula() {
+        let p = Params::default();
+        let (mut n, mut worst) = (0, 0.0f64);
+        for mut c in [p.samosat, p.samosat_small, p.samosat_medium] {
+            for tau0 in [0.0, 1500.0] {
+                c.tau0 = tau0;
+                for sigma in [0.0, 1e-3, 3.7, 2000.0, 8.0e4] {
+                    for u in [0.0, 1e-4, 0.8, 7.0, 30.0, 65.0] {
+                        for h in [1e-3, 0.04, 0.2, 1.0, 3.5, 12.0] {
+                            let rho = 200.0;
+                            let rs = rho * u * u / (sigma + 0.001);
+                            let d = (h / c.r).max(1.0).ln() / c.kappa + c.b;
+                            let model = c.tau0 + c.mu * sigma * (1.0 + c.rs0 / (c.rs0 + rs)) + rho * u * u / (d * d);
+                            let t = samosat_tau(&c, rho, sigma, u, h);
+                            let rel = (t - model).abs() / model.abs().max(1e-300);
+                            worst = worst.max(rel);
+                            assert!(
+                                rel < 1e-13 || (model == 0.0 && t == 0.0),
+                                "{c:?} sigma {sigma} u {u} h {h}: {t} vs {model}"
+                            );
+                            n += 1;
+                        }
+                    }
+                }
+            }
+        }
+        assert!(n == 3 * 2 * 5 * 6 * 6 && worst < 1e-13, "{worst}");
+    }
+
     /// The vector logarithm lies within one unit in the last place of the standard library's
     /// (itself within one of the exact value) over the thickness term's range (`h / R` from 1
     /// to 10^5), is exact at 1, and gives a value the same bits in every lane.

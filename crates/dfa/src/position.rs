@@ -455,3 +455,52 @@ pub(crate) fn tangential_keep_magnitude(u: [f64; 3], n: [f64; 3], vel_mag_min: f
     }
     ut
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The tangential velocity (one square root of the squares' quotient) lies in the plane of
+    /// the normal and keeps the speed `|u|`, as model.md §4.8 asks, to rounding; a velocity
+    /// along the normal (tangential part below `vel_mag_min`) is not blown up; the block form
+    /// is the one-by-one form bit for bit, with `|u|^2` beside it.
+    #[test]
+    fn tangential_velocity_keeps_the_speed_in_the_tangent_plane() {
+        let vmin = 1.0e-6;
+        let (mut u, mut n) = ([[0.0; FORCE_BLOCK]; 3], [[0.0; FORCE_BLOCK]; 3]);
+        for l in 0..FORCE_BLOCK {
+            let a = l as f64 * 0.61;
+            let nl = normalize([0.3 * a.sin(), -0.5 * a.cos(), 1.0]);
+            let s = [0.0, 1e-3, 2.0, 45.0][l % 4];
+            let ul = [s * (1.3 * a).cos(), s * (0.7 * a).sin(), -0.4 * s];
+            for c in 0..3 {
+                (u[c][l], n[c][l]) = (ul[c], nl[c]);
+            }
+        }
+        // one velocity along the normal: its tangential part is rounding noise
+        for c in 0..3 {
+            u[c][5] = 3.0 * n[c][5];
+        }
+        let (mut ut, mut usq) = ([[0.0; FORCE_BLOCK]; 3], [0.0; FORCE_BLOCK]);
+        tangential_block(&u, [&n[0], &n[1], &n[2]], vmin, &mut ut, &mut usq);
+        for l in 0..FORCE_BLOCK {
+            let (ul, nl) = ([u[0][l], u[1][l], u[2][l]], [n[0][l], n[1][l], n[2][l]]);
+            let t = tangential_keep_magnitude(ul, nl, vmin);
+            assert_eq!([ut[0][l], ut[1][l], ut[2][l]].map(f64::to_bits), t.map(f64::to_bits), "lane {l}");
+            assert_eq!(usq[l].to_bits(), dot(ul, ul).to_bits(), "lane {l}");
+            let speed = norm(ul);
+            if l == 5 {
+                // the noise scaled by |u| / vmin: finite and far below |u| (its direction is
+                // the rounding's, so not tested)
+                assert!(t.iter().all(|c| c.is_finite()) && norm(t) <= 1e-6 * speed, "lane 5: {t:?}");
+            } else {
+                assert!(dot(t, nl).abs() <= 1e-12 * speed + 1e-300, "lane {l}: not tangential");
+                assert!(
+                    (norm(t) - speed).abs() <= 1e-13 * speed,
+                    "lane {l}: |ut| {} vs |u| {speed}",
+                    norm(t)
+                );
+            }
+        }
+    }
+}
