@@ -131,9 +131,9 @@ pub(crate) struct PassForces {
 }
 
 /// Where the forces pass writes each particle's [`MassOut`], from several threads at distinct
-/// indices: the demands (`ent`, `det`) and the cell in the permutation's free buffers
-/// (`PermuteScratch::free_f64x2_u32`, free from the forces pass to the end of the exchange),
-/// `g3` in [`PassForces::g3`].
+/// indices, block by block ([`BlockDemands`]): the demands (`ent`, `det`) and the cell in the
+/// permutation's free buffers (`PermuteScratch::free_f64x2_u32`, free from the forces pass to
+/// the end of the exchange), `g3` in [`PassForces::g3`].
 #[derive(Clone, Copy)]
 pub(crate) struct DemandSink {
     pub(crate) ent: SharedSlice<f64>,
@@ -143,17 +143,51 @@ pub(crate) struct DemandSink {
 }
 
 impl DemandSink {
+    /// The demands of the block of particles `k0..k0 + nb` (its first `nb` lanes), as slices.
+    ///
     /// # Safety
-    /// No other thread writes or reads index `k` meanwhile (each task writes its own particles).
+    /// No other thread writes or reads those indices meanwhile (each task writes its own
+    /// particles).
     #[inline]
-    pub(crate) unsafe fn write(&self, k: usize, o: MassOut) {
+    pub(crate) unsafe fn write_block(&self, k0: usize, nb: usize, d: &BlockDemands) {
+        let r = k0..k0 + nb;
         // SAFETY: as the caller guarantees
         unsafe {
-            self.ent.write(k, o.dm_ent);
-            self.det.write(k, o.dm_det);
-            self.cell.write(k, o.cell_u32());
-            self.g3.write(k, o.g3);
+            self.ent.slice(r.clone()).copy_from_slice(&d.ent[..nb]);
+            self.det.slice(r.clone()).copy_from_slice(&d.det[..nb]);
+            self.cell.slice(r.clone()).copy_from_slice(&d.cell[..nb]);
+            self.g3.slice(r).copy_from_slice(&d.g3[..nb]);
         }
+    }
+}
+
+/// The [`MassOut`] of a block's particles, lane by lane (what the forces kernel gives the
+/// two-pass step's sink, [`DemandSink::write_block`]): a particle off the grid demands nothing,
+/// in cell 0, with `g3` 0 (as `MassOut::default()`).
+#[derive(Clone, Copy)]
+pub(crate) struct BlockDemands {
+    pub(crate) ent: [f64; FORCE_BLOCK],
+    pub(crate) det: [f64; FORCE_BLOCK],
+    pub(crate) cell: [u32; FORCE_BLOCK],
+    pub(crate) g3: [f64; FORCE_BLOCK],
+}
+
+impl Default for BlockDemands {
+    fn default() -> Self {
+        BlockDemands {
+            ent: [0.0; FORCE_BLOCK],
+            det: [0.0; FORCE_BLOCK],
+            cell: [0; FORCE_BLOCK],
+            g3: [0.0; FORCE_BLOCK],
+        }
+    }
+}
+
+impl BlockDemands {
+    /// Lane `q` from one particle's [`MassOut`].
+    #[inline]
+    pub(crate) fn set(&mut self, q: usize, o: &MassOut) {
+        (self.ent[q], self.det[q], self.cell[q], self.g3[q]) = (o.dm_ent, o.dm_det, o.cell_u32(), o.g3);
     }
 }
 

@@ -5,7 +5,7 @@
 //! demands, which read per-cell rasters, then lane by lane ([`mass_demands`]). Else particle
 //! by particle.
 
-use crate::ctx::{ForceOut, MassOut, StepCtx, FORCE_BLOCK};
+use crate::ctx::{BlockDemands, ForceOut, MassOut, StepCtx, FORCE_BLOCK};
 use crate::{entrainment, resistance};
 use lawine_terrain::{norm, normalize};
 
@@ -26,7 +26,7 @@ pub(crate) struct PostIn<'a> {
 }
 
 /// [`force_post`] of the block's particles: the forces into `fo`, the normal accelerations
-/// into `g3` and, with mass exchange, the demands into `mo`; zeros where a particle is off
+/// into `g3` and, with `dem` (mass exchange), the demands there; zeros where a particle is off
 /// the grid.
 #[inline(always)]
 pub(crate) fn force_post_block(
@@ -34,34 +34,46 @@ pub(crate) fn force_post_block(
     b: &PostIn,
     fo: &mut [ForceOut],
     g3: &mut [f64; FORCE_BLOCK],
-    mo: &mut [MassOut; FORCE_BLOCK],
+    mut dem: Option<&mut BlockDemands>,
 ) {
     let nb = b.x.len();
     assert!(nb <= FORCE_BLOCK && fo.len() == nb && b.y.len() == nb && b.m.len() == nb && b.u.iter().all(|c| c.len() == nb));
     #[allow(unused_mut)]
     let mut q0 = 0;
+    // no demand unless `mass_demands` finds one (whole arrays, in vectors)
+    if let Some(d) = dem.as_deref_mut() {
+        (d.ent, d.det) = ([0.0; FORCE_BLOCK], [0.0; FORCE_BLOCK]);
+    }
     #[cfg(all(target_arch = "x86_64", target_feature = "avx2"))]
     if let crate::friction::Friction::SamosAT(c) = ctx.friction {
-        let exchange = ctx.ent_mass.is_some() || ctx.res_cells.is_some();
         if avx2::fits(ctx) {
             while q0 + avx2::LANES <= nb {
                 // SAFETY: AVX2 is enabled for this build; lanes `q0..q0 + 4` lie in every
                 // slice (asserted above) and array (`nb <= FORCE_BLOCK`); the mesh fits
                 let lanes = unsafe { avx2::four(ctx, &c, b, q0, fo, g3) };
-                if exchange {
+                if let Some(d) = dem.as_deref_mut() {
+                    // each lane's cell (0 off the grid); then `mass_demands` of the lanes on the
+                    // grid where one of them may demand: with resistance, or on a cell that
+                    // holds entrainable snow (elsewhere it gives 0 and 0 and leaves `ff` as it is)
+                    let mut may = ctx.res_cells.is_some();
                     for l in 0..avx2::LANES {
                         let q = q0 + l;
-                        mo[q] = MassOut::default();
-                        if b.on[q] {
-                            let [area, tau, um] = [lanes.area[l], lanes.tau[l], lanes.um[l]];
-                            let cell = lanes.cell[l] as usize;
-                            let (dm_ent, dm_det) = mass_demands(ctx, cell, b.m[q], area, tau, um, &mut fo[q].ff);
-                            mo[q] = MassOut {
-                                dm_ent,
-                                cell,
-                                dm_det,
-                                g3: g3[q],
-                            };
+                        let (on, cell) = (b.on[q], lanes.cell[l] as u32);
+                        d.cell[q] = if on { cell } else { 0 };
+                        // (every lane's cell lies on the grid, also off it: `four` clamps the
+                        // indices; `&`, not `&&`: no branch per lane)
+                        if let Some(em) = ctx.ent_mass {
+                            may |= on & (em[cell as usize] > 0.0);
+                        }
+                    }
+                    if may {
+                        for l in 0..avx2::LANES {
+                            let q = q0 + l;
+                            if b.on[q] {
+                                let [area, tau, um] = [lanes.area[l], lanes.tau[l], lanes.um[l]];
+                                let cell = lanes.cell[l] as usize;
+                                (d.ent[q], d.det[q]) = mass_demands(ctx, cell, b.m[q], area, tau, um, &mut fo[q].ff);
+                            }
                         }
                     }
                 }
@@ -78,7 +90,14 @@ pub(crate) fn force_post_block(
         } else {
             (ForceOut::default(), MassOut::default(), 0.0)
         };
-        (fo[q], mo[q], g3[q]) = (o, m, g);
+        (fo[q], g3[q]) = (o, g);
+        if let Some(d) = dem.as_deref_mut() {
+            d.set(q, &m);
+        }
+    }
+    // `g3` of every lane (0 off the grid: `four` stores it so, as `MassOut::default()` has it)
+    if let Some(d) = dem {
+        d.g3 = *g3;
     }
 }
 
@@ -414,8 +433,10 @@ mod tests {
                     on: &on,
                 };
                 let mut fo = vec![ForceOut::default(); nb];
-                let (mut g3, mut mo) = ([0.0; FORCE_BLOCK], [MassOut::default(); FORCE_BLOCK]);
-                force_post_block(&ctx, &b, &mut fo, &mut g3, &mut mo);
+                let (mut g3, mut mo) = ([0.0; FORCE_BLOCK], BlockDemands::default());
+                // stale lanes from an earlier block: every lane of the block must be written
+                (mo.ent, mo.det, mo.cell, mo.g3) = ([7.0; FORCE_BLOCK], [-7.0; FORCE_BLOCK], [7; FORCE_BLOCK], [7.0; FORCE_BLOCK]);
+                force_post_block(&ctx, &b, &mut fo, &mut g3, with_ent.then_some(&mut mo));
                 for q in 0..nb {
                     let (wo, wm, wg) = if on[q] {
                         let col3 = |v: &[[f64; FORCE_BLOCK]; 3]| [v[0][q], v[1][q], v[2][q]];
@@ -430,8 +451,9 @@ mod tests {
                         "lane {q} of {nb}, {model:?}, gradient {grad}, explicit {explicit}"
                     );
                     if with_ent {
-                        let mb = |o: &MassOut| (o.dm_ent.to_bits(), o.cell, o.dm_det.to_bits(), o.g3.to_bits());
-                        assert_eq!(mb(&mo[q]), mb(&wm), "demand of lane {q} of {nb}");
+                        let mb = |o: &MassOut| (o.dm_ent.to_bits(), o.cell_u32(), o.dm_det.to_bits(), o.g3.to_bits());
+                        let lane = (mo.ent[q].to_bits(), mo.cell[q], mo.det[q].to_bits(), mo.g3[q].to_bits());
+                        assert_eq!(lane, mb(&wm), "demand of lane {q} of {nb}");
                         demanded += usize::from(wm.dm_ent > 0.0);
                     }
                     tested += 1;

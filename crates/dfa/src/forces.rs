@@ -6,7 +6,9 @@
 //! ([`Simulation::stage_forces`]) and the one-pass step (`one_pass.rs`).
 
 use crate::balance::{chunk_range, two_sided};
-use crate::ctx::{blocks, normalize_block, BlockScratch, DemandSink, ForceOut, MassOut, PassForces, StepCtx, FORCE_BLOCK, FORCE_CHUNK};
+use crate::ctx::{
+    blocks, normalize_block, BlockDemands, BlockScratch, DemandSink, ForceOut, PassForces, StepCtx, FORCE_BLOCK, FORCE_CHUNK,
+};
 use crate::force_post::{force_post_block, PostIn};
 use crate::neighbours::SharedSlice;
 use crate::particles::Particles;
@@ -60,17 +62,11 @@ impl Simulation {
             // SAFETY: as above
             let fo = unsafe { fos.slice(rc) };
             let mut sc = BlockScratch::default();
-            let taker = std::cell::Cell::new(false);
+            let mut dem = BlockDemands::default();
+            let mut taker = false;
             for r in blocks(ux.len()) {
                 let (k0, nb) = (ci * FORCE_CHUNK + r.start, r.len());
                 let blk = ForceBlock::new(k0, [x, y, z], m, k0..k0 + nb);
-                let mo = |q: usize, o: MassOut| {
-                    if let Some(s) = &sink {
-                        taker.set(taker.get() | (o.dm_ent > 0.0));
-                        // SAFETY: index k0 + q belongs to this chunk only
-                        unsafe { s.write(k0 + q, o) }
-                    }
-                };
                 let (ux, uy, uz) = (&mut ux[r.clone()], &mut uy[r.clone()], &mut uz[r.clone()]);
                 forces_block(
                     &ctx,
@@ -79,12 +75,17 @@ impl Simulation {
                     [ux, uy, uz],
                     &mut h[r.clone()],
                     &mut fo[r.clone()],
-                    exchange.then_some(&mo),
+                    sink.is_some().then_some(&mut dem),
                     &mut sc.proj,
                 );
+                if let Some(s) = &sink {
+                    taker |= dem.ent[..nb].iter().any(|&d| d > 0.0);
+                    // SAFETY: indices k0..k0 + nb belong to this chunk only
+                    unsafe { s.write_block(k0, nb, &dem) }
+                }
             }
             // SAFETY: entry ci belongs to this chunk only
-            unsafe { takers.write(ci, taker.get()) };
+            unsafe { takers.write(ci, taker) };
         });
     }
 }
@@ -117,19 +118,20 @@ impl<'a> ForceBlock<'a> {
 crate::isa::with_avx512_copy! {
 /// Steps 1-6 (and 7 with `pc`) for one block of particles, one phase at a time (see
 /// [`force_pre_block`]): the thickness at each particle into `h`, the velocity after the
-/// viscosity into `u`, the forces into `fo`; with mass exchange `mout(q, ..)` takes the
-/// demand of the block's particle `q` (a generic, not `&dyn Fn`: with the trait object the
-/// one-pass step ran 2.5 % slower). `pe`: the task's scratch for the projected end points.
+/// viscosity into `u`, the forces into `fo`; with mass exchange the demands of the block's
+/// particles into `dem` (lane by lane, written as slices by the caller: per particle through
+/// a closure of four checked writes they were 3 % of a step's instructions). `pe`: the task's
+/// scratch for the projected end points.
 ///
 /// With an AVX-512 copy ([`crate::isa`]): the same bits.
-pub(crate) fn forces_block<F: Fn(usize, MassOut)>(
+pub(crate) fn forces_block(
     ctx: &StepCtx,
     pc: Option<&PressureCtx>,
     b: &ForceBlock,
     u: [&mut [f64]; 3],
     h: &mut [f64],
     fo: &mut [ForceOut],
-    mout: Option<&F>,
+    dem: Option<&mut BlockDemands>,
     pe: &mut ProjectedBlock<FORCE_BLOCK>,
 ) {
     let nb = b.x.len();
@@ -204,7 +206,6 @@ pub(crate) fn forces_block<F: Fn(usize, MassOut)>(
     let mut th = [0.0; FORCE_BLOCK];
     ctx.friction.thickness_terms(&hu, nb, &mut th);
     let mut g3 = [0.0; FORCE_BLOCK];
-    let mut mo = [MassOut::default(); FORCE_BLOCK];
     let post = PostIn {
         x,
         y,
@@ -216,12 +217,7 @@ pub(crate) fn forces_block<F: Fn(usize, MassOut)>(
         ne: [&rx, &ry, &rz],
         on: &on,
     };
-    force_post_block(ctx, &post, fo, &mut g3, &mut mo);
-    if let Some(w) = mout {
-        for q in 0..nb {
-            w(q, mo[q]);
-        }
-    }
+    force_post_block(ctx, &post, fo, &mut g3, dem);
     if let Some(pc) = pc {
         pc.add_block(b.k0, [x, y, m], [&nx, &ny, &nz], [&*ux, &*uy, &*uz], &g3, fo);
     }

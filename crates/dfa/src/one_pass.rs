@@ -14,7 +14,7 @@
 //! ([`move_arrays`], [`ForceBlock::new`]); only the order of the passes and the chunk sizes
 //! differ.
 
-use crate::ctx::{blocks, BlockScratch, ForceOut, MassOut, StepSums, FORCE_BLOCK, FORCE_CHUNK};
+use crate::ctx::{blocks, BlockScratch, ForceOut, StepSums, FORCE_BLOCK, FORCE_CHUNK};
 use crate::forces::{forces_block, ForceBlock};
 use crate::params::PressureMethod;
 use crate::position::{move_arrays, position_block};
@@ -66,7 +66,7 @@ impl Simulation {
                     let blk = ForceBlock::new(ci * ch + r.start, [&*c.x, &*c.y, &*c.z], mc, r.clone());
                     let [ux, uy, uz] = &mut c.u;
                     let u = [&mut ux[r.clone()], &mut uy[r.clone()], &mut uz[r.clone()]];
-                    forces_block::<fn(usize, MassOut)>(&ctx, Some(&pc), &blk, u, &mut c.h[r.clone()], &mut fo[..nb], None, &mut sc.proj);
+                    forces_block(&ctx, Some(&pc), &blk, u, &mut c.h[r.clone()], &mut fo[..nb], None, &mut sc.proj);
                 }
                 position_block(&ctx, dams, &fo[..nb], &mc[r.clone()], c.block(r), &mut s, &mut sc);
             }
