@@ -168,15 +168,19 @@ pub(crate) fn forces_block(
     // the velocities after the viscosity (0 off the grid) and the estimated end points
     let (mut xe, mut ye, mut ze) = ([0.0; FORCE_BLOCK], [0.0; FORCE_BLOCK], [0.0; FORCE_BLOCK]);
     let dt = ctx.dt;
-    // (without branches, so in vectors; the end points off the grid are left at 0)
+    // (without branches, so in vectors: a bitwise select by a lane mask of all ones on the grid,
+    // zero off it, gives the same values, and +0 off the grid; the end points off the grid are
+    // left at 0)
+    let onm: [u64; FORCE_BLOCK] = std::array::from_fn(|q| 0u64.wrapping_sub(u64::from(on[q])));
+    let sel = |v: f64, m: u64| f64::from_bits(v.to_bits() & m);
     for q in 0..nb {
-        let o = on[q];
-        (ux[q], uy[q], uz[q]) = if o { (uv[0][q], uv[1][q], uv[2][q]) } else { (0.0, 0.0, 0.0) };
-        (xe[q], ye[q], ze[q]) = if o {
-            (x[q] + dt * uv[0][q], y[q] + dt * uv[1][q], z[q] + dt * uv[2][q])
-        } else {
-            (0.0, 0.0, 0.0)
-        };
+        let o = onm[q];
+        (ux[q], uy[q], uz[q]) = (sel(uv[0][q], o), sel(uv[1][q], o), sel(uv[2][q], o));
+        (xe[q], ye[q], ze[q]) = (
+            sel(x[q] + dt * uv[0][q], o),
+            sel(y[q] + dt * uv[1][q], o),
+            sel(z[q] + dt * uv[2][q], o),
+        );
     }
     // the end-point normals: interpolated one by one, normalised all at once
     let (mut rx, mut ry, mut rz) = ([0.0; FORCE_BLOCK], [0.0; FORCE_BLOCK], [1.0; FORCE_BLOCK]);
