@@ -350,8 +350,9 @@ mod tests {
 
     /// The block gives the bits of `force_post` particle by particle: particles on and off
     /// the grid, attached and detached (`-a_eff < 0`), with the curvature in the pressure
-    /// gradient or not, implicit and explicit friction, with entrainment (the demands and a
-    /// cell index per lane), SamosAT (the vector path) and Voellmy (particle by particle),
+    /// gradient or not, implicit and explicit friction, with entrainment, resistance with
+    /// detrainment, or both (the demands, a cell index and `g3` per lane, the stale lanes of an
+    /// earlier block overwritten), SamosAT (the vector path) and Voellmy (particle by particle),
     /// blocks of every length up to 32 (the vector path's scalar tail).
     #[test]
     fn block_matches_force_post_lane_by_lane() {
@@ -365,12 +366,17 @@ mod tests {
             st = st.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
             (st >> 11) as f64 / (1u64 << 53) as f64 - 0.5
         };
-        let (mut tested, mut detached, mut demanded) = (0, 0, 0);
-        for (grad, explicit, model, with_ent) in [
-            (0, 0, FrictionModel::SamosAT, false),
-            (1, 0, FrictionModel::SamosAT, true),
-            (0, 1, FrictionModel::SamosAT, true),
-            (1, 0, FrictionModel::Voellmy, false),
+        // resistance cells (with detrainment, the default: the empty fields are below its
+        // thresholds, so every particle there detrains)
+        let res: Vec<bool> = (0..mesh.ncols * mesh.nrows).map(|c| c % 5 == 1).collect();
+        let (mut tested, mut detached, mut demanded, mut detrained) = (0, 0, 0, 0);
+        for (grad, explicit, model, with_ent, with_res) in [
+            (0, 0, FrictionModel::SamosAT, false, false),
+            (1, 0, FrictionModel::SamosAT, true, false),
+            (0, 1, FrictionModel::SamosAT, true, false),
+            (1, 0, FrictionModel::SamosAT, false, true),
+            (0, 0, FrictionModel::SamosAT, true, true),
+            (1, 0, FrictionModel::Voellmy, false, false),
         ] {
             let mut p = Params::default();
             (p.curv_acc_in_gradient, p.explicit_friction, p.frict_model) = (grad, explicit, model);
@@ -381,10 +387,11 @@ mod tests {
                 friction: Friction::resolve(&p, 1e6).0,
                 mu_xi: None,
                 ent_mass: with_ent.then_some(&ent[..]),
-                res_cells: None,
+                res_cells: with_res.then_some(&res[..]),
                 dt: 0.1,
                 avx512: false,
             };
+            let exchange = with_ent || with_res;
             for nb in 0..=FORCE_BLOCK {
                 let mut a = vec![[0.0; 15]; nb];
                 let mut on = [false; FORCE_BLOCK];
@@ -436,7 +443,7 @@ mod tests {
                 let (mut g3, mut mo) = ([0.0; FORCE_BLOCK], BlockDemands::default());
                 // stale lanes from an earlier block: every lane of the block must be written
                 (mo.ent, mo.det, mo.cell, mo.g3) = ([7.0; FORCE_BLOCK], [-7.0; FORCE_BLOCK], [7; FORCE_BLOCK], [7.0; FORCE_BLOCK]);
-                force_post_block(&ctx, &b, &mut fo, &mut g3, with_ent.then_some(&mut mo));
+                force_post_block(&ctx, &b, &mut fo, &mut g3, exchange.then_some(&mut mo));
                 for q in 0..nb {
                     let (wo, wm, wg) = if on[q] {
                         let col3 = |v: &[[f64; FORCE_BLOCK]; 3]| [v[0][q], v[1][q], v[2][q]];
@@ -450,11 +457,12 @@ mod tests {
                         bits(&wo, wg),
                         "lane {q} of {nb}, {model:?}, gradient {grad}, explicit {explicit}"
                     );
-                    if with_ent {
+                    if exchange {
                         let mb = |o: &MassOut| (o.dm_ent.to_bits(), o.cell_u32(), o.dm_det.to_bits(), o.g3.to_bits());
                         let lane = (mo.ent[q].to_bits(), mo.cell[q], mo.det[q].to_bits(), mo.g3[q].to_bits());
                         assert_eq!(lane, mb(&wm), "demand of lane {q} of {nb}");
                         demanded += usize::from(wm.dm_ent > 0.0);
+                        detrained += usize::from(wm.dm_det < 0.0);
                     }
                     tested += 1;
                     detached += usize::from(on[q] && wo.ff == 0.0);
@@ -462,8 +470,8 @@ mod tests {
             }
         }
         assert!(
-            tested > 1500 && detached > 50 && demanded > 200,
-            "{tested} lanes, {detached} detached, {demanded} demands"
+            tested > 2500 && detached > 50 && demanded > 200 && detrained > 50,
+            "{tested} lanes, {detached} detached, {demanded} demands, {detrained} detrained"
         );
     }
 }
